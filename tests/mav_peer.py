@@ -22,6 +22,11 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
                         "RTL_RETURN_ALT": 30.0}}
 
+# ArduPilot's AP_Mission::sanity_check_params: which params may be NaN (bit i = param i+1), per
+# command; any other NaN, and any infinity, is refused with MAV_MISSION_INVALID_PARAM1 + i.
+ARDUPILOT_NAN_ALLOWED = {16: 0b1000, 17: 0b1000, 21: 0b1000, 22: 0b1000, 84: 0b1000, 85: 0b1100}
+MAV_MISSION_INVALID_PARAM1 = 5
+
 MISSION_FLIGHT_S = 0.3  # how long the peer takes to fly a started mission
 
 
@@ -280,9 +285,11 @@ class Peer:
         if msg.seq != expected:
             self._request(expected, up["type"])
             return
-        if self.faults.nack_at == msg.seq:
+        refusal = self._refusal(msg)
+        if self.faults.nack_at == msg.seq or refusal is not None:
             self._upload = None
-            self.mav.mission_ack_send(255, 190, self.faults.nack_code, msg.mission_type)
+            code = self.faults.nack_code if refusal is None else refusal
+            self.mav.mission_ack_send(255, 190, code, msg.mission_type)
             return
         up["items"].append(msg)
         if len(up["items"]) == up["count"]:
@@ -291,6 +298,15 @@ class Peer:
             self.mav.mission_ack_send(255, 190, 0, msg.mission_type)
         else:
             self._request(expected + 1, up["type"])
+
+    def _refusal(self, msg) -> int | None:
+        if self.autopilot != ARDUPILOT or msg.mission_type != 0:
+            return None
+        allowed = ARDUPILOT_NAN_ALLOWED.get(msg.command, 0)
+        for i, p in enumerate((msg.param1, msg.param2, msg.param3, msg.param4)):
+            if math.isinf(p) or (math.isnan(p) and not allowed >> i & 1):
+                return MAV_MISSION_INVALID_PARAM1 + i
+        return None
 
     def _on_MISSION_REQUEST_LIST(self, msg, now) -> None:
         if self.faults.mission_silent:

@@ -115,8 +115,8 @@ def test_qgc_plan_has_qgc_required_keys(traj):
         assert {"type", "frame", "command", "autoContinue", "params"} <= item.keys()
         assert item["type"] == "SimpleItem" and len(item["params"]) == 7 and item["doJumpId"] == seq
         assert isinstance(item["autoContinue"], bool)
-    gimbal = next(i for i in mission["items"] if i["command"] == 1000)
-    assert gimbal["params"][2] is None  # NaN written as null, as QGC does
+    # ArduPilot refuses NaN in mission items: none reach the file, not even as null
+    assert all(p is not None for i in mission["items"] for p in i["params"][:4])
     fence = doc["geoFence"]
     assert fence["version"] == 2 and len(fence["polygons"]) == 1 and len(fence["circles"]) == 1
     poly = np.array(fence["polygons"][0]["polygon"])

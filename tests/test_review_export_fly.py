@@ -234,7 +234,7 @@ def test_qgc_plan_is_strict_json_with_a_clockwise_fence_and_band(arc):
     for it in mission["items"]:
         assert {"type", "frame", "command", "autoContinue", "params"} <= it.keys()
         assert len(it["params"]) == 7 and isinstance(it["autoContinue"], bool)
-    assert any(p is None for it in mission["items"] for p in it["params"])  # NaN as null
+    assert not any(p is None for it in mission["items"] for p in it["params"])  # ArduPilot: no NaN
     polygon = doc["geoFence"]["polygons"][0]["polygon"]  # [lat, lon] pairs
     assert _signed_area([(lon, lat) for lat, lon in polygon]) < 0  # clockwise
     enu = geodetic_to_enu(np.array(polygon)[:, 0], np.array(polygon)[:, 1], ORIGIN.alt, ORIGIN)
