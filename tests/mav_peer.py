@@ -64,7 +64,8 @@ class Peer:
     def __init__(self, autopilot: int = ARDUPILOT, faults: Faults | None = None, *,
                  ekf_origin=(47.3977, 8.5456, 488.0), home_local=(0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0),
                  armed: bool = False, params: dict | None = None, heartbeat_period: float = 0.1,
-                 send_origin: bool = True, send_home: bool = True):
+                 send_origin: bool = True, send_home: bool = True, origin_after: float = 0.0,
+                 position_after: float = 0.0):
         self.port = free_udp_port()
         self.autopilot = autopilot
         self.faults = faults or Faults()
@@ -78,6 +79,11 @@ class Peer:
         self.send_origin = send_origin
         self.mission_started: float | None = None
         self.send_home = send_home
+        # A vehicle getting ready, as an ArduCopter after boot: its EKF origin comes first, its home and
+        # local position later (seconds after the peer starts; inf: never).
+        self.origin_after = origin_after
+        self.position_after = position_after
+        self.boot = time.monotonic()
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
         self.gimbal: list[Record] = []
@@ -139,8 +145,11 @@ class Peer:
     def _silent(self, now: float) -> bool:
         return self._after(self.faults.silent_after, now)
 
+    def _ready(self, after: float) -> bool:
+        return time.monotonic() - self.boot >= after
+
     def _run(self) -> None:
-        boot = time.monotonic()
+        boot = self.boot
         next_hb = next_pos = 0.0
         while not self._stop.is_set():
             now = time.monotonic()
@@ -157,7 +166,8 @@ class Peer:
                     base = 1 | (128 if self.armed else 0)
                     self.mav.heartbeat_send(2, self.autopilot, base, self.custom_mode, 4)
                     next_hb = now + self.heartbeat_period
-                if now >= next_pos and not self._after(self.faults.position_silent_after, now):
+                if (now >= next_pos and self._ready(self.position_after)
+                        and not self._after(self.faults.position_silent_after, now)):
                     x, y, z = self._reported(now)
                     self.mav.local_position_ned_send(int((now - boot) * 1000), x, y, z, 0, 0, 0)
                     self.mav.global_position_int_send(int((now - boot) * 1000), 0, 0, 0, int(-z * 1000),
@@ -209,9 +219,9 @@ class Peer:
 
     def _send_requested(self, msg_id: int) -> None:
         lat, lon, alt = self.ekf_origin
-        if msg_id == 49 and self.send_origin:
+        if msg_id == 49 and self.send_origin and self._ready(self.origin_after):
             self.mav.gps_global_origin_send(int(lat * 1e7), int(lon * 1e7), int(alt * 1000))
-        elif msg_id == 242 and self.send_home:
+        elif msg_id == 242 and self.send_home and self._ready(self.position_after):
             hlat, hlon, halt = self.home_geodetic()
             self.mav.home_position_send(int(hlat * 1e7), int(hlon * 1e7), int(halt * 1000),
                                         *self.home_local, [1, 0, 0, 0], 0, 0, 0)

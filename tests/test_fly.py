@@ -4,6 +4,8 @@ approach legs, preflight checks, the vehicle frame."""
 from __future__ import annotations
 
 import json
+import math
+import time
 
 import numpy as np
 import pymap3d
@@ -250,7 +252,7 @@ def test_dry_run_stream_lists_setpoints(shot_file):
     r = run(shot_file, "--dry-run", "--mode", "stream", "--firmware", "px4")
     assert r.exit_code == 0, r.stderr
     assert "SET_POSITION_TARGET_LOCAL_NED type_mask 2048" in r.stdout and "climb" in r.stdout
-    assert "skipped  vehicle frame" in r.stdout
+    assert "skipped  vehicle ready" in r.stdout
 
 
 def test_usage_errors_are_exit_2(shot_file, tmp_path):
@@ -399,3 +401,36 @@ def test_endurance_counts_the_approach_and_the_return():
     approach = sp.phase_duration("climb") + sp.phase_duration("approach")
     back = 110.0 / short.cruise_speed + 20.0 / short.max_descent_speed
     assert f"= {approach + 10.0 + back:.0f} s of 30 s" in check.detail
+
+
+# ---- a vehicle still getting ready (an ArduCopter reports its EKF origin ~19 s after boot, its home
+# and local position only ~35-38 s)
+
+
+def test_fly_waits_for_a_vehicle_getting_ready_and_says_for_what(shot_file):
+    with Peer(position=(0.0, 0.0, -10.0), origin_after=0.6, position_after=1.5) as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "mission", "--ready-timeout", "20")
+        waited = time.monotonic() - peer.boot
+    assert r.exit_code == 0, r.stderr
+    assert waited >= 1.5
+    lines = [ln for ln in r.stderr.splitlines() if ln.startswith("waiting for the vehicle")]
+    assert "EKF origin (GPS_GLOBAL_ORIGIN)" in lines[0] and "LOCAL_POSITION_NED" in lines[0]
+    assert any("EKF origin" not in ln and "HOME_POSITION" in ln for ln in lines[1:])
+    assert peer.missions[0], "the mission is uploaded once the vehicle is ready"
+    assert "pass     vehicle ready" in r.stdout
+
+
+def test_a_vehicle_that_never_gets_ready_fails_naming_what_is_missing(shot_file):
+    with Peer(origin_after=0.0, position_after=math.inf) as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--ready-timeout", "1.5")
+    assert r.exit_code == 3
+    line = next(ln for ln in r.stderr.splitlines() if "vehicle ready" in ln)
+    assert "has not reported its home (HOME_POSITION), a local position (LOCAL_POSITION_NED)" in line
+    assert "it has reported its EKF origin" in line and "neither" not in line
+    assert not peer.setpoints and 400 not in peer.command_ids()
+
+
+@pytest.mark.parametrize("value", ["nan", "-1", "0"])
+def test_ready_timeout_must_be_positive(shot_file, value):
+    r = run(shot_file, "--connect", "udpout:127.0.0.1:9", "--ready-timeout", value)
+    assert r.exit_code == 2 and "--ready-timeout" in r.stderr

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from wyfiwyg_cli.geo import geodetic_to_enu
+from wyfiwyg_cli.mavlink.state import READY_PARTS
 
 PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
@@ -52,8 +53,9 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_speeds(flight.setpoints, info))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
+    checks.append(_frame(info))
     if flight.mode == "stream":
-        checks += [_frame(info), _arming(flight.arm, info)]
+        checks.append(_arming(flight.arm, info))
     return checks
 
 
@@ -163,14 +165,18 @@ def _waypoints(wp) -> Check:
 
 
 def _frame(info) -> Check:
-    name = "vehicle frame"
+    name = "vehicle ready"
     if info is None:
-        return Check(name, SKIPPED, "needs a vehicle (EKF origin or home)")
-    if info.frame is None or info.position_enu is None:
-        return Check(name, FAIL, "the vehicle reports neither its EKF origin nor its home and position")
+        return Check(name, SKIPPED, "needs a vehicle (EKF origin, home, local position)")
+    if info.missing:
+        have = [w for k, w in READY_PARTS.items() if k not in info.missing]
+        return Check(name, FAIL, f"after {info.waited_s:.0f} s the vehicle has not reported "
+                                 f"{info.missing_words()}" + (f"; it has reported {', '.join(have)}" if have else "")
+                                 + " (wait for its GPS and EKF, or give --ready-timeout more seconds)")
     e, n, u = info.position_enu
-    return Check(name, PASS, f"through its {info.frame.source}; the vehicle is at E {e:.1f}, N {n:.1f}, "
-                             f"U {u:.1f} m from the shot origin")
+    waited = f" after {info.waited_s:.0f} s" if info.waited_s >= 1 else ""
+    return Check(name, PASS, f"ready{waited}; placed through its {info.frame.source}; the vehicle is at "
+                             f"E {e:.1f}, N {n:.1f}, U {u:.1f} m from the shot origin")
 
 
 def _arming(arm: bool, info) -> Check:

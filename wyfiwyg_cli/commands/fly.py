@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import time
 from pathlib import Path
 
 import typer
@@ -40,7 +42,9 @@ def command(
                                         "deviation, deg."),
     gimbal: str = typer.Option("auto", "--gimbal", help="Mission gimbal items: auto, manager, mount or none."),
     video: bool = typer.Option(True, "--video/--no-video", help="Mission: start and stop recording."),
-    connect_timeout: float = typer.Option(10.0, "--connect-timeout", help="Wait this long for a heartbeat, s."),
+    ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
+                                        "for the vehicle to be ready: its heartbeat, EKF origin, home and "
+                                        "local position (an ArduCopter needs about 40 s after boot), s."),
     json_out: bool = typer.Option(False, "--json", help="Print checks and results as JSON."),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
@@ -57,6 +61,8 @@ def command(
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
                          tolerance_deg, gimbal, video)
     options.check()
+    if not (math.isfinite(ready_timeout) and ready_timeout > 0):
+        raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")
     if firmware not in FIRMWARE_CHOICES:
         raise InputError(f"--firmware: expected auto, ardupilot or px4, found {firmware!r}")
     if not dry_run:
@@ -82,13 +88,14 @@ def command(
     from wyfiwyg_cli.mavlink.link import connect as open_link
     from wyfiwyg_cli.mavlink.state import survey
 
-    link = open_link(connect, baud=baud, timeout=connect_timeout)
+    ready_deadline = time.monotonic() + ready_timeout
+    link = open_link(connect, baud=baud, timeout=ready_timeout)
     try:
         if firmware != "auto" and link.firmware != firmware:
             raise WyfiwygError(f"--firmware {firmware}, but the vehicle's heartbeat says {link.firmware}")
         if link.firmware not in ("ardupilot", "px4"):
             raise WyfiwygError("the vehicle's autopilot is neither ArduPilot nor PX4: not flying it")
-        info = survey(link, result.shot.origin)
+        info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
         prepared = prepare(result, options, link.firmware, info)
         report = _report(result, prepared, options, dry_run=False)
         if prepared.failed:
@@ -213,6 +220,26 @@ def _progress(t: float, total: float, phase: str, distance) -> None:
         typer.echo("\r" + line, err=True, nl=False)
     else:
         err(line)
+
+
+class _Waiting:
+    """Says what the vehicle has not reported yet, when that changes and every few seconds."""
+
+    EVERY_S = 5.0
+
+    def __init__(self, timeout: float):
+        self.timeout = timeout
+        self.said: tuple = ()
+        self.said_at = -self.EVERY_S
+
+    def __call__(self, missing: tuple, waited: float) -> None:
+        from wyfiwyg_cli.mavlink.state import READY_PARTS
+
+        if missing == self.said and waited - self.said_at < self.EVERY_S:
+            return
+        self.said, self.said_at = missing, waited
+        err(f"waiting for the vehicle ({waited:.0f} s of {self.timeout:g}): "
+            f"{', '.join(READY_PARTS[k] for k in missing)}")
 
 
 def _held(what: str) -> None:

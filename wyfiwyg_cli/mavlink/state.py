@@ -8,6 +8,7 @@ projection (mavlink/projection.py). Nothing is assumed.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -60,6 +61,17 @@ class VehicleFrame:
         return geodetic_to_enu(lat, lon, self.anchor.alt - rel[..., 2], self.shot_origin)
 
 
+# What a vehicle must report before anything is sent, in the order it comes on an ArduCopter
+# (GPS_GLOBAL_ORIGIN from ~19 s after boot, HOME_POSITION and LOCAL_POSITION_NED from ~35 s).
+READY_PARTS = {
+    "frame": "its EKF origin (GPS_GLOBAL_ORIGIN)",
+    "home": "its home (HOME_POSITION)",
+    "position": "a local position (LOCAL_POSITION_NED)",
+}
+READY_POLL_S = 1.0  # between requests for what is still missing
+STREAM_REQUEST_PERIOD_S = 5.0  # ask again for the streams when positions still do not come
+
+
 @dataclass
 class VehicleInfo:
     firmware: str
@@ -69,6 +81,15 @@ class VehicleInfo:
     position_enu: np.ndarray | None  # the vehicle now, in the shot's ENU frame
     speed_limits: dict[str, tuple[str, float]] = field(default_factory=dict)  # param -> (kind, m/s)
     rtl_altitude: tuple[str, float] | None = None  # (param, m above home)
+    waited_s: float = 0.0  # how long it took to get ready (or to give up)
+
+    @property
+    def missing(self) -> tuple[str, ...]:
+        """READY_PARTS keys the vehicle has not reported."""
+        return _missing(self.frame, self.home, self.position_enu)
+
+    def missing_words(self) -> str:
+        return ", ".join(READY_PARTS[k] for k in self.missing)
 
 
 def request_message(link, msg_id: int, kind: str, timeout: float = 1.0, retries: int = 2):
@@ -101,20 +122,29 @@ def set_param(link, name: str, value: float, timeout: float = 0.5, retries: int 
     return None
 
 
+def _missing(frame, home, position) -> tuple[str, ...]:
+    have = {"frame": frame is not None, "home": home is not None, "position": position is not None}
+    return tuple(k for k in READY_PARTS if not have[k])
+
+
+def _origin_of(msg) -> Origin:
+    return Origin(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
+
+
 def read_frame(link, origin: Origin, timeout: float = 1.0) -> tuple[VehicleFrame | None, Origin | None]:
     """The vehicle's frame relative to the shot origin, and its home (either may be None)."""
     home_msg = request_message(link, MSG_HOME_POSITION, "HOME_POSITION", timeout)
-    home = None
-    if home_msg is not None:
-        home = Origin(home_msg.latitude * 1e-7, home_msg.longitude * 1e-7, home_msg.altitude * 1e-3)
     ekf = request_message(link, MSG_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN", timeout)
+    return _frame_from(link, origin, ekf, home_msg), (_origin_of(home_msg) if home_msg is not None else None)
+
+
+def _frame_from(link, origin: Origin, ekf, home_msg) -> VehicleFrame | None:
     if ekf is not None:
-        ekf_origin = Origin(ekf.latitude * 1e-7, ekf.longitude * 1e-7, ekf.altitude * 1e-3)
-        return VehicleFrame(origin, ekf_origin, np.zeros(3), link.firmware, "EKF origin"), home
-    if home is not None:
+        return VehicleFrame(origin, _origin_of(ekf), np.zeros(3), link.firmware, "EKF origin")
+    if home_msg is not None:
         home_local = np.array([home_msg.x, home_msg.y, home_msg.z], dtype=float)
-        return VehicleFrame(origin, home, home_local, link.firmware, "home"), home
-    return None, None
+        return VehicleFrame(origin, _origin_of(home_msg), home_local, link.firmware, "home")
+    return None
 
 
 def current_position(link, frame: VehicleFrame | None, timeout: float = 1.0) -> np.ndarray | None:
@@ -136,11 +166,45 @@ def request_streams(link, timeout: float = 0.5) -> None:
             continue
 
 
-def survey(link, origin: Origin, timeout: float = 1.0) -> VehicleInfo:
-    """Everything preflight needs from the vehicle, each part bounded by `timeout`."""
-    request_streams(link, min(timeout, 0.5))
-    frame, home = read_frame(link, origin, timeout)
-    position = current_position(link, frame, timeout)
+def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None):
+    """Wait (until the monotonic `deadline`) for the EKF origin, home and a local position, asking
+    again for what is missing every second and telling `on_wait(missing, waited_s)` what it waits
+    for. Returns (frame, home, position_enu), None for what never came; a vehicle that reports its home but never
+    its EKF origin is placed through its home."""
+    start = time.monotonic()
+    ekf = home_msg = None
+    position = None
+    last_streams = -STREAM_REQUEST_PERIOD_S
+    while True:
+        now = time.monotonic()
+        if now - last_streams >= STREAM_REQUEST_PERIOD_S:
+            request_streams(link, 0.2)
+            last_streams = now
+        if ekf is None:
+            ekf = request_message(link, MSG_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN", 0.3, retries=0)
+        if home_msg is None:
+            home_msg = request_message(link, MSG_HOME_POSITION, "HOME_POSITION", 0.3, retries=0)
+        frame = _frame_from(link, origin, ekf, home_msg)
+        if frame is not None and position is None:
+            position = current_position(link, frame, 0.3)
+        missing = _missing(frame, home_msg, position)
+        if not missing or time.monotonic() >= deadline:
+            home = _origin_of(home_msg) if home_msg is not None else None
+            return frame, home, position
+        if on_wait is not None:
+            on_wait(missing, time.monotonic() - start)
+        link.recv("HEARTBEAT", min(READY_POLL_S, max(0.0, deadline - time.monotonic())))
+
+
+def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | None = None,
+           on_wait=None) -> VehicleInfo:
+    """Everything preflight needs from the vehicle: first what it must report (waiting for a vehicle
+    that is still getting ready until `ready_deadline`, by default `timeout` from now), then its
+    parameters, each bounded by `timeout`."""
+    started = time.monotonic()
+    deadline = started + timeout if ready_deadline is None else ready_deadline
+    frame, home, position = wait_until_ready(link, origin, deadline, on_wait)
+    waited = time.monotonic() - started
     limits = {}
     for name, (kind, scale) in SPEED_PARAMS.get(link.firmware, {}).items():
         value = read_param(link, name, timeout=min(timeout, 0.5))
@@ -151,4 +215,4 @@ def survey(link, origin: Origin, timeout: float = 1.0) -> VehicleInfo:
         name, scale = RTL_ALTITUDE_PARAM[link.firmware]
         value = read_param(link, name, timeout=min(timeout, 0.5))
         rtl = (name, value * scale) if value is not None else None
-    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl)
+    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited)
