@@ -17,7 +17,7 @@ from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.errors import LinkError
 from wyfiwyg_cli.mavlink import legs
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver, holds_on_failure
-from wyfiwyg_cli.mavlink.link import connect
+from wyfiwyg_cli.mavlink.link import connect, mavutil
 from wyfiwyg_cli.mavlink.projection import to_north_east
 from wyfiwyg_cli.mavlink.state import survey
 from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream, stream
@@ -434,3 +434,26 @@ def test_a_vehicle_that_never_gets_ready_fails_naming_what_is_missing(shot_file)
 def test_ready_timeout_must_be_positive(shot_file, value):
     r = run(shot_file, "--connect", "udpout:127.0.0.1:9", "--ready-timeout", value)
     assert r.exit_code == 2 and "--ready-timeout" in r.stderr
+
+
+def test_tlog_records_both_directions_and_reads_back(shot_file, tmp_path):
+    tlog = tmp_path / "flight.tlog"
+    with Peer() as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--rate", "20",
+                "--tlog", tlog)
+    assert r.exit_code == 0, r.stderr
+    assert f"wrote {tlog}" in r.stderr and not list(tmp_path.glob(".*.tmp"))
+    log = mavutil().mavlink_connection(str(tlog))
+    kinds = {"from vehicle": set(), "from us": set()}
+    while (msg := log.recv_msg()) is not None:
+        kinds["from vehicle" if msg.get_srcSystem() == 1 else "from us"].add(msg.get_type())
+    assert {"HEARTBEAT", "LOCAL_POSITION_NED", "COMMAND_ACK"} <= kinds["from vehicle"]
+    assert {"HEARTBEAT", "SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG"} <= kinds["from us"]
+
+
+def test_tlog_is_kept_when_the_flight_fails(shot_file, tmp_path):
+    tlog = tmp_path / "failed.tlog"
+    with Peer(origin_after=0.0, position_after=math.inf) as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--ready-timeout", "1",
+                "--tlog", tlog)
+    assert r.exit_code == 3 and tlog.stat().st_size > 0

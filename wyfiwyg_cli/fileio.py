@@ -39,6 +39,33 @@ def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
     return path
 
 
+@contextlib.contextmanager
+def growing_file(path: str | os.PathLike):
+    """A binary file written as things happen (a flight's telemetry), under a temporary name beside
+    `path` and renamed onto it when the block ends, however it ends: no reader sees it half-written in
+    its place, and an aborted flight keeps its record."""
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
+    fh = os.fdopen(fd, "wb")
+    try:
+        yield fh
+    finally:
+        try:
+            fh.close()
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
+            os.replace(tmp, path)
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+            raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
+
+
 def read_input(path: str | os.PathLike, what: str, limit: int | None = None) -> bytes:
     """An input file's bytes (the first `limit` of them), or an InputError saying why not."""
     from wyfiwyg_cli.errors import InputError

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from pathlib import Path
@@ -45,6 +46,8 @@ def command(
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "
                                         "local position (an ArduCopter needs about 40 s after boot), s."),
+    tlog: Path | None = typer.Option(None, "--tlog", help="Record the MAVLink traffic with the vehicle, both "
+                                     "directions, to this .tlog file (for compare and import-flight)."),
     json_out: bool = typer.Option(False, "--json", help="Print checks and results as JSON."),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
@@ -53,9 +56,9 @@ def command(
     --arm, starts it and watches it to its last waypoint); --mode stream sends the timed trajectory
     as position+velocity+acceleration+yaw setpoints with gimbal commands.
     Ctrl-C, a lost link or leaving the corridor commands a hold and exits 1."""
-    from wyfiwyg_cli.errors import InputError, ResultError, WyfiwygError
+    from wyfiwyg_cli.errors import InputError, ResultError
     from wyfiwyg_cli.geo import parse_origin_option, require_origin
-    from wyfiwyg_cli.mavlink.flight import FIRMWARE_CHOICES, FlyOptions, execute, prepare
+    from wyfiwyg_cli.mavlink.flight import FIRMWARE_CHOICES, FlyOptions, prepare
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
@@ -86,37 +89,52 @@ def command(
         return 0
 
     from wyfiwyg_cli.mavlink.link import connect as open_link
-    from wyfiwyg_cli.mavlink.state import survey
 
     ready_deadline = time.monotonic() + ready_timeout
     link = open_link(connect, baud=baud, timeout=ready_timeout)
-    try:
-        if firmware != "auto" and link.firmware != firmware:
-            raise WyfiwygError(f"--firmware {firmware}, but the vehicle's heartbeat says {link.firmware}")
-        if link.firmware not in ("ardupilot", "px4"):
-            raise WyfiwygError("the vehicle's autopilot is neither ArduPilot nor PX4: not flying it")
-        info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
-        prepared = prepare(result, options, link.firmware, info)
-        report = _report(result, prepared, options, dry_run=False)
-        if prepared.failed:
-            _print(report, json_out)
-            _fail_on_checks(prepared, ResultError)
-        if not json_out:
-            _print_checks(report["checks"])
-        if arm and not yes and not _confirm(f"Arm the vehicle on {connect} and "
-                                            f"{'start the mission' if mode == 'mission' else 'take off'}?"):
-            raise WyfiwygError("arming not confirmed: nothing was sent")
-        report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
-        if report.get("fence_enabled") is False:
-            err("warning: the fence is uploaded but FENCE_ENABLE is 0: the vehicle enforces it only once "
-                "it is enabled")
-    finally:
-        link.close()
+    with contextlib.ExitStack() as stack:
+        stack.callback(link.close)
+        if tlog is not None:
+            from wyfiwyg_cli.fileio import growing_file
+
+            link.record(stack.enter_context(growing_file(tlog)))
+            stack.callback(err, f"wrote {tlog}")
+        ask = None if not arm or yes else (f"Arm the vehicle on {connect} and "
+                                           f"{'start the mission' if mode == 'mission' else 'take off'}?")
+        report = _fly(link, result, options, firmware, ask, json_out, ready_deadline, ready_timeout)
     if json_out:
         out_json(report)
     else:
         _print_result(report)
     return 0
+
+
+def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, ready_deadline: float,
+         ready_timeout: float) -> dict:
+    """Survey, preflight, confirm (`ask` is the question, None for no prompt), then fly."""
+    from wyfiwyg_cli.errors import ResultError, WyfiwygError
+    from wyfiwyg_cli.mavlink.flight import execute, prepare
+    from wyfiwyg_cli.mavlink.state import survey
+
+    if firmware != "auto" and link.firmware != firmware:
+        raise WyfiwygError(f"--firmware {firmware}, but the vehicle's heartbeat says {link.firmware}")
+    if link.firmware not in ("ardupilot", "px4"):
+        raise WyfiwygError("the vehicle's autopilot is neither ArduPilot nor PX4: not flying it")
+    info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
+    prepared = prepare(result, options, link.firmware, info)
+    report = _report(result, prepared, options, dry_run=False)
+    if prepared.failed:
+        _print(report, json_out)
+        _fail_on_checks(prepared, ResultError)
+    if not json_out:
+        _print_checks(report["checks"])
+    if ask is not None and not _confirm(ask):
+        raise WyfiwygError("arming not confirmed: nothing was sent")
+    report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
+    if report.get("fence_enabled") is False:
+        err("warning: the fence is uploaded but FENCE_ENABLE is 0: the vehicle enforces it only once "
+            "it is enabled")
+    return report
 
 
 def _confirm(question: str) -> bool:

@@ -7,6 +7,7 @@ import contextlib
 import math
 import os
 import select
+import struct
 import sys
 import time
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ class Link:
     heartbeat: object = None
     latest: dict = field(default_factory=dict)  # message type -> last message from the vehicle
     _last_gcs_heartbeat: float = 0.0
+    _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
 
     @property
     def mav(self):
@@ -70,6 +72,17 @@ class Link:
 
     def close(self) -> None:
         self.conn.close()
+
+    def record(self, fh) -> None:
+        """Write every message received and sent to `fh` as a .tlog (what ground stations record: each
+        message behind its 8-byte big-endian microsecond UNIX time, pymavlink's own format)."""
+
+        self._tlog = fh
+        self.mav.set_send_callback(lambda msg, *args, **kwargs: self._log(msg))
+
+    def _log(self, msg) -> None:
+        if self._tlog is not None:
+            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6) & ~3) + msg.get_msgbuf())
 
     def send_gcs_heartbeat(self, force: bool = False) -> None:
         now = time.monotonic()
@@ -95,7 +108,10 @@ class Link:
             msg = self.conn.recv_msg()
             if msg is None:
                 return None
-            if msg.get_type() == "BAD_DATA" or not self._from_vehicle(msg):
+            if msg.get_type() == "BAD_DATA":
+                continue
+            self._log(msg)
+            if not self._from_vehicle(msg):
                 continue
             self._note(msg)
             return msg
