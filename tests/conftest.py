@@ -9,10 +9,17 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 SHOTS_DIR = Path(__file__).resolve().parent.parent / "shots"
 BUNDLED = sorted(SHOTS_DIR.glob("*.yaml"))
 BOUND_FRACTION = 1e-3  # of each bound's range (CLI contract)
+
+
+@pytest.fixture(autouse=True)
+def _own_state_dir(tmp_path, monkeypatch):
+    """fly's parameter record lives in $XDG_STATE_HOME: never the user's own during tests."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
 
 
 @functools.cache

@@ -457,3 +457,74 @@ def test_tlog_is_kept_when_the_flight_fails(shot_file, tmp_path):
         r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--ready-timeout", "1",
                 "--tlog", tlog)
     assert r.exit_code == 3 and tlog.stat().st_size > 0
+
+
+# ---- parameters set for a mission, recorded, restored
+
+
+def test_mission_sets_wp_yaw_behavior_for_the_flight_and_restores_it(shot_file, tmp_path):
+    record = tmp_path / "params.json"
+    with Peer() as peer:
+        sets = []
+        original = peer._on_PARAM_SET
+
+        def watch_set(msg, now):
+            sets.append((msg.param_id, msg.param_value, bool(peer.missions[0]), peer.armed))
+            original(msg, now)
+
+        peer._on_PARAM_SET = watch_set
+        r = run(shot_file, "--connect", peer.url, "--arm", "--yes", "--json", "--param-record", record)
+        assert r.exit_code == 0, r.stderr
+        report = json.loads(r.stdout)
+        assert peer.params["WP_YAW_BEHAVIOR"] == 2.0  # restored
+    assert report["params_set"] == {"WP_YAW_BEHAVIOR": [2.0, 0.0]}
+    assert report["params_restored"] == {"WP_YAW_BEHAVIOR": 2.0}
+    # set before the upload, put back once the mission had been flown (armed, after the last waypoint)
+    assert sets[0] == ("WP_YAW_BEHAVIOR", 0.0, False, False) and sets[-1][:2] == ("WP_YAW_BEHAVIOR", 2.0)
+    assert json.loads(record.read_text())["vehicles"] == {}
+
+
+def test_upload_without_arming_keeps_the_parameters_until_the_next_fly(shot_file, tmp_path):
+    record = tmp_path / "params.json"
+    with Peer() as peer:
+        r = run(shot_file, "--connect", peer.url, "--json", "--param-record", record)
+        assert r.exit_code == 0, r.stderr
+        assert peer.params["WP_YAW_BEHAVIOR"] == 0.0  # the uploaded mission needs it when it flies
+        saved = json.loads(record.read_text())["vehicles"]["1"]
+        assert saved == {"WP_YAW_BEHAVIOR": {"original": 2.0, "set": 0.0}}
+        # the next run (here a dry-run-free stream preflight) restores it first and says so
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--param-record", record)
+        assert "restored parameters an earlier flight left changed" in r.stderr
+        assert peer.params["WP_YAW_BEHAVIOR"] == 2.0
+
+
+def test_a_parameter_changed_since_is_not_restored(shot_file, tmp_path):
+    record = tmp_path / "params.json"
+    with Peer() as peer:
+        run(shot_file, "--connect", peer.url, "--param-record", record)
+        peer.params["WP_YAW_BEHAVIOR"] = 1.0  # somebody set it since: theirs now
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--param-record", record)
+        assert "restored parameters" not in r.stderr and peer.params["WP_YAW_BEHAVIOR"] == 1.0
+    assert json.loads(record.read_text())["vehicles"] == {}
+
+
+def test_an_earlier_original_is_never_overwritten(tmp_path):
+    from wyfiwyg_cli.mavlink import params
+
+    record = tmp_path / "params.json"
+    with Peer() as peer:
+        link = connect(peer.url, timeout=3)
+        assert params.apply(link, {"WP_YAW_BEHAVIOR": 0.0}, record) == {"WP_YAW_BEHAVIOR": (2.0, 0.0)}
+        # a run that died left 0; the next one sets another value: the original stays 2
+        params.apply(link, {"WP_YAW_BEHAVIOR": 3.0}, record)
+        assert json.loads(record.read_text())["vehicles"]["1"]["WP_YAW_BEHAVIOR"] == {"original": 2.0, "set": 3.0}
+        assert params.restore(link, record) == {"WP_YAW_BEHAVIOR": 2.0}
+        link.close()
+
+
+def test_a_damaged_parameter_record_is_exit_2(shot_file, tmp_path):
+    record = tmp_path / "params.json"
+    record.write_text("{not json")
+    with Peer() as peer:
+        r = run(shot_file, "--connect", peer.url, "--param-record", record)
+    assert r.exit_code == 2 and str(record) in r.stderr and "Traceback" not in r.stderr

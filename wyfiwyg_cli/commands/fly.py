@@ -48,6 +48,9 @@ def command(
                                         "local position (an ArduCopter needs about 40 s after boot), s."),
     tlog: Path | None = typer.Option(None, "--tlog", help="Record the MAVLink traffic with the vehicle, both "
                                      "directions, to this .tlog file (for compare and import-flight)."),
+    param_record: Path | None = typer.Option(None, "--param-record", help="Where the original values of "
+                                             "parameters fly changes are kept until restored (default: "
+                                             "$XDG_STATE_HOME/wyfiwyg/fly-params.json)."),
     json_out: bool = typer.Option(False, "--json", help="Print checks and results as JSON."),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
@@ -62,7 +65,7 @@ def command(
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
-                         tolerance_deg, gimbal, video)
+                         tolerance_deg, gimbal, video, param_record)
     options.check()
     if not (math.isfinite(ready_timeout) and ready_timeout > 0):
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")
@@ -120,6 +123,13 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         raise WyfiwygError(f"--firmware {firmware}, but the vehicle's heartbeat says {link.firmware}")
     if link.firmware not in ("ardupilot", "px4"):
         raise WyfiwygError("the vehicle's autopilot is neither ArduPilot nor PX4: not flying it")
+    from wyfiwyg_cli.mavlink import params
+
+    record = options.param_record or params.default_record_path()
+    restored = params.restore(link, record)
+    if restored:
+        err(f"restored parameters an earlier flight left changed ({record}): "
+            + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
     info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
     prepared = prepare(result, options, link.firmware, info)
     report = _report(result, prepared, options, dry_run=False)

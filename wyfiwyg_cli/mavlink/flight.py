@@ -4,7 +4,8 @@ it (upload and verify, or stream) with the safe hold around every step that move
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -18,6 +19,9 @@ FIRMWARE_CHOICES = ("auto", "ardupilot", "px4")
 MIN_RATE_HZ, MAX_RATE_HZ = 10.0, 50.0
 CMD_MISSION_START = 300
 CMD_ARM = 400
+# What an ArduPilot mission flies with: no waypoint re-aims the vehicle (the mission's CONDITION_YAW
+# items hold the heading across waypoints; with the default 2 each NAV item would face the next one).
+ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
 
 
 @dataclass(frozen=True)
@@ -34,6 +38,7 @@ class FlyOptions:
     tolerance_deg: float = 3.0
     gimbal: str = "auto"
     video: bool = True
+    param_record: Path | None = None  # where changed parameters are recorded (None: the default place)
 
     def check(self) -> None:
         """Exit 2 for options that make no sense, before anything is planned or opened."""
@@ -57,6 +62,7 @@ class Prepared:
     checks: list
     waypoint_plan: object = None
     items: list | None = None  # mission mode: exactly what is uploaded (ArduPilot home at seq 0)
+    params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
 
     @property
     def failed(self) -> list:
@@ -92,6 +98,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     yaw_now = float(traj.body_heading[0])
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), start, yaw_now, traj, options.rate_hz)
     wp = items = None
+    params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
@@ -102,9 +109,10 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                               home_alt=home.alt)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
+            params = dict(ARDUPILOT_MISSION_PARAMS)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp)
-    return Prepared(firmware, setpoints, checks, wp, items)
+    return Prepared(firmware, setpoints, checks, wp, items, params)
 
 
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:
@@ -143,21 +151,31 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
             on_tick=None) -> dict:
     """Send it. Mission: upload, read back, compare (fence too); with --arm, start it. Stream: fly it.
     Any failure once the vehicle may move commands a hold (exit 1)."""
-    from wyfiwyg_cli.mavlink import mission
+    from wyfiwyg_cli.mavlink import mission, params
     from wyfiwyg_cli.mavlink.abort import holds_on_failure
     from wyfiwyg_cli.mavlink.fence import upload_fence
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
+    from wyfiwyg_cli.mavlink.watch import in_mission_mode
 
     shot = result.shot
     summary: dict = {}
     if options.fence:
         summary.update(upload_fence(link, shot.limits, shot.origin))
     if options.mode == "mission":
+        record = options.param_record or params.default_record_path()
+        changed = params.apply(link, prepared.params, record)
+        if changed:
+            summary["params_set"] = {name: list(v) for name, v in changed.items()}
         summary["upload_s"] = round(mission.upload_verified(link, prepared.items, mission.MISSION), 3)
         summary["mission_items"] = len(prepared.items)
         summary["verified"] = True
-        if options.arm:
+        if not options.arm:
+            if changed:
+                summary["params_restored"] = f"by the next fly on this vehicle (recorded in {record})"
+            return summary
+        flown = False
+        try:
             with holds_on_failure(link, on_hold):
                 if link.firmware == "ardupilot":
                     set_mode(link, "GUIDED")
@@ -168,6 +186,12 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
                     set_mode(link, "MISSION")
                 summary["started"] = True
                 summary.update(_watch(link, prepared, options, info, progress))
+                flown = True
+        finally:
+            # The shot is over, or the vehicle was told to hold: its parameters may change back now,
+            # unless it is still flying the mission (a hold that was not confirmed).
+            if changed and (flown or not in_mission_mode(link)):
+                summary["params_restored"] = params.restore(link, record)
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
                                    options.arm)

@@ -39,6 +39,13 @@ def distance_to_path(p: np.ndarray, path: np.ndarray) -> float:
     return float(np.min(np.linalg.norm(a + s[:, None] * ab - p, axis=1)))
 
 
+def in_mission_mode(link) -> bool:
+    """Whether the vehicle's last heartbeat says it flies its mission (True when unknown: be careful)."""
+    if link.heartbeat is None or link.firmware not in MISSION_MODE:
+        return True
+    return link.heartbeat.custom_mode == custom_mode(link.firmware, MISSION_MODE[link.firmware])
+
+
 def last_nav_seq(items) -> int:
     return max(seq for seq, it in enumerate(items) if it.command == NAV_WAYPOINT)
 
