@@ -86,7 +86,7 @@ BAD_INPUTS = {
                       "found 2"),
     "unknown profile": ("version: 1\nvehicle: mavic\n" + _BODY,
                         "bad.yaml:2:10: vehicle: expected a profile name (default, bebop2, mavic3, "
-                        "inspire3), found 'mavic' (did you mean 'mavic3'?)"),
+                        "inspire3, sitl-copter), found 'mavic' (did you mean 'mavic3'?)"),
     "negative mass": ("version: 1\nvehicle: {mass: -1}\n" + _BODY,
                       "bad.yaml:2:17: vehicle.mass: expected a number > 0, found -1"),
     "keyframe outside limits": (
@@ -586,3 +586,17 @@ def test_help_lists_every_command():
     assert result.exit_code == 0
     for name in COMMANDS:
         assert name in result.stdout
+
+
+def test_vehicle_option_plans_for_another_profile(tmp_path):
+    out = tmp_path / "reveal.plan.json"
+    r = run_cli("plan", SHOTS_DIR / "reveal.yaml", "--vehicle", "sitl-copter", "-o", out, "--json")
+    assert r.exit_code in (0, 3), r.stderr
+    plan = json.loads(out.read_text())
+    assert plan["vehicle"]["name"] == "sitl-copter"
+    speed = np.hypot(plan["samples"]["v_east"], plan["samples"]["v_north"])
+    assert speed.max() <= 10.0 * 1.001  # WPNAV_SPEED, not the default profile's 12 m/s
+    r = run_cli("plan", SHOTS_DIR / "reveal.yaml", "--vehicle", "sitl", "-o", out)
+    assert r.exit_code == 2 and "did you mean 'sitl-copter'" in r.stderr
+    r = run_cli("fly", out, "--vehicle", "sitl-copter", "--dry-run")
+    assert r.exit_code == 2 and "a plan file is planned already" in r.stderr

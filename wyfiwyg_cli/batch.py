@@ -18,6 +18,7 @@ class PlanJob:
     tolerance_m: float
     tolerance_deg: float
     optimize_time: bool = False
+    vehicle: str | None = None  # a profile replacing the shot's own
 
 
 def output_paths(shots: list[str], out: str | None, out_dir: str | None, suffix: str = ".plan.json") -> list[str]:
@@ -53,7 +54,7 @@ def run_job(job: PlanJob) -> dict:
 
     summary = None
     try:
-        shot = load_shot(job.shot)
+        shot = load_shot(job.shot, vehicle=job.vehicle)
         if job.optimize_time:
             from wyfiwyg_cli.timing import optimize_untimed
 

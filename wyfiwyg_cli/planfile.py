@@ -116,15 +116,19 @@ def _check_samples(samples, file: str) -> None:
 
 
 def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_m: float = 0.5,
-                      tolerance_deg: float = 3.0) -> PlanResult:
-    """A plan file is read; a shot is loaded and planned. `origin` fills in a missing shot origin."""
+                      tolerance_deg: float = 3.0, vehicle: str | None = None) -> PlanResult:
+    """A plan file is read; a shot is loaded and planned (for the profile `vehicle` when given). `origin`
+    fills in a missing shot origin."""
     from wyfiwyg_cli.planner import plan_shot
     from wyfiwyg_cli.shot import load_shot
 
     if is_plan_file(path):
+        if vehicle is not None:
+            raise InputError(f"{path}: --vehicle: a plan file is planned already (for {vehicle!r}, plan its "
+                             f"shot with `wyfiwyg plan SHOT --vehicle {vehicle}`)")
         result = load_plan(path)
     else:
-        result = plan_shot(load_shot(path), tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
+        result = plan_shot(load_shot(path, vehicle=vehicle), tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
     if origin is not None and result.shot.origin is None:
         result.shot.origin = origin
     return result

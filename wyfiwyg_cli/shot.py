@@ -355,9 +355,7 @@ def _vehicle(ch: _Checker, value) -> vehicle_mod.Vehicle | None:
         return profiles["default"]
     if isinstance(value, str):
         if value not in profiles:
-            near = difflib.get_close_matches(value, list(profiles), n=1)
-            hint = f" (did you mean '{near[0]}'?)" if near else ""
-            ch.p.add(path, f"expected a profile name ({', '.join(profiles)}), found {value!r}{hint}")
+            ch.p.add(path, vehicle_mod.unknown_profile(value))
             return None
         return profiles[value]
     m = ch.mapping(path, value, set(vehicle_mod.FILE_KEYS) | {"base"})
@@ -468,8 +466,9 @@ def _inside_envelope(limits: Limits, p: np.ndarray) -> str | None:
     return None
 
 
-def parse_shot(data, marks: Marks, *, resolve_times: bool = True) -> Shot:
-    """Validate parsed YAML and build a Shot. Raises InputError with every problem found."""
+def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str | None = None) -> Shot:
+    """Validate parsed YAML and build a Shot. Raises InputError with every problem found. `vehicle`
+    names a profile that replaces the file's own (which is still checked)."""
     names = {}
     if isinstance(data, dict) and isinstance(data.get("keyframes"), list):
         for i, k in enumerate(data["keyframes"]):
@@ -507,6 +506,8 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True) -> Shot:
                 origin = Origin(lat, lon, alt)
 
     veh = _vehicle(ch, top.get("vehicle"))
+    if vehicle is not None:
+        veh = vehicle_mod.profile(vehicle)
     limits = _limits(ch, top.get("limits"))
 
     timing = Timing()
@@ -745,8 +746,9 @@ def fill_times(shot: Shot, problems: Problems | None = None) -> None:
     problems.raise_if_any()
 
 
-def load_shot(path: str | Path, text: str | None = None) -> Shot:
-    """Read, validate and resolve a shot file."""
+def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None) -> Shot:
+    """Read, validate and resolve a shot file; `vehicle` names a profile to plan it for instead of the
+    file's own."""
     file = str(path)
     if text is None:
         from wyfiwyg_cli.fileio import read_input
@@ -758,4 +760,4 @@ def load_shot(path: str | Path, text: str | None = None) -> Shot:
     if not text.strip():
         raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
     data, marks = load_yaml(text, file)
-    return parse_shot(data, marks)
+    return parse_shot(data, marks, vehicle=vehicle)

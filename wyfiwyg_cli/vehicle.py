@@ -82,7 +82,7 @@ FILE_KEYS: dict[str, tuple[str, object]] = {
 
 
 def _profile(name: str, description: str, *, mass: float, tilt_deg: float, thrust_to_weight: float,
-             yaw_accel_dps2: float, yaw_inertia: float, **rest) -> Vehicle:
+             yaw_accel_dps2: float, yaw_inertia: float, min_thrust_to_weight: float = 0.3, **rest) -> Vehicle:
     weight = mass * G
     return Vehicle(
         name=name,
@@ -90,7 +90,7 @@ def _profile(name: str, description: str, *, mass: float, tilt_deg: float, thrus
         mass=mass,
         max_horizontal_force=weight * math.tan(math.radians(tilt_deg)),
         max_thrust=weight * thrust_to_weight,
-        min_thrust=0.3 * weight,
+        min_thrust=min_thrust_to_weight * weight,
         yaw_inertia=yaw_inertia,
         max_yaw_torque=yaw_inertia * math.radians(yaw_accel_dps2),
         **{k: (tuple(math.radians(x) for x in v) if isinstance(v, tuple) else v) for k, v in rest.items()},
@@ -148,6 +148,22 @@ PROFILES: dict[str, Vehicle] = {
             cruise_speed=6.0, cruise_yaw_rate=math.radians(25), max_flight_time=1680.0,
             camera_hfov=math.radians(70.0), camera_aspect=16 / 9,
         ),
+        # ArduCopter as its SITL flies it (ArduCopter 4.7 defaults, `--model +`, the servo gimbal of the
+        # SITL notes): 3 kg (SIM_Frame.cpp), AUTO and GUIDED shape their targets to WPNAV_ACCEL 250 cm/s^2
+        # (the tilt below is that acceleration, well inside ANGLE_MAX 30 deg) and WPNAV_ACCEL_Z 100 cm/s^2,
+        # WPNAV_SPEED 1000, WPNAV_SPEED_UP 250, WPNAV_SPEED_DN 150 cm/s, yaw slewed at ATC_SLEW_YAW 6000
+        # cdeg/s, yaw acceleration ATC_ACCEL_Y_MAX 27000 cdeg/s^2; MNT1_PITCH -90..30, MNT1_YAW -30..30.
+        _profile(
+            "sitl-copter",
+            "ArduCopter SITL quadrotor with a servo gimbal, limits of its default parameters",
+            mass=3.0, tilt_deg=math.degrees(math.atan(2.5 / G)), thrust_to_weight=(G + 1.0) / G,
+            yaw_accel_dps2=270, yaw_inertia=0.05,
+            max_horizontal_speed=10.0, max_ascent_speed=2.5, max_descent_speed=1.5,
+            max_yaw_rate=math.radians(60), gimbal_pitch_range=(-90.0, 30.0), gimbal_yaw_range=(-30.0, 30.0),
+            gimbal_pitch_rate=math.radians(90), gimbal_yaw_rate=math.radians(90),
+            cruise_speed=4.0, cruise_yaw_rate=math.radians(30), max_flight_time=1200.0,
+            camera_hfov=math.radians(72.0), camera_aspect=16 / 9, min_thrust_to_weight=(G - 1.0) / G,
+        ),
     ]
 }
 
@@ -155,3 +171,21 @@ PROFILES: dict[str, Vehicle] = {
 def with_overrides(base: Vehicle, overrides_si: dict, name: str | None = None) -> Vehicle:
     """A copy of `base` with the given dataclass fields (already SI) replaced."""
     return dataclasses.replace(base, name=name or base.name, **overrides_si)
+
+
+def unknown_profile(name) -> str:
+    """What to say of a name that is no profile: the names, and the nearest one."""
+    import difflib
+
+    near = difflib.get_close_matches(str(name), list(PROFILES), n=1, cutoff=0.5)
+    hint = f" (did you mean '{near[0]}'?)" if near else ""
+    return f"expected a profile name ({', '.join(PROFILES)}), found {name!r}{hint}"
+
+
+def profile(name: str) -> Vehicle:
+    """A profile by name (the --vehicle option); InputError naming the profiles otherwise."""
+    if name not in PROFILES:
+        from wyfiwyg_cli.errors import InputError
+
+        raise InputError(f"--vehicle: {unknown_profile(name)}")
+    return PROFILES[name]

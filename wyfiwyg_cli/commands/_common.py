@@ -18,6 +18,12 @@ def origin_option(help_text: str = "LAT,LON,ALT (deg, deg, m AMSL) when the shot
     return typer.Option(None, "--origin", help=help_text)
 
 
+def vehicle_option():
+    """The --vehicle option: plan a shot for another profile than the one its file names."""
+    return typer.Option(None, "--vehicle", help="Plan for this vehicle profile instead of the shot's own "
+                        "(`wyfiwyg profiles` lists them).")
+
+
 def err(message: str = "") -> None:
     """Warnings, progress and the paths written go to stderr."""
     typer.echo(message, err=True)

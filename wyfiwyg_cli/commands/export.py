@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json, vehicle_option
 
 _FORMATS_HELP = "qgc-plan, wpl, litchi, dji-kmz, kml, csv, geojson"
 
@@ -33,6 +33,7 @@ def command(
     max_waypoints: int | None = typer.Option(None, "--max-waypoints", help="Cap on waypoints (the format's "
                                              "own cap applies too)."),
     origin: str | None = origin_option(),
+    vehicle: str | None = vehicle_option(),
     gimbal: str = typer.Option("auto", "--gimbal", help="MAVLink gimbal command: auto (gimbal manager), "
                                "manager, mount (legacy DO_MOUNT_CONTROL) or none."),
     end: str = typer.Option("hold", "--end", help="After the last waypoint: hold, rtl or land."),
@@ -56,7 +57,7 @@ def command(
     if path.resolve() == source.resolve():
         raise InputError(f"{path}: the output would overwrite the input; choose another -o")
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt)
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     shot = result.shot
     for warning in result.warnings:
         err(f"warning: {warning}")

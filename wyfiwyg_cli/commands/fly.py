@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out, out_json, vehicle_option
 
 
 @handles_errors
@@ -37,6 +37,7 @@ def command(
     max_home_distance: float = typer.Option(50.0, "--max-home-distance", help="Largest distance between "
                                             "the shot origin and the vehicle's home, m."),
     origin: str | None = origin_option(),
+    vehicle: str | None = vehicle_option(),
     tolerance_m: float = typer.Option(1.0, "--tolerance-m", help="Mission: largest waypoint-engine "
                                       "deviation from the plan, m."),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Mission: largest heading/pitch "
@@ -78,7 +79,7 @@ def command(
 
         check_url(connect)
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt)
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     require_origin(result.shot.origin, f"{source}: fly")
 
     if dry_run:

@@ -4,7 +4,7 @@ import os
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
@@ -40,13 +40,18 @@ def command(
     tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="Position tolerance for a missed keyframe.", min=0),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
                                         min=0),
+    vehicle: str | None = vehicle_option(),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
     from wyfiwyg_cli.batch import PlanJob, output_paths, run_jobs
     from wyfiwyg_cli.errors import worst_exit_code
 
+    if vehicle is not None:
+        from wyfiwyg_cli.vehicle import profile
+
+        profile(vehicle)  # a wrong name is exit 2 before anything is solved
     paths = output_paths(shots, output, out_dir)
-    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time)
+    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle)
                 for s, p in zip(shots, paths, strict=True)]
     workers = jobs or (os.cpu_count() or 1)
     if len(job_list) > 1 and is_terminal() and not as_json:
