@@ -67,7 +67,7 @@ def test_setpoints_go_through_the_vehicles_ekf_origin():
     recs = [r.msg for r in peer.setpoints]
     assert len(recs) == report.sent == len(sp.t) - report.skipped
     first = next(m for m in recs)
-    assert first.type_mask == 2048 and first.coordinate_frame == 1
+    assert first.type_mask == 0 and first.coordinate_frame == 1
     k = len(sp.t) - 1
     last = recs[-1]
     e, n, u = traj.position[-1]
@@ -95,6 +95,20 @@ def test_home_position_is_the_fallback_frame():
     assert info.frame.source == "home"
     assert info.frame.to_local_ned(np.zeros(3)) == pytest.approx([5.0, -3.0, 0.0], abs=0.01)
     assert info.position_enu == pytest.approx([3.0, -5.0, 0.0], abs=0.01)  # vehicle at the EKF origin
+
+
+def test_turning_setpoints_carry_the_yaw_rate():
+    """ArduCopter's GUIDED holds a yaw rate of 0 when given only the yaw, and lags every turn."""
+    sp = legs.from_trajectory(line(), 20.0)
+    sp.yaw = np.unwrap(0.5 + 0.8 * sp.t) % (2 * np.pi)  # 0.8 rad/s, across the wrap
+    with Peer() as peer:
+        link = connect(peer.url, timeout=3)
+        info = survey(link, Origin(*EKF))
+        report = stream(link, sp, info.frame, FAST)
+        link.close()
+        peer.wait_until(lambda: len(peer.setpoints) >= report.sent)
+    rates = [r.msg.yaw_rate for r in peer.setpoints]
+    assert rates == pytest.approx([0.8] * len(rates), abs=1e-3)
 
 
 def _stream_until_fault(peer_kwargs, options, on_tick=None):
@@ -251,7 +265,7 @@ def test_dry_run_needs_no_vehicle_and_prints_the_mission(shot_file):
 def test_dry_run_stream_lists_setpoints(shot_file):
     r = run(shot_file, "--dry-run", "--mode", "stream", "--firmware", "px4")
     assert r.exit_code == 0, r.stderr
-    assert "SET_POSITION_TARGET_LOCAL_NED type_mask 2048" in r.stdout and "climb" in r.stdout
+    assert "SET_POSITION_TARGET_LOCAL_NED type_mask 0" in r.stdout and "climb" in r.stdout
     assert "skipped  vehicle ready" in r.stdout
 
 

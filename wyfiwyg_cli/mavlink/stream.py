@@ -1,5 +1,7 @@
-"""Streaming a timed trajectory: SET_POSITION_TARGET_LOCAL_NED with position, velocity, acceleration
-and yaw (type_mask 2048, ArduCopter's PosVelAccel controller, PX4's feed-forward), gimbal angles with
+"""Streaming a timed trajectory: SET_POSITION_TARGET_LOCAL_NED with position, velocity, acceleration,
+yaw and yaw rate (type_mask 0: ArduCopter's PosVelAccel controller, PX4's feed-forward; with the yaw
+alone ArduCopter's GUIDED holds the yaw rate at 0 and lags every turn, ModeGuided::set_yaw_state_rad),
+gimbal angles with
 GIMBAL_MANAGER_SET_PITCHYAW, in GUIDED (ArduPilot) or OFFBOARD (PX4, only once setpoints stream).
 
 Every setpoint is computed up front (vectorised); the loop only sends on schedule and listens. A
@@ -30,7 +32,7 @@ from wyfiwyg_cli.mavlink.modes import (
 )
 from wyfiwyg_cli.mavlink.state import VehicleFrame, VehicleInfo, current_position
 
-TYPE_MASK_POS_VEL_ACC_YAW = 2048
+TYPE_MASK_POS_VEL_ACC_YAW_RATE = 0
 FRAME_LOCAL_NED = 1
 # Roll and pitch locked to the horizon (our pitch is the camera's), yaw relative to the body.
 GIMBAL_FLAGS = 4 | 8
@@ -79,6 +81,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
     ned = frame.to_local_ned(sp.position)
     vel, acc = enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration)
     yaw = wrap_pi(sp.yaw)
+    yaw_rate = np.gradient(np.unwrap(sp.yaw), sp.t) if len(sp.t) > 1 else np.zeros(len(sp.t))
     period = float(np.median(np.diff(sp.t))) if len(sp.t) > 1 else 1.0 / options.rate_hz
     window = max(1, int(round(1.0 / period)))  # the vehicle may lag the plan by up to a second
     mav, ts, tc = link.mav, link.target_system, link.target_component
@@ -100,8 +103,8 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         lateness = max(lateness, late)
         boot_ms = int((time.monotonic() - t0) * 1000) & 0xFFFFFFFF
         mav.set_position_target_local_ned_send(
-            boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW, *ned[k], *vel[k], *acc[k],
-            float(yaw[k]), 0.0)
+            boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
+            float(yaw[k]), float(yaw_rate[k]))
         mav.gimbal_manager_set_pitchyaw_send(ts, tc, GIMBAL_FLAGS, 0, float(sp.gimbal_pitch[k]),
                                              float(sp.gimbal_yaw[k]), math.nan, math.nan)
         sent += 1
