@@ -18,7 +18,9 @@ from wyfiwyg_cli.mavlink.link import mavutil
 ARDUPILOT, PX4 = 3, 12
 # The firmwares' default speed limits, so preflight finds what a real vehicle reports.
 DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "WPNAV_SPEED_DN": 150.0,
-                              "RTL_ALT": 1500.0, "WP_YAW_BEHAVIOR": 2.0},
+                              "RTL_ALT": 1500.0, "WP_YAW_BEHAVIOR": 2.0, "ANGLE_MAX": 3000.0,
+                              "WPNAV_ACCEL": 250.0, "MNT1_TYPE": 1.0, "MNT1_PITCH_MIN": -90.0,
+                              "MNT1_PITCH_MAX": 30.0, "MNT1_YAW_MIN": -30.0, "MNT1_YAW_MAX": 30.0},
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
                         "RTL_RETURN_ALT": 30.0}}
 

@@ -490,11 +490,15 @@ def test_mission_sets_wp_yaw_behavior_for_the_flight_and_restores_it(shot_file, 
         r = run(shot_file, "--connect", peer.url, "--arm", "--yes", "--json", "--param-record", record)
         assert r.exit_code == 0, r.stderr
         report = json.loads(r.stdout)
-        assert peer.params["WP_YAW_BEHAVIOR"] == 2.0  # restored
-    assert report["params_set"] == {"WP_YAW_BEHAVIOR": [2.0, 0.0]}
-    assert report["params_restored"] == {"WP_YAW_BEHAVIOR": 2.0}
+        assert peer.params["WP_YAW_BEHAVIOR"] == 2.0 and peer.params["WPNAV_ACCEL"] == 250.0  # restored
+    # the tiny shot (default profile) accelerates harder than ArduCopter's default WPNAV_ACCEL
+    assert report["params_set"]["WP_YAW_BEHAVIOR"] == [2.0, 0.0]
+    old, new = report["params_set"]["WPNAV_ACCEL"]
+    assert old == 250.0 and new > 250.0
+    assert report["params_restored"] == {"WP_YAW_BEHAVIOR": 2.0, "WPNAV_ACCEL": 250.0}
     # set before the upload, put back once the mission had been flown (armed, after the last waypoint)
-    assert sets[0] == ("WP_YAW_BEHAVIOR", 0.0, False, False) and sets[-1][:2] == ("WP_YAW_BEHAVIOR", 2.0)
+    assert sets[0] == ("WP_YAW_BEHAVIOR", 0.0, False, False) and sets[-1][2:] == (True, True)
+    assert [s[:2] for s in sets[-2:]] == [("WP_YAW_BEHAVIOR", 2.0), ("WPNAV_ACCEL", 250.0)]
     assert json.loads(record.read_text())["vehicles"] == {}
 
 
@@ -505,7 +509,7 @@ def test_upload_without_arming_keeps_the_parameters_until_the_next_fly(shot_file
         assert r.exit_code == 0, r.stderr
         assert peer.params["WP_YAW_BEHAVIOR"] == 0.0  # the uploaded mission needs it when it flies
         saved = json.loads(record.read_text())["vehicles"]["1"]
-        assert saved == {"WP_YAW_BEHAVIOR": {"original": 2.0, "set": 0.0}}
+        assert saved["WP_YAW_BEHAVIOR"] == {"original": 2.0, "set": 0.0}
         # the next run (here a dry-run-free stream preflight) restores it first and says so
         r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--param-record", record)
         assert "restored parameters an earlier flight left changed" in r.stderr
@@ -518,7 +522,9 @@ def test_a_parameter_changed_since_is_not_restored(shot_file, tmp_path):
         run(shot_file, "--connect", peer.url, "--param-record", record)
         peer.params["WP_YAW_BEHAVIOR"] = 1.0  # somebody set it since: theirs now
         r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--param-record", record)
-        assert "restored parameters" not in r.stderr and peer.params["WP_YAW_BEHAVIOR"] == 1.0
+        restored = next(ln for ln in r.stderr.splitlines() if "restored parameters" in ln)
+        assert "WP_YAW_BEHAVIOR" not in restored and peer.params["WP_YAW_BEHAVIOR"] == 1.0
+        assert "WPNAV_ACCEL = 250" in restored
     assert json.loads(record.read_text())["vehicles"] == {}
 
 
@@ -542,3 +548,32 @@ def test_a_damaged_parameter_record_is_exit_2(shot_file, tmp_path):
     with Peer() as peer:
         r = run(shot_file, "--connect", peer.url, "--param-record", record)
     assert r.exit_code == 2 and str(record) in r.stderr and "Traceback" not in r.stderr
+
+
+# ---- the plan against what the vehicle says it can do
+
+
+@pytest.mark.parametrize(("params", "words"), [
+    ({"ANGLE_MAX": 1000.0}, "tilt"),  # 10 deg: the tiny shot accelerates at over 5 m/s^2
+    ({"MNT1_PITCH_MIN": -15.0}, "gimbal pitch -20..-10 outside -15..30 deg (MNT1_PITCH_MIN, MNT1_PITCH_MAX)"),
+    ({"MNT1_TYPE": 0.0}, "no gimbal (MNT1_TYPE 0), and the plan moves one"),
+])
+def test_a_plan_beyond_the_vehicle_fails_preflight_naming_the_parameter(shot_file, params, words):
+    with Peer(params=params) as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes")
+    assert r.exit_code == 3
+    line = next(ln for ln in r.stderr.splitlines() if "vehicle limits" in ln)
+    assert words in line and next(iter(params)) in line
+    assert not peer.setpoints and 400 not in peer.command_ids()
+
+
+def test_stream_is_not_judged_by_wpnav_accel_but_a_mission_flies_with_enough(shot_file):
+    with Peer(params={"WPNAV_ACCEL": 100.0}) as peer:
+        r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--json")
+        checks = {c["name"]: c for c in json.loads(r.stdout)["checks"]}
+        assert checks["vehicle limits"]["status"] == "pass" and "WPNAV_ACCEL" not in checks["vehicle limits"]["detail"]
+        r = run(shot_file, "--connect", peer.url, "--mode", "mission", "--json")
+        report = json.loads(r.stdout)
+        assert r.exit_code == 0, r.stderr
+        assert report["params_set"]["WPNAV_ACCEL"][0] == 100.0
+        assert "(WPNAV_ACCEL)" in {c["name"]: c for c in report["checks"]}["vehicle limits"]["detail"]

@@ -7,6 +7,7 @@ when there is none (dry run) or the vehicle does not report what it needs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -17,6 +18,8 @@ from wyfiwyg_cli.mavlink.state import READY_PARTS
 PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
 FENCE_TOLERANCE_M = 0.01
+ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
+G = 9.80665
 
 
 @dataclass(frozen=True)
@@ -44,13 +47,15 @@ def failures(checks: list[Check]) -> list[Check]:
 
 
 def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
-        waypoint_plan=None) -> list[Check]:
-    """All checks; `info` is the vehicle's VehicleInfo (None in a dry run)."""
+        waypoint_plan=None, params: dict[str, float] | None = None) -> list[Check]:
+    """All checks; `info` is the vehicle's VehicleInfo (None in a dry run), `params` what fly sets for
+    the flight (raw ArduPilot units), so that the vehicle is judged as it will fly."""
     checks = [_origin(shot), _home(shot, info, max_home_distance_m)]
     checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
     checks.append(_speeds(flight.setpoints, info))
+    checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
     checks.append(_frame(info))
@@ -156,6 +161,54 @@ def _speeds(sp, info) -> Check:
         ok &= within
         parts.append(f"{kind} {flown[kind]:.1f} {'<=' if within else '>'} {limit:.1f} m/s ({param})")
     return Check(name, PASS if ok else FAIL, ", ".join(parts))
+
+
+def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
+    """The flight against what the vehicle says it can do: tilt, its gimbal and the gimbal's ranges,
+    and for a mission the acceleration AUTO's waypoint engine is limited to. (GUIDED limits only its
+    corrections to WPNAV_ACCEL, not the plan's own acceleration: AC_PosControl::input_pos_vel_accel_NE
+    with limit_output false.)"""
+    name = "vehicle limits"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (ANGLE_MAX, WPNAV_ACCEL, MNT1_*)")
+    from wyfiwyg_cli.mavlink.state import CAPABILITY_PARAMS
+
+    scale = CAPABILITY_PARAMS.get(info.firmware, {})
+    cap = {**info.capabilities, **{k: v * scale[k] for k, v in params.items() if k in scale}}
+    if not cap:
+        return Check(name, SKIPPED, "the vehicle reports none of its limits")
+    accel = float(np.max(np.linalg.norm(sp.acceleration[:, :2], axis=1))) if len(sp.t) else 0.0
+    tilt = math.atan2(accel, G)
+    deg = math.degrees
+    parts, bad = [], []
+
+    def check(ok: bool, text: str) -> None:
+        (parts if ok else bad).append(text)
+
+    for param in ("ANGLE_MAX", "MPC_TILTMAX_AIR"):
+        if param in cap:
+            check(tilt <= cap[param] * (1 + 1e-3), f"tilt {deg(tilt):.1f} {'<=' if tilt <= cap[param] else '>'} "
+                                                   f"{deg(cap[param]):.1f} deg ({param})")
+    if "WPNAV_ACCEL" in cap and mode == "mission":
+        limit = cap["WPNAV_ACCEL"]
+        check(accel <= limit * (1 + 1e-3), f"acceleration {accel:.2f} {'<=' if accel <= limit else '>'} "
+                                           f"{limit:.2f} m/s^2 (WPNAV_ACCEL)")
+    pitch, yaw = sp.gimbal_pitch, sp.gimbal_yaw
+    moves = len(pitch) and (np.ptp(pitch) > 1e-3 or np.max(np.abs(pitch)) > 1e-3 or np.max(np.abs(yaw)) > 1e-3)
+    if cap.get("MNT1_TYPE") == 0:
+        check(not moves, "no gimbal (MNT1_TYPE 0)" + (", and the plan moves one" if moves else ""))
+    elif len(pitch):
+        for axis, values, lo, hi in (("pitch", pitch, "MNT1_PITCH_MIN", "MNT1_PITCH_MAX"),
+                                     ("yaw", yaw, "MNT1_YAW_MIN", "MNT1_YAW_MAX")):
+            if lo in cap and hi in cap:
+                a, b = float(np.min(values)), float(np.max(values))
+                ok = a >= cap[lo] - ANGLE_TOLERANCE and b <= cap[hi] + ANGLE_TOLERANCE
+                check(ok, f"gimbal {axis} {deg(a):.0f}..{deg(b):.0f} {'within' if ok else 'outside'} "
+                          f"{deg(cap[lo]):.0f}..{deg(cap[hi]):.0f} deg ({lo}, {hi})")
+    if bad:
+        return Check(name, FAIL, "planned for more than the vehicle can do: " + ", ".join(bad)
+                     + " (plan for this vehicle, e.g. --vehicle sitl-copter, or change the parameter)")
+    return Check(name, PASS, ", ".join(parts))
 
 
 def _waypoints(wp) -> Check:

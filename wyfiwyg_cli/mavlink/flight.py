@@ -22,6 +22,8 @@ CMD_ARM = 400
 # What an ArduPilot mission flies with: no waypoint re-aims the vehicle (the mission's CONDITION_YAW
 # items hold the heading across waypoints; with the default 2 each NAV item would face the next one).
 ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
+DEFAULT_WPNAV_ACCEL = 2.5  # m/s^2, ArduCopter's default, for a vehicle that does not say
+ACCEL_MARGIN = 1.1
 
 
 @dataclass(frozen=True)
@@ -90,6 +92,18 @@ def approach_vehicle(vehicle, info):
     return with_overrides(vehicle, caps)
 
 
+def ardupilot_mission_params(setpoints, info) -> dict[str, float]:
+    """What fly sets for an ArduPilot mission (raw units): WP_YAW_BEHAVIOR 0, and WPNAV_ACCEL raised to
+    the flight's peak horizontal acceleration where the vehicle's is lower (the tilt check still
+    judges whether the vehicle can)."""
+    params = dict(ARDUPILOT_MISSION_PARAMS)
+    accel = float(np.max(np.linalg.norm(setpoints.acceleration[:, :2], axis=1))) if len(setpoints.t) else 0.0
+    have = (info.capabilities.get("WPNAV_ACCEL") if info is not None else None) or DEFAULT_WPNAV_ACCEL
+    if accel * ACCEL_MARGIN > have:
+        params["WPNAV_ACCEL"] = math.ceil(accel * ACCEL_MARGIN * 10.0) * 10.0  # cm/s^2, up to the next 10
+    return params
+
+
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     from wyfiwyg_cli.mavlink.stream import flight_setpoints
 
@@ -109,9 +123,9 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                               home_alt=home.alt)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
-            params = dict(ARDUPILOT_MISSION_PARAMS)
+            params = ardupilot_mission_params(setpoints, info)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
-    checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp)
+    checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params)
     return Prepared(firmware, setpoints, checks, wp, items, params)
 
 

@@ -8,6 +8,7 @@ projection (mavlink/projection.py). Nothing is assumed.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -32,6 +33,14 @@ SPEED_PARAMS = {
                   "WPNAV_SPEED_DN": ("descent", 0.01)},
     "px4": {"MPC_XY_VEL_MAX": ("horizontal", 1.0), "MPC_Z_VEL_MAX_UP": ("ascent", 1.0),
             "MPC_Z_VEL_MAX_DN": ("descent", 1.0)},
+}
+
+# What the vehicle can do, read for preflight: name -> scale to SI (rad, m/s^2, rad; a type as is).
+CAPABILITY_PARAMS = {
+    "ardupilot": {"ANGLE_MAX": math.radians(0.01), "WPNAV_ACCEL": 0.01, "MNT1_TYPE": 1.0,
+                  "MNT1_PITCH_MIN": math.radians(1), "MNT1_PITCH_MAX": math.radians(1),
+                  "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1)},
+    "px4": {"MPC_TILTMAX_AIR": math.radians(1)},
 }
 
 # The altitude RTL climbs to (m above home after the scale), 0 = "return at the current altitude".
@@ -82,6 +91,7 @@ class VehicleInfo:
     speed_limits: dict[str, tuple[str, float]] = field(default_factory=dict)  # param -> (kind, m/s)
     rtl_altitude: tuple[str, float] | None = None  # (param, m above home)
     waited_s: float = 0.0  # how long it took to get ready (or to give up)
+    capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
 
     @property
     def missing(self) -> tuple[str, ...]:
@@ -215,4 +225,9 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
         name, scale = RTL_ALTITUDE_PARAM[link.firmware]
         value = read_param(link, name, timeout=min(timeout, 0.5))
         rtl = (name, value * scale) if value is not None else None
-    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited)
+    capabilities = {}
+    for name, scale in CAPABILITY_PARAMS.get(link.firmware, {}).items():
+        value = read_param(link, name, timeout=min(timeout, 0.5))
+        if value is not None:
+            capabilities[name] = value * scale
+    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities)

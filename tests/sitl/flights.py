@@ -1,0 +1,238 @@
+"""Fly shots on ArduPilot's own firmware (ArduCopter SITL) with `wyfiwyg fly`, and measure the flights
+with `wyfiwyg compare` on the autopilot's DataFlash log and on the .tlog that fly records.
+
+Each flight gets a fresh SITL (its own -I instance, parameters wiped, the servo gimbal of
+gimbal.parm, home at the shot's origin or a fixed default), flown by `fly --arm --yes` on SERIAL0
+while a watcher on SERIAL1 records what a ground station would see, one flight at a time. Every
+shot is planned for the sitl-copter profile first. Prints one table; --json writes the figures.
+
+    python tests/sitl/flights.py --sitl-dir PATH/TO/ardupilot [--shots shots/orbit.yaml ...]
+                                 [--modes stream mission] [--wind] [--out out/sitl]
+
+PATH/TO/ardupilot is a checkout with build/sitl/bin/arducopter built (`make sitl-test` takes it from
+SITL_DIR). Without one, it says how to build one and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+WYFIWYG = [sys.executable, "-m", "wyfiwyg_cli"]
+DEFAULT_HOME = (-35.363261, 149.165230, 584.0)  # ArduPilot's own SITL field (CMAC), for shots without origin
+BASE_PORT = 5760
+CALM, WINDY = {}, {"SIM_WIND_SPD": 5.0, "SIM_WIND_DIR": 45.0, "SIM_WIND_TURB": 1.0, "SIM_GPS1_NOISE": 0.5}
+# What the watcher asks for, at 10 Hz: positions, attitude, the gimbal, the mission's progress.
+WATCH_STREAMS = (32, 33, 30, 285, 42, 46)
+HOW_TO_GET_ONE = """No ArduCopter SITL found{where}.
+Build one (about 20 minutes on 2 cores) with ArduPilot's own instructions:
+  https://ardupilot.org/dev/docs/building-setup-linux.html and .../setting-up-sitl-on-linux.html
+  git clone --recurse-submodules https://github.com/ArduPilot/ardupilot && cd ardupilot
+  Tools/environment_install/install-prereqs-ubuntu.sh -y   # or a venv with empy==3.3.4 pexpect future lxml
+  ./waf configure --board sitl && ./waf copter
+then run: make sitl-test SITL_DIR=/path/to/ardupilot"""
+
+
+def binary(sitl_dir: Path) -> Path:
+    return sitl_dir / "build" / "sitl" / "bin" / "arducopter"
+
+
+def shot_home(shot: Path) -> tuple[float, float, float]:
+    from wyfiwyg_cli.shot import load_shot
+
+    o = load_shot(shot).origin
+    return (o.lat, o.lon, o.alt) if o is not None else DEFAULT_HOME
+
+
+class Sitl:
+    """One ArduCopter SITL process in its own folder and instance."""
+
+    def __init__(self, sitl_dir: Path, workdir: Path, instance: int, home, params: dict[str, float]):
+        workdir.mkdir(parents=True, exist_ok=True)
+        extra = workdir / "flight.parm"
+        extra.write_text("".join(f"{k} {v:g}\n" for k, v in params.items()))
+        defaults = ",".join(str(p) for p in (sitl_dir / "Tools/autotest/default_params/copter.parm",
+                                             HERE / "gimbal.parm", extra))
+        cmd = [str(binary(sitl_dir)), "--model", "+", "--speedup", "1", "--serial0", "tcp:0", "-I",
+               str(instance), "-w", "--defaults", defaults, "--home", ",".join(f"{v:.7f}" for v in home) + ",0"]
+        self.workdir = workdir
+        self.port = BASE_PORT + 10 * instance
+        self.log = open(workdir / "sitl.out", "wb")  # noqa: SIM115 - lives as long as the process
+        self.proc = subprocess.Popen(cmd, cwd=workdir, stdout=self.log, stderr=subprocess.STDOUT)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        self.log.close()
+
+    def dataflash(self) -> Path | None:
+        logs = sorted((self.workdir / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
+        return logs[-1] if logs else None
+
+
+class Watcher(threading.Thread):
+    """A ground station on SERIAL1: asks for the streams and records them as a .tlog."""
+
+    def __init__(self, port: int, tlog: Path):
+        super().__init__(daemon=True)
+        self.port, self.tlog = port, tlog
+        self.stop_event = threading.Event()
+        self.texts: list[str] = []
+
+    def run(self) -> None:
+        from wyfiwyg_cli.mavlink.link import mavutil
+
+        mu = mavutil()
+        deadline = time.monotonic() + 60
+        conn = None
+        while conn is None and time.monotonic() < deadline and not self.stop_event.is_set():
+            try:
+                conn = mu.mavlink_connection(f"tcp:127.0.0.1:{self.port}", source_system=254, retries=1)
+            except OSError:
+                time.sleep(1)
+        if conn is None:
+            return
+        conn.setup_logfile(str(self.tlog), mode="wb")
+        asked = 0.0
+        while not self.stop_event.is_set():
+            now = time.monotonic()
+            if now - asked > 5:
+                conn.mav.heartbeat_send(6, 8, 0, 0, 4)
+                for msg_id in WATCH_STREAMS:
+                    conn.mav.command_long_send(1, 1, 511, 0, msg_id, 1e5, 0, 0, 0, 0, 0)
+                asked = now
+            msg = conn.recv_msg()
+            if msg is None:
+                conn.select(0.05)
+            elif msg.get_type() == "STATUSTEXT":
+                self.texts.append(msg.text)
+        conn.close()
+
+
+def run(cmd: list, timeout: float, **kwargs) -> subprocess.CompletedProcess:
+    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+                          **kwargs)
+
+
+def compare(plan: Path, log: Path) -> dict:
+    r = run([*WYFIWYG, "compare", plan, log, "--json"], 300)
+    if r.returncode != 0:
+        return {"error": (r.stderr.strip().splitlines() or ["?"])[-1]}
+    return json.loads(r.stdout)
+
+
+def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instance: int, air: dict) -> dict:
+    name = f"{plan.name.removesuffix('.plan.json')}-{mode}" + ("-wind" if air else "")
+    work = out / name
+    sitl = Sitl(sitl_dir, work, instance, shot_home(shot), air)
+    watcher = Watcher(sitl.port + 2, work / "watch.tlog")
+    watcher.start()
+    duration = json.loads(plan.read_text())["summary"]["duration_s"]
+    row = {"flight": name, "shot": str(shot), "mode": mode, "wind": bool(air)}
+    try:
+        t0 = time.monotonic()
+        r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", mode, "--arm", "--yes",
+                 "--json", "--tlog", work / "fly.tlog", "--param-record", work / "params.json",
+                 "--ready-timeout", "120"], timeout=240 + 4 * duration)
+        row["fly_exit"] = r.returncode
+        row["fly_s"] = round(time.monotonic() - t0, 1)
+        (work / "fly.out").write_text(r.stdout + "\n--- stderr\n" + r.stderr)
+        if r.returncode == 0:
+            report = json.loads(r.stdout)
+            row["predicted"] = {k: report[k] for k in report if k.startswith("predicted")}
+        else:
+            row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
+        time.sleep(3)  # the hold at the end, in the logs
+    except subprocess.TimeoutExpired:
+        row["error"] = "fly timed out"
+    finally:
+        watcher.stop_event.set()
+        watcher.join(5)
+        sitl.stop()
+    log = sitl.dataflash()
+    row["dataflash"] = compare(plan, log) if log else {"error": "no DataFlash log"}
+    row["tlog"] = compare(plan, work / "fly.tlog") if (work / "fly.tlog").exists() else {"error": "no tlog"}
+    return row
+
+
+FIGURES = (("position_error_m", "pos m"), ("path_distance_m", "path m"), ("heading_error_deg", "head deg"),
+           ("pitch_error_deg", "pitch deg"))
+
+
+def _cell(c: dict, key: str) -> str:
+    e = c.get(key)
+    return f"{e['rms']:.2f}/{e['max']:.2f}" if isinstance(e, dict) and "rms" in e else "-"
+
+
+def table(rows: list[dict]) -> str:
+    head = ["flight", "log", *[label + " rms/max" for _, label in FIGURES], "duration plan/flown s", "predicted"]
+    lines = [head]
+    for row in rows:
+        for source in ("dataflash", "tlog"):
+            c = row.get(source, {})
+            if "error" in c or "error" in row and source == "dataflash":
+                lines.append([row["flight"], source, c.get("error") or row.get("error", ""), "", "", "", "", ""])
+                continue
+            dur = c.get("duration", {})
+            duration = (f"{dur.get('plan_s', math.nan):.1f}/{dur.get('flown_s', math.nan):.1f}"
+                        if isinstance(dur, dict) else "-")
+            pred = row.get("predicted") or {}
+            lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration,
+                          ", ".join(f"{k.removeprefix('predicted_')} {v}" for k, v in pred.items()) or "-"])
+    widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
+    return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sitl-dir", default=os.environ.get("SITL_DIR"))
+    ap.add_argument("--shots", nargs="*", type=Path, default=sorted((ROOT / "shots").glob("*.yaml")))
+    ap.add_argument("--modes", nargs="*", default=["stream", "mission"])
+    ap.add_argument("--wind", action="store_true", help="also fly the first shot once per mode in wind and "
+                                                       "GPS noise (SIM_WIND_SPD 5)")
+    ap.add_argument("--out", type=Path, default=ROOT / "out" / "sitl")
+    ap.add_argument("--instance", type=int, default=3, help="SITL -I instance (ports 5760 + 10 I)")
+    ap.add_argument("--json", type=Path, help="also write the figures to this file")
+    args = ap.parse_args(argv)
+    sitl_dir = Path(args.sitl_dir).expanduser() if args.sitl_dir else None
+    if sitl_dir is None or not binary(sitl_dir).exists():
+        where = f" at {binary(sitl_dir)}" if sitl_dir else " (set SITL_DIR or --sitl-dir)"
+        print(HOW_TO_GET_ONE.format(where=where), file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    plans = args.out / "plans"
+    r = run([*WYFIWYG, "plan", *args.shots, "--vehicle", "sitl-copter", "--out-dir", plans], 600)
+    if r.returncode not in (0, 3):
+        print(r.stderr, file=sys.stderr)
+        return 1
+    flights = [(shot, mode, CALM) for shot in args.shots for mode in args.modes]
+    if args.wind:
+        flights += [(args.shots[0], mode, WINDY) for mode in args.modes]
+    rows = []
+    for k, (shot, mode, air) in enumerate(flights, 1):
+        plan = plans / f"{shot.stem}.plan.json"
+        print(f"[{k}/{len(flights)}] {shot.name} {mode}{' wind' if air else ''}", file=sys.stderr, flush=True)
+        rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air))
+        print(table(rows[-1:]), file=sys.stderr, flush=True)
+    print(table(rows))
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=2))
+    return 0 if all(r.get("fly_exit") == 0 for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
