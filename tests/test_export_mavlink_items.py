@@ -36,35 +36,15 @@ def test_ardupilot_items(plan):
         assert np.allclose(back, w.position, atol=1e-6)
         assert it.params[0] == pytest.approx(w.hold_s if k else 0.0)
         assert it.params[3] == pytest.approx(w.heading_deg % 360)
-    # the first hold is filmed: ArduPilot runs what follows a NAV item when that item starts, so
-    # recording starts right after the NAV_DELAY that begins on arrival, not after the waypoint
+    # the first hold is filmed: recording starts on arrival, then the vehicle waits
     first = _cmds(items).index(mi.NAV_WAYPOINT)
-    second = _cmds(items).index(mi.NAV_WAYPOINT, first + 1)
-    between = _cmds(items)[first + 1 : second]
-    assert between[-2:] == [mi.NAV_DELAY, mi.VIDEO_START_CAPTURE]
-    assert items[first + len(between) - 1].params == pytest.approx((plan.waypoints[0].hold_s, -1, -1, -1))
+    assert _cmds(items)[first + 1 : first + 3] == [mi.VIDEO_START_CAPTURE, mi.NAV_DELAY]
+    assert items[first + 2].params == pytest.approx((plan.waypoints[0].hold_s, -1, -1, -1))
     assert plan.waypoints[0].hold_s > 2.0
     for it in items:
         if it.command not in (mi.NAV_TAKEOFF, mi.NAV_WAYPOINT):
             assert it.frame == FRAME_MISSION
-    assert _cmds(items).count(mi.VIDEO_START_CAPTURE) == 1
-    # recording stops on arrival at the last waypoint: after a NAV item that starts there
-    assert _cmds(items)[-3:] == [mi.CONDITION_YAW, mi.NAV_DELAY, mi.VIDEO_STOP_CAPTURE]
-    assert all(math.isfinite(p) for it in items for p in it.params)  # ArduPilot refuses NaN
-
-
-def test_ardupilot_video_starts_on_departure_without_a_first_hold():
-    from wyfiwyg_cli.export.waypoints import Waypoint, WaypointPlan
-
-    wps = [Waypoint(0.0, np.zeros(3) + [0, 0, 10], 0.0, 0.0, -10.0),
-           Waypoint(5.0, np.array([10.0, 0, 10]), 2.0, 30.0, -20.0)]
-    plan = WaypointPlan(wps, 0.0, 0.0, True)
-    cmds = _cmds(mi.mission_items(plan, ORIGIN, "ardupilot"))
-    # no NAV_DELAY of 0 s (ArduPilot would wait for the next whole UTC second); the next NAV starts
-    # on arrival at the first waypoint, so recording starts right after it
-    second = [i for i, c in enumerate(cmds) if c == mi.NAV_WAYPOINT][1]
-    assert cmds[second + 1] == mi.VIDEO_START_CAPTURE
-    assert cmds.count(mi.NAV_DELAY) == 1 and cmds[-2:] == [mi.NAV_DELAY, mi.VIDEO_STOP_CAPTURE]
+    assert _cmds(items).count(mi.VIDEO_START_CAPTURE) == 1 and _cmds(items)[-1] == mi.VIDEO_STOP_CAPTURE
 
 
 def test_ardupilot_yaw_turns_over_the_leg(plan):
@@ -81,19 +61,13 @@ def test_ardupilot_yaw_turns_over_the_leg(plan):
         assert direction == (1.0 if change >= 0 else -1.0)
 
 
-@pytest.mark.parametrize("firmware", ["ardupilot", "px4"])
-def test_leg_items_run_as_their_leg_starts(plan, firmware):
-    """ArduPilot starts the items after a NAV item with it (the leg to that waypoint); PX4 runs the
-    items before a NAV item once the previous waypoint is reached (the same moment)."""
-    items = mi.mission_items(plan, ORIGIN, firmware)
-    nav_at = [i for i, it in enumerate(items) if it.command == mi.NAV_WAYPOINT] + [len(items)]
+def test_speed_and_gimbal_come_before_their_waypoint(plan):
+    """AP_Mission runs the DO items between two NAV items as the later one starts (seen in ArduCopter
+    SITL's log: "Reached command #2, Mission: 3 GimbalPitchYaw, Mission: 5 WP, Mission: 4 CondYaw")."""
+    items = mi.mission_items(plan, ORIGIN, "ardupilot")
+    nav_at = [i for i, it in enumerate(items) if it.command == mi.NAV_WAYPOINT]
     for k in range(1, len(plan.waypoints)):
-        if firmware == "ardupilot":
-            leg_items = items[nav_at[k] + 1 : nav_at[k + 1]]
-            yaws = [it for it in leg_items if it.command == mi.CONDITION_YAW]
-            assert len(yaws) == 1 and yaws[0].params[0] == pytest.approx(plan.waypoints[k].heading_deg % 360)
-        else:
-            leg_items = items[nav_at[k - 1] + 1 : nav_at[k]]
+        leg_items = items[nav_at[k - 1] + 1 : nav_at[k]]
         gimbal = [it for it in leg_items if it.command == mi.DO_GIMBAL_MANAGER_PITCHYAW]
         assert len(gimbal) == 1
         # pitch and yaw both set (ArduPilot ignores an angle target otherwise), flags 0: body frame
@@ -116,8 +90,7 @@ def test_mount_option_and_end_actions(plan):
     items = mi.mission_items(plan, ORIGIN, "ardupilot", gimbal="mount", end="rtl")
     mounts = [it for it in items if it.command == mi.DO_MOUNT_CONTROL]
     assert len(mounts) == len(plan.waypoints) and all(m.z == 2 for m in mounts)
-    assert items[-2].command == mi.NAV_RETURN_TO_LAUNCH and items[-2].frame == FRAME_MISSION
-    assert items[-1].command == mi.VIDEO_STOP_CAPTURE  # starts with the return: on arrival
+    assert items[-1].command == mi.NAV_RETURN_TO_LAUNCH and items[-1].frame == FRAME_MISSION
     land = mi.mission_items(plan, ORIGIN, "px4", gimbal="none", end="land", video=False)
     assert land[-1].command == mi.NAV_LAND and land[-1].z == 0.0
     assert not {mi.DO_GIMBAL_MANAGER_PITCHYAW, mi.VIDEO_START_CAPTURE} & set(_cmds(land))
@@ -127,7 +100,9 @@ def test_gimbal_rates_px4_nan_ardupilot_zero(plan):
     items = mi.mission_items(plan, ORIGIN, "px4")
     gimbal = next(it for it in items if it.command == mi.DO_GIMBAL_MANAGER_PITCHYAW)
     assert math.isnan(gimbal.params[2]) and math.isnan(gimbal.params[3])
+    # ArduCopter refuses the whole mission at the first NaN (MAV_MISSION_INVALID_PARAM3)
     items = mi.mission_items(plan, ORIGIN, "ardupilot")
+    assert all(math.isfinite(p) for it in items for p in it.params)
     gimbal = next(it for it in items if it.command == mi.DO_GIMBAL_MANAGER_PITCHYAW)
     assert gimbal.params[2:] == (0.0, 0.0)
 

@@ -1,22 +1,19 @@
 """A WaypointPlan as MAVLink mission items (shared by the .plan and WPL writers and the uploader).
 
-The two firmwares run the DO and CONDITION items that follow a NAV item at different moments, so
-each gets its own order (read in ArduPilot's AP_Mission::advance_current_do_cmd and PX4's
-Mission::set_mission_items):
-- ArduPilot starts the items after a NAV item as soon as that NAV item starts, that is when the leg
-  flying *to* its waypoint begins. The items of the leg arriving at waypoint i (its speed, its gimbal
-  pitch, its heading) therefore come right after waypoint i's NAV_WAYPOINT, CONDITION_YAW last (it is a
-  condition: it holds back the items after it until the turn is done). What must happen on arrival
-  at a waypoint (start or stop recording) comes after the next NAV item.
-- PX4 runs them once the NAV item before them is reached, so a leg's items come right before its
-  NAV_WAYPOINT, and arrival items right after the waypoint's.
-ArduPilot gets CONDITION_YAW with a rate that spreads the turn over the leg (the linear heading of the
-engine model); `fly` sets WP_YAW_BEHAVIOR to 0 so that no waypoint re-aims the vehicle in between.
-PX4 rejects CONDITION_YAW and spline items, so it gets only the yaw of the waypoint itself.
-ArduPilot refuses NaN in the parameters of most commands (AP_Mission::sanity_check_params) and ignores
-the rates of DO_GIMBAL_MANAGER_PITCHYAW once angles are given, so its rates are 0 there; PX4 keeps
-the MAVLink "NaN: ignore". ArduPilot's home (seq 0) is not an item here: the uploader and the WPL
-writer add it.
+Item order per waypoint, following how autopilots run missions: DO and CONDITION items between two NAV
+items run when the later NAV item starts (ArduPilot's AP_Mission::advance_current_nav_cmd starts the
+first of them, then advance_current_do_cmd the rest, one after the other; ArduCopter's log shows
+"Reached command #2, Mission: 3 GimbalPitchYaw, Mission: 5 WP, Mission: 4 CondYaw"), that is once the
+earlier waypoint is reached. So the items of the leg arriving at waypoint i (its speed, its gimbal
+pitch, its heading) come right before waypoint i's NAV_WAYPOINT, and what must happen on arrival at a
+waypoint (start or stop recording) right after it. ArduPilot gets CONDITION_YAW with a rate that
+spreads the turn over the leg (the linear heading of the engine model), last: it is a condition and
+holds back what follows until the turn is done, and it starts after the NAV item has set its own yaw
+mode; `fly` sets WP_YAW_BEHAVIOR to 0 so that no waypoint re-aims the vehicle. PX4 rejects
+CONDITION_YAW and spline items, so it gets only the yaw of the waypoint itself. ArduPilot refuses NaN
+in most parameters (AP_Mission::sanity_check_params) and ignores the rates of
+DO_GIMBAL_MANAGER_PITCHYAW once angles are given, so its rates are 0; PX4 keeps MAVLink's "NaN:
+ignore". ArduPilot's home (seq 0) is not an item here: the uploader and the WPL writer add it.
 """
 
 from __future__ import annotations
@@ -63,8 +60,6 @@ MIN_TAKEOFF_ALT_M = 2.5
 # A leg's speed is only re-commanded when it changes by more than this (m/s).
 SPEED_STEP = 0.05
 NAN = float("nan")
-# ArduPilot: a NAV item after the last waypoint, so that what is due on arrival there runs on arrival.
-ARRIVAL_DELAY_S = 0.1
 
 
 def _gimbal_item(kind: str, pitch_deg: float, firmware: str) -> MissionItem:
@@ -106,50 +101,33 @@ def mission_items(
 
     items = [MissionItem(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
                          x=origin.lat, y=origin.lon, z=max(float(up[0]), MIN_TAKEOFF_ALT_M))]
-    ardupilot = firmware == "ardupilot"
-    arrival: list[MissionItem] = []  # ArduPilot: items due on arrival, placed after the next NAV item
     speed_now = None
     for i, w in enumerate(wps):
-        leg = []
         if i > 0 and (speed_now is None or abs(w.speed - speed_now) > SPEED_STEP):
-            leg.append(MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, (SPEED_TYPE_GROUND, w.speed, -1.0, 0.0)))
+            items.append(MissionItem(DO_CHANGE_SPEED, FRAME_MISSION, (SPEED_TYPE_GROUND, w.speed, -1.0, 0.0)))
             speed_now = w.speed
         if gimbal_kind != "none":
-            leg.append(_gimbal_item(gimbal_kind, w.gimbal_pitch_deg, firmware))
-        if ardupilot:
-            leg.append(_condition_yaw(plan, i, headings[i]))
+            items.append(_gimbal_item(gimbal_kind, w.gimbal_pitch_deg, firmware))
+        if firmware == "ardupilot":
+            items.append(_condition_yaw(plan, i, headings[i]))
         # The shot starts on arrival at the first waypoint: record its hold too, so wait after VIDEO_START.
-        # ArduPilot stores NAV_WAYPOINT's hold as whole seconds (AP_Mission cmd.p1), NAV_DELAY's as a float;
-        # its NAV_DELAY of 0 s waits for the next whole UTC second, so none is sent for no hold.
-        on_arrival = [MissionItem(VIDEO_START_CAPTURE, FRAME_MISSION)] if i == 0 and video else []
-        delay = bool(on_arrival) or (ardupilot and abs(w.hold_s - round(w.hold_s)) > 1e-3)
+        # ArduPilot stores NAV_WAYPOINT's hold as whole seconds (AP_Mission cmd.p1), NAV_DELAY's as a float.
+        start_video = i == 0 and video
+        delay = start_video or (firmware == "ardupilot" and abs(w.hold_s - round(w.hold_s)) > 1e-3)
         hold = 0.0 if delay else w.hold_s
-        nav = MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (hold, 0.0, 0.0, headings[i]),
-                          x=float(lat[i]), y=float(lon[i]), z=float(up[i]))
-        wait = [MissionItem(NAV_DELAY, FRAME_MISSION, (w.hold_s, -1.0, -1.0, -1.0))] if delay and w.hold_s > 0 else []
-        if ardupilot:
-            items += [nav, *arrival, *leg, *wait]
-            arrival = on_arrival
-            if wait:
-                items += arrival
-                arrival = []
-        else:
-            items += [*leg, nav, *on_arrival, *wait]
+        items.append(MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (hold, 0.0, 0.0, headings[i]),
+                                 x=float(lat[i]), y=float(lon[i]), z=float(up[i])))
+        if start_video:
+            items.append(MissionItem(VIDEO_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
+        if delay and w.hold_s > 0:
+            items.append(MissionItem(NAV_DELAY, FRAME_MISSION, (w.hold_s, -1.0, -1.0, -1.0)))
     if video:
-        arrival.append(MissionItem(VIDEO_STOP_CAPTURE, FRAME_MISSION))
+        items.append(MissionItem(VIDEO_STOP_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
     if end == "rtl":
-        ending = MissionItem(NAV_RETURN_TO_LAUNCH, FRAME_MISSION)
+        items.append(MissionItem(NAV_RETURN_TO_LAUNCH, FRAME_MISSION))
     elif end == "land":
-        ending = MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[-1]),
-                             x=float(lat[-1]), y=float(lon[-1]), z=0.0)
-    elif ardupilot and arrival:
-        ending = MissionItem(NAV_DELAY, FRAME_MISSION, (ARRIVAL_DELAY_S, -1.0, -1.0, -1.0))
-    else:
-        ending = None
-    if ardupilot:
-        items += [ending, *arrival] if ending is not None else arrival
-    else:
-        items += [*arrival, ending] if ending is not None else arrival
+        items.append(MissionItem(NAV_LAND, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[-1]),
+                                 x=float(lat[-1]), y=float(lon[-1]), z=0.0))
     check_finite(items)
     return items
 
