@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test lint bench sitl-test clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,13 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
+
+# Flies every bundled shot on ArduPilot's own firmware: needs a built SITL (SITL_DIR=path/to/ardupilot,
+# with build/sitl/bin/arducopter); without one it says how to get one. Not part of `make test`.
+SITL_DIR ?=
+SITL_ARGS ?= --wind
+sitl-test: $(STAMP)
+	$(BIN)/python tests/sitl/flights.py --sitl-dir "$(SITL_DIR)" --json out/sitl/flights.json $(SITL_ARGS)
 
 clean:
 	rm -rf out .pytest_cache .ruff_cache .hypothesis
