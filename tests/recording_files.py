@@ -26,17 +26,47 @@ BOOT_US = 12_000_000  # DataFlash and ULog clocks start at boot, before the flig
 
 @dataclass
 class Poses:
-    """Ground truth: times, ENU positions, camera angles and the body heading (radians)."""
+    """Ground truth: times, ENU positions, camera angles and the body's attitude (radians)."""
 
     t: np.ndarray
     position: np.ndarray
     heading: np.ndarray  # camera, unwrapped
     pitch: np.ndarray
     body_heading: np.ndarray
+    body_roll: np.ndarray | None = None  # None: level
+    body_pitch: np.ndarray | None = None
 
     @property
     def gimbal_yaw(self) -> np.ndarray:
         return self.heading - self.body_heading
+
+    @property
+    def lean(self) -> tuple[np.ndarray, np.ndarray]:
+        """The body's roll and pitch."""
+        zero = np.zeros(len(self.t))
+        return (
+            zero if self.body_roll is None else self.body_roll,
+            zero if self.body_pitch is None else self.body_pitch,
+        )
+
+    def servo_angles(self) -> np.ndarray:
+        """(M, 3) ZYX yaw, pitch, roll of the camera relative to the body: the angles a servo mount
+        (ArduPilot's MNT1_TYPE 1) reports, which compose with the body's attitude into the camera's."""
+        from scipy.spatial.transform import Rotation
+
+        roll, pitch = self.lean
+        body = Rotation.from_euler("ZYX", np.column_stack([self.body_heading, pitch, roll]))
+        camera = Rotation.from_euler("ZYX", np.column_stack([self.heading, self.pitch, np.zeros(len(self.t))]))
+        return (body.inv() * camera).as_euler("ZYX")
+
+
+def leaning(poses: Poses, roll_deg: float = 12.0, pitch_deg: float = 8.0) -> Poses:
+    """The same flight on a vehicle that rolls and pitches (a wobble, as a multicopter's attitude
+    controller gives, on a slow sway)."""
+    t = poses.t
+    roll = np.radians(roll_deg) * (0.6 * np.sin(0.4 * t) + 0.4 * np.sin(3.1 * t))
+    pitch = np.radians(pitch_deg) * (0.6 * np.cos(0.3 * t) + 0.4 * np.sin(2.3 * t + 1.0))
+    return Poses(t, poses.position, poses.heading, poses.pitch, poses.body_heading, roll, pitch)
 
 
 def orbit_flight(
@@ -69,10 +99,11 @@ def _geodetic(poses: Poses, origin: Origin) -> tuple[np.ndarray, np.ndarray, np.
     return geo.enu_to_geodetic(poses.position, origin)
 
 
-def _quat_wxyz(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+def _quat_wxyz(yaw: np.ndarray, pitch: np.ndarray, roll: np.ndarray | None = None) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
-    xyzw = Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, np.zeros_like(yaw)])).as_quat()
+    roll = np.zeros_like(yaw) if roll is None else roll
+    xyzw = Rotation.from_euler("ZYX", np.column_stack([yaw, pitch, roll])).as_quat()
     return xyzw[:, [3, 0, 1, 2]]
 
 
@@ -200,10 +231,18 @@ def write_litchi(
 
 
 def write_tlog(
-    path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | None = "earth", t0: float = T0_UNIX
+    path: Path,
+    poses: Poses,
+    origin: Origin = ORIGIN,
+    gimbal: str | None = "earth",
+    t0: float = T0_UNIX,
+    mount_type: int | None = None,
 ) -> Path:
-    """gimbal: 'earth' or 'body' (GIMBAL_DEVICE_ATTITUDE_STATUS yaw frame), 'mount' (MOUNT_STATUS,
-    yaw relative to the body), or None (no gimbal messages)."""
+    """gimbal: 'earth' or 'body' (a gimbal device's GIMBAL_DEVICE_ATTITUDE_STATUS, yaw in that
+    frame), 'mount' (MOUNT_STATUS, yaw relative to the body), 'ardupilot' or 'servo' (what ArduPilot
+    sends for a stabilised mount and for its servo mount: an ArduPilot HEARTBEAT, then statuses
+    flagged ROLL_LOCK | PITCH_LOCK | YAW_IN_VEHICLE_FRAME, the servo's in the body frame), or None
+    (no gimbal messages). mount_type: a PARAM_VALUE MNT1_TYPE first."""
     os.environ["MAVLINK20"] = "1"
     from pymavlink.dialects.v20 import ardupilotmega
 
@@ -214,8 +253,16 @@ def write_tlog(
     mav = ardupilotmega.MAVLink(_Sink(), 1, 1)
     lat, lon, alt = _geodetic(poses, origin)
     q = _quat_wxyz(poses.heading if gimbal == "earth" else poses.gimbal_yaw, poses.pitch)
+    if gimbal == "servo":
+        q = _quat_wxyz(*poses.servo_angles().T)
+    roll, pitch = poses.lean
     body = (poses.body_heading + np.pi) % (2 * np.pi) - np.pi
     out = bytearray()
+    stamp = struct.pack(">Q", int(t0 * 1e6))
+    if gimbal in ("ardupilot", "servo"):
+        out += stamp + mav.heartbeat_encode(2, 3, 81, 0, 3).pack(mav)  # quadrotor, ArduPilot
+    if mount_type is not None:
+        out += stamp + mav.param_value_encode(b"MNT1_TYPE", float(mount_type), 2, 1373, 65535).pack(mav)
     for i, t in enumerate(poses.t):
         ms = int(t * 1000)
         stamp = struct.pack(">Q", int((t0 + t) * 1e6))
@@ -231,10 +278,10 @@ def write_tlog(
                 0,
                 round(_deg360(poses.body_heading[i]) * 100) % 36000,
             ),
-            mav.attitude_encode(ms, 0.0, 0.0, float(body[i]), 0.0, 0.0, 0.0),
+            mav.attitude_encode(ms, float(roll[i]), float(pitch[i]), float(body[i]), 0.0, 0.0, 0.0),
         ]
-        if gimbal in ("earth", "body"):
-            flags = 64 if gimbal == "earth" else 32
+        if gimbal in ("earth", "body", "ardupilot", "servo"):
+            flags = {"earth": 64, "body": 32}.get(gimbal, 44)
             msgs.append(
                 mav.gimbal_device_attitude_status_encode(
                     0, 0, ms, flags, [float(x) for x in q[i]], 0.0, 0.0, 0.0, 0
@@ -259,30 +306,38 @@ def write_tlog(
 # ---- ArduPilot DataFlash, binary and text
 
 DF_FORMATS = {  # name: (type id, format, columns), the current ArduPilot layouts
+    "PARM": (132, "QNf", "TimeUS,Name,Value"),
     "POS": (129, "QLLfff", "TimeUS,Lat,Lng,Alt,RelHomeAlt,RelOriginAlt"),
     "ATT": (130, "QccccCCCCB", "TimeUS,DesRoll,Roll,DesPitch,Pitch,DesYaw,Yaw,ErrRP,ErrYaw,AEKF"),
     "MNT": (131, "QBfffffffff", "TimeUS,I,DRoll,Roll,DPitch,Pitch,DYawB,YawB,DYawE,YawE,Dist"),
 }
 
 
-def _dataflash_rows(poses: Poses, origin: Origin, mount: bool):
+def _dataflash_rows(poses: Poses, origin: Origin, mount: str | None, mount_type: int | None):
+    """mount: 'stabilised' (MNT angles to the horizon, yaw from the nose), 'servo' (MNT angles in the
+    body frame, as ArduPilot's servo mount logs them) or None (no MNT); mount_type: a PARM
+    MNT1_TYPE first."""
+    if mount_type is not None:
+        yield "PARM", [BOOT_US, "MNT1_TYPE", float(mount_type)]
     lat, lon, alt = _geodetic(poses, origin)
+    roll, pitch = (np.degrees(a) for a in poses.lean)
+    servo = np.degrees(poses.servo_angles()) if mount == "servo" else None
     for i, t in enumerate(poses.t):
         us = BOOT_US + int(round(t * 1e6))
         rel = float(poses.position[i, 2])
         yield "POS", [us, lat[i], lon[i], alt[i], rel, rel]
         yaw = _deg360(poses.body_heading[i])
-        yield "ATT", [us, 0.0, 0.0, 0.0, 0.0, yaw, yaw, 0.0, 0.0, 0]
-        if mount:
-            p = math.degrees(poses.pitch[i])
-            gy = math.degrees(poses.gimbal_yaw[i])
-            yield (
-                "MNT",
-                [us, 0, 0.0, 0.0, p, p, gy, gy, _deg360(poses.heading[i]), _deg360(poses.heading[i]), 0.0],
-            )
+        yield "ATT", [us, roll[i], roll[i], pitch[i], pitch[i], yaw, yaw, 0.0, 0.0, 0]
+        if mount is None:
+            continue
+        p = math.degrees(poses.pitch[i])
+        gy, p_mnt, gr = servo[i] if servo is not None else (math.degrees(poses.gimbal_yaw[i]), p, 0.0)
+        yield "MNT", [us, 0, 0.0, gr, p, p_mnt, gy, gy, _deg360(poses.heading[i]), (yaw + gy) % 360.0, 0.0]
 
 
-def write_dataflash_bin(path: Path, poses: Poses, origin: Origin = ORIGIN, mount: bool = True) -> Path:
+def write_dataflash_bin(
+    path: Path, poses: Poses, origin: Origin = ORIGIN, mount: str | None = "stabilised", mount_type: int | None = None
+) -> Path:
     from pymavlink.DFReader import DFFormat
 
     out = bytearray()
@@ -295,19 +350,24 @@ def write_dataflash_bin(path: Path, poses: Poses, origin: Origin = ORIGIN, mount
             "<BB4s16s64s", tid, size + 3, name.encode(), fmt.encode(), cols.encode()
         )
     scale = {"L": 1e7, "c": 100, "C": 100, "e": 100, "E": 100}
-    for name, values in _dataflash_rows(poses, origin, mount):
+    for name, values in _dataflash_rows(poses, origin, mount, mount_type):
         tid, st, fmt = structs[name]
-        raw = [int(round(v * scale[c])) if c in scale else v for c, v in zip(fmt, values, strict=True)]
+        raw = [
+            int(round(v * scale[c])) if c in scale else v.encode() if c == "N" else v
+            for c, v in zip(fmt, values, strict=True)
+        ]
         out += bytes([0xA3, 0x95, tid]) + st.pack(*raw)
     path.write_bytes(bytes(out))
     return path
 
 
-def write_dataflash_text(path: Path, poses: Poses, origin: Origin = ORIGIN, mount: bool = True) -> Path:
+def write_dataflash_text(
+    path: Path, poses: Poses, origin: Origin = ORIGIN, mount: str | None = "stabilised", mount_type: int | None = None
+) -> Path:
     lines = ["FMT, 128, 89, FMT, BBnNZ, Type,Length,Name,Format,Columns"]
     for name, (tid, fmt, cols) in DF_FORMATS.items():
         lines.append(f"FMT, {tid}, 0, {name}, {fmt}, {cols}")
-    for name, values in _dataflash_rows(poses, origin, mount):
+    for name, values in _dataflash_rows(poses, origin, mount, mount_type):
         lines.append(", ".join([name] + [f"{v:.9f}" if isinstance(v, float) else str(v) for v in values]))
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -353,7 +413,8 @@ def write_ulog(path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | 
         ids[name] = i
         out += _ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
     ned = geo.enu_to_ned(poses.position)
-    q_body = _quat_wxyz(poses.body_heading, np.zeros(len(poses.t)))
+    roll, pitch = poses.lean
+    q_body = _quat_wxyz(poses.body_heading, pitch, roll)
     q_gim = _quat_wxyz(poses.heading if gimbal == "earth" else poses.gimbal_yaw, poses.pitch)
     codes = {name: struct.Struct("<H" + "".join(_ULOG_CODES[t] for t, _ in f)) for name, f in topics.items()}
     for i, t in enumerate(poses.t):

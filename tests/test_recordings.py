@@ -134,7 +134,61 @@ def test_tlog_gimbal_yaw_in_either_frame(tmp_path, gimbal):
     truth = rf.orbit_flight(duration=20.0)
     rec = load_recording(str(rf.write_tlog(tmp_path / "g.tlog", truth, gimbal=gimbal)))
     assert_matches(rec, truth)
-    assert ("earth" if gimbal == "earth" else "body") in rec.angle_source
+    assert ("earth frame" if gimbal == "earth" else "yaw from the vehicle's heading") in rec.angle_source
+
+
+# ---- ArduPilot mounts: the servo mount reports body-frame angles under flags that say otherwise
+
+
+def _ardupilot_log(tmp_path, fmt: str, truth: rf.Poses, servo: bool, mount_type: int | None):
+    path = tmp_path / f"ap{SUFFIX[fmt]}"
+    if fmt == "tlog":
+        return rf.write_tlog(path, truth, gimbal="servo" if servo else "ardupilot", mount_type=mount_type)
+    return WRITERS[fmt](path, truth, mount="servo" if servo else "stabilised", mount_type=mount_type)
+
+
+@pytest.mark.parametrize("fmt", ["dataflash", "dataflash-text", "tlog"])
+def test_servo_mount_angles_are_composed_with_the_vehicle_attitude(tmp_path, fmt):
+    truth = rf.leaning(rf.orbit_flight(duration=30.0))
+    servo = truth.servo_angles()
+    # The data tell the readings apart: read as earth-frame, or added to the vehicle's angles, the
+    # servo's angles would be off by degrees.
+    assert np.degrees(np.abs(servo[:, 1] - truth.pitch)).max() > 5.0
+    added = servo[:, 0] + truth.body_heading
+    assert wrapped_deg(added - truth.heading).max() > 2.0
+    rec = load_recording(str(_ardupilot_log(tmp_path, fmt, truth, servo=True, mount_type=1)))
+    assert_matches(rec, truth, ang_tol_deg=0.05)
+    assert "servo mount (MNT1_TYPE 1)" in rec.angle_source and "body-frame" in rec.angle_source
+
+
+@pytest.mark.parametrize("fmt", ["dataflash", "tlog"])
+def test_stabilised_ardupilot_mount_by_its_type(tmp_path, fmt):
+    truth = rf.leaning(rf.orbit_flight(duration=30.0))
+    rec = load_recording(str(_ardupilot_log(tmp_path, fmt, truth, servo=False, mount_type=8)))
+    assert_matches(rec, truth, ang_tol_deg=0.05)
+    assert "Siyi mount (MNT1_TYPE 8)" in rec.angle_source
+
+
+@pytest.mark.parametrize("fmt", ["dataflash", "tlog"])
+@pytest.mark.parametrize("servo", [True, False], ids=["servo", "stabilised"])
+def test_unknown_ardupilot_mount_type_is_read_in_the_steadier_frame(tmp_path, fmt, servo):
+    """Without MNT1_TYPE in the log: a servo mount's angles cancel the vehicle's every lean, so they
+    read steadier as body-frame; a stabilised gimbal's read steadier as they are."""
+    truth = rf.leaning(rf.orbit_flight(duration=30.0))
+    rec = load_recording(str(_ardupilot_log(tmp_path, fmt, truth, servo=servo, mount_type=None)))
+    assert_matches(rec, truth, ang_tol_deg=0.05)
+    assert "a type the log does not name" in rec.angle_source
+    assert ("taken as a servo mount" if servo else "taken as stabilised") in rec.angle_source
+
+
+@pytest.mark.parametrize("fmt", ["tlog", "ulog"])
+def test_a_gimbal_device_status_is_read_by_its_flags(tmp_path, fmt):
+    """Not from an ArduPilot autopilot (no ArduPilot HEARTBEAT), or PX4's: roll and pitch to the
+    horizon, as MAVLink says, however the vehicle leans."""
+    truth = rf.leaning(rf.orbit_flight(duration=30.0))
+    rec = load_recording(str(WRITERS[fmt](tmp_path / f"g{SUFFIX[fmt]}", truth, gimbal="body")))
+    assert_matches(rec, truth, ang_tol_deg=0.05)
+    assert rec.angle_source.startswith("the gimbal (")
 
 
 @pytest.mark.parametrize("gimbal", ["earth", "body"])
@@ -149,7 +203,7 @@ def test_without_gimbal_heading_from_the_body_and_pitch_as_told(tmp_path, fmt):
     truth = rf.orbit_flight(duration=20.0)
     path = tmp_path / f"n{SUFFIX[fmt]}"
     if fmt == "dataflash":
-        rf.write_dataflash_bin(path, truth, mount=False)
+        rf.write_dataflash_bin(path, truth, mount=None)
     else:
         WRITERS[fmt](path, truth, gimbal=None)
     rec = load_recording(str(path), pitch_deg=-20.0)

@@ -12,6 +12,7 @@ MAX_RATE = 1000.0
 
 ROWS = (
     ("position m", "position_error_m"),
+    ("path m", "path_distance_m"),
     ("heading deg", "heading_error_deg"),
     ("pitch deg", "pitch_error_deg"),
 )
@@ -23,9 +24,19 @@ def format_table(s: dict) -> str:
         f"{s['plan']} vs {s['log']} ({s['format']}): plan starts {s['offset_s']:.2f} s into the log ({how}), "
         f"{s['compared_s']:.1f} s compared ({100 * s['coverage']:.0f}% of the plan)"
     ]
+    d = s["duration_s"]
+    if d["flown"] is None:
+        lines.append(
+            f"duration: planned {d['plan']:.2f} s; the flight never settled within "
+            f"{d['arrival_radius_m']:g} m of the plan's end"
+        )
+    else:
+        lines.append(f"duration: flown {d['flown']:.2f} s, planned {d['plan']:.2f} s ({d['ratio']:.2f}x)")
     rows = [["error", "rms", "max", "at s", "near", "where (e, n, u) m"]]
     for label, key in ROWS:
         e = s[key]
+        if e["rms"] is None:
+            continue
         rows.append(
             [
                 label,
@@ -73,8 +84,14 @@ def command(
     plot_path: str = typer.Option(None, "--plot", help="Write the error over time to this PNG or SVG file."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
 ):
-    """How far a flown log strayed from its plan: position and camera-angle error over time (rms, max,
-    where), as a table, --json, and a --plot."""
+    """How far a flown log strayed from its plan (a table, --json, a --plot): position and camera
+    angles at equal shot time (rms, max, when, where); the distance to the planned path in space,
+    whatever the time, of each flown sample of the shot; and the flown duration, from the plan's
+    start in the log to the time the vehicle comes within 1 m of the plan's final position and stays
+    there until 2 s past where the paths' in-order match puts the plan's end (or until the log ends),
+    plus the time the plan itself spends inside that metre. The start is fitted by that match, which
+    keeps the order but not the pace, so a slow mission still starts where it started, then refined
+    by least squares; --offset gives it instead."""
     from wyfiwyg_cli import geo
     from wyfiwyg_cli.planfile import load_shot_or_plan
     from wyfiwyg_cli.recordings import FORMATS, load_recording, read_track

@@ -1,20 +1,28 @@
 """ArduPilot DataFlash logs, binary (.bin: `A3 95 <type>` messages defined by FMT) and text (.log).
-Positions from POS (GPS when there is none), the body heading from ATT, the camera from MNT (earth-
-frame yaw YawE in the current layout, body-frame YawB or Yaw in older ones). Times: TimeUS since boot
-(TimeMS in older layouts)."""
+Positions from POS (GPS when there is none); the vehicle's attitude from ATT (Roll, Pitch, Yaw, deg);
+the camera from MNT of the first mount (I = 0) and the mount type from the PARM message MNT1_TYPE.
+Times: TimeUS since boot (TimeMS in older layouts).
+
+MNT.Roll, Pitch and YawB (Yaw in older layouts) are the ZYX Euler angles of the mount backend's
+get_attitude_quaternion(); YawE is only YawB + ATT.Yaw (libraries/AP_Mount/AP_Mount_Backend.cpp,
+write_log). Their frame depends on the mount type (the table in `angles`): for the servo mount,
+MNT1_TYPE 1, they are body-frame servo angles (MNT.Pitch = MNT.DPitch - ATT.Pitch, to 0.3 deg in
+SITL), composed here with ATT into the camera's earth-frame attitude; for the other types roll and
+pitch are to the horizon and the yaw is from the vehicle's heading. DPitch and the other D columns
+are the commanded angles, not read."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.recordings.angles import camera_angles
+from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, ardupilot_mount, camera_angles, euler_quaternion
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
 from wyfiwyg_cli.shot import Origin
 
 # One list for every call: DFReader caches the type set of its first recv_match.
-TYPES = ["POS", "GPS", "ATT", "MNT"]
+TYPES = ["POS", "GPS", "ATT", "MNT", "PARM"]
 MAGIC = b"\xa3\x95\x80"
 
 
@@ -49,6 +57,16 @@ class _Columns:
             try:
                 out[i] = getattr(m, name)
             except (ValueError, TypeError):
+                self.damaged += 1
+        return out
+
+    def parameters(self, msgs: list) -> dict[str, float]:
+        """PARM messages by name (the last value of each)."""
+        out = {}
+        for m in msgs:
+            try:
+                out[str(m.Name)] = float(m.Value)
+            except (AttributeError, ValueError, TypeError):
                 self.damaged += 1
         return out
 
@@ -88,19 +106,18 @@ def read(path: str, default_pitch: float, text: bool = False) -> Track:
     geod = np.column_stack([col(pos, "Lat"), col(pos, "Lng"), col(pos, "Alt")])
     rel = col(pos, "RelHomeAlt") if "RelHomeAlt" in pos[0].get_fieldnames() else col(pos, "RelAlt", 0.0)
     body = None
-    if rows["ATT"]:
-        body = (col.seconds(rows["ATT"]), np.radians(col(rows["ATT"], "Yaw")))
+    if att := rows["ATT"]:
+        roll, pitch, yaw = (np.radians(col(att, k)) for k in ("Roll", "Pitch", "Yaw"))
+        body = Attitude(col.seconds(att), yaw, roll, pitch)
     gimbal = None
     mnt = rows["MNT"]
     if mnt:
         mnt = [m for m, i in zip(mnt, col(mnt, "I", 0.0), strict=True) if i == 0]
     if mnt:
-        names = mnt[0].get_fieldnames()
-        if "YawE" in names:
-            yaw, earth = col(mnt, "YawE"), np.ones(len(mnt), bool)
-        else:
-            yaw, earth = col(mnt, "YawB" if "YawB" in names else "Yaw", 0.0), np.zeros(len(mnt), bool)
-        gimbal = (col.seconds(mnt), np.radians(yaw), np.radians(col(mnt, "Pitch")), earth)
+        yaw_b = col(mnt, "YawB" if "YawB" in mnt[0].get_fieldnames() else "Yaw", 0.0)
+        q = euler_quaternion(np.radians(yaw_b), np.radians(col(mnt, "Pitch")), np.radians(col(mnt, "Roll", 0.0)))
+        frame, what = ardupilot_mount(col.parameters(rows["PARM"]))
+        gimbal = Gimbal(col.seconds(mnt), q, np.full(len(mnt), frame), what)
     if col.damaged:
         notes.append(f"{col.damaged} values that are not numbers (damaged data) read as missing")
     first = np.flatnonzero(np.all(np.isfinite(geod), axis=1) & np.isfinite(rel))

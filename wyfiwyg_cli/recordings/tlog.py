@@ -1,7 +1,17 @@
 """MAVLink telemetry logs (.tlog): records of an 8-byte big-endian Unix time in microseconds followed
 by one MAVLink 1 or 2 packet. Positions from GLOBAL_POSITION_INT (LOCAL_POSITION_NED without a GPS fix),
-the body heading from ATTITUDE, the camera from GIMBAL_DEVICE_ATTITUDE_STATUS (quaternion, flags say
-the yaw's frame) or MOUNT_STATUS. Times are the autopilot's time_boot_ms."""
+the vehicle's attitude from ATTITUDE (its heading from GLOBAL_POSITION_INT.hdg without), the camera
+from GIMBAL_DEVICE_ATTITUDE_STATUS of the first gimbal or from MOUNT_STATUS. Times are the
+autopilot's time_boot_ms.
+
+GIMBAL_DEVICE_ATTITUDE_STATUS.q is, per MAVLink, roll and pitch to the horizon and yaw in the frame
+its flags say (earth, or the vehicle's heading). That holds for a gimbal device sending it itself,
+and for an ArduPilot autopilot (told by its HEARTBEAT) except with the servo mount: ArduPilot sends
+the servo's body-frame angles under flags that say "vehicle frame" (ROLL_LOCK | PITCH_LOCK |
+YAW_IN_VEHICLE_FRAME, libraries/AP_Mount/AP_Mount_Backend.cpp, send_gimbal_device_attitude_status and
+get_gimbal_device_flags; AP_Mount_Servo.cpp, get_attitude_quaternion). So ArduPilot's statuses, and
+its MOUNT_STATUS (pitch, roll, yaw in centidegrees, before 4.3), are read by the mount type (the table
+in `angles`): from the PARAM_VALUE MNT1_TYPE when the log has it, else inferred from the data."""
 
 from __future__ import annotations
 
@@ -12,7 +22,14 @@ import numpy as np
 
 from wyfiwyg_cli import geo
 from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.recordings.angles import camera_angles, quaternion_yaw_pitch, yaw_is_earth_frame
+from wyfiwyg_cli.recordings.angles import (
+    Attitude,
+    Gimbal,
+    ardupilot_mount,
+    camera_angles,
+    euler_quaternion,
+    flag_frames,
+)
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
 from wyfiwyg_cli.shot import Origin
@@ -23,7 +40,10 @@ TYPES = [
     "ATTITUDE",
     "GIMBAL_DEVICE_ATTITUDE_STATUS",
     "MOUNT_STATUS",
+    "HEARTBEAT",
+    "PARAM_VALUE",
 ]
+MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 UNIX_2000, UNIX_2100 = 946684800, 4102444800
 POSITION_TYPES = ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED")
 # A step back of the records' wall clock longer than this is reported.
@@ -45,6 +65,8 @@ def read(path: str, default_pitch: float) -> Track:
 
     notes: list[str] = []
     rows: dict[str, list] = {k: [] for k in TYPES}
+    ardupilot: set[tuple[int, int]] = set()  # (system, component) of ArduPilot autopilots
+    params: dict[str, float] = {}
     with library_chatter(notes, "MAVLink"):
         try:
             log = mavutil.mavmmaplog(path)
@@ -54,9 +76,14 @@ def read(path: str, default_pitch: float) -> Track:
         try:
             clock = _BootClock()
             while (msg := log.recv_match(type=TYPES, blocking=False)) is not None:
-                boot = clock.time(msg)
-                if boot is not None:
-                    rows[msg.get_type()].append((boot, msg))
+                kind = msg.get_type()
+                if kind == "HEARTBEAT":
+                    if msg.autopilot == MAV_AUTOPILOT_ARDUPILOTMEGA:
+                        ardupilot.add((msg.get_srcSystem(), msg.get_srcComponent()))
+                elif kind == "PARAM_VALUE":
+                    params[msg.param_id] = msg.param_value
+                elif (boot := clock.time(msg)) is not None:
+                    rows[kind].append((boot, msg))
         finally:
             log.close()
     pos = rows["GLOBAL_POSITION_INT"]
@@ -99,29 +126,26 @@ def read(path: str, default_pitch: float) -> Track:
             "samples timed by the autopilot's clock (time_boot_ms)"
         )
     body = None
-    if rows["ATTITUDE"]:
-        body = (np.array([b for b, _ in rows["ATTITUDE"]]), np.array([m.yaw for _, m in rows["ATTITUDE"]]))
+    if att := rows["ATTITUDE"]:
+        roll, pitch, yaw = np.array([[m.roll, m.pitch, m.yaw] for _, m in att], float).T
+        body = Attitude(np.array([b for b, _ in att]), yaw, roll, pitch)
     elif pos:
         hdg_t, hdg = np.array([b for b, _ in pos]), np.array([m.hdg for _, m in pos], float)
         known = hdg != 65535
         if known.any():
-            body = (hdg_t[known], np.radians(hdg[known] * 0.01))
+            body = Attitude(hdg_t[known], np.radians(hdg[known] * 0.01))
+    frame, mount = ardupilot_mount(params)
+    # The first gimbal only: 0 is a gimbal device sending for itself, 1 an autopilot's first mount.
+    g = [(b, m) for b, m in rows["GIMBAL_DEVICE_ATTITUDE_STATUS"] if getattr(m, "gimbal_device_id", 0) <= 1]
     gimbal = None
-    if rows["GIMBAL_DEVICE_ATTITUDE_STATUS"]:
-        g = rows["GIMBAL_DEVICE_ATTITUDE_STATUS"]
-        gt = np.array([b for b, _ in g])
-        yaw, pitch = quaternion_yaw_pitch(np.array([m.q for _, m in g], float))
-        earth = yaw_is_earth_frame(np.array([m.flags for _, m in g]))
-        gimbal = (gt, yaw, pitch, earth)
-    elif rows["MOUNT_STATUS"]:
-        g = rows["MOUNT_STATUS"]
-        # ArduPilot sends the mount's yaw relative to the vehicle here.
-        gimbal = (
-            np.array([b for b, _ in g]),
-            np.radians([m.pointing_c * 0.01 for _, m in g]),
-            np.radians([m.pointing_a * 0.01 for _, m in g]),
-            np.zeros(len(g), bool),
-        )
+    if g:
+        by_ardupilot = np.array([(m.get_srcSystem(), m.get_srcComponent()) in ardupilot for _, m in g])
+        frames = np.where(by_ardupilot, frame, flag_frames(np.array([m.flags for _, m in g])))
+        q = np.array([m.q for _, m in g], float)
+        gimbal = Gimbal(np.array([b for b, _ in g]), q, frames, mount if by_ardupilot.any() else "the gimbal")
+    elif g := rows["MOUNT_STATUS"]:  # ArduPilot's own message
+        cdeg = np.radians(np.array([[m.pointing_c, m.pointing_a, m.pointing_b] for _, m in g], float) * 0.01)
+        gimbal = Gimbal(np.array([b for b, _ in g]), euler_quaternion(*cdeg.T), np.full(len(g), frame), mount)
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,

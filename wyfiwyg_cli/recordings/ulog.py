@@ -1,6 +1,7 @@
 """PX4 ULog (.ulg) through pyulog. Positions from vehicle_local_position (NED metres from the EKF
 origin ref_lat/ref_lon/ref_alt, the take-off point) or else vehicle_global_position; the body from
-vehicle_attitude, the camera from gimbal_device_attitude_status (flags as in MAVLink)."""
+vehicle_attitude, the camera from gimbal_device_attitude_status (flags as in MAVLink: roll and pitch
+to the horizon, yaw in the earth frame or from the vehicle's heading)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 
 from wyfiwyg_cli import geo
 from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.recordings.angles import body_yaw, camera_angles, quaternion_yaw_pitch, yaw_is_earth_frame
+from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, body_yaw, camera_angles, flag_frames
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
 from wyfiwyg_cli.shot import Origin
@@ -92,16 +93,13 @@ def read(path: str, default_pitch: float) -> Track:
     body = None
     att = data.get("vehicle_attitude")
     if att is not None and len(att["timestamp"]):
-        body = (att["timestamp"] * 1e-6, body_yaw(_quat(att)))
+        body = Attitude(att["timestamp"] * 1e-6, body_yaw(_quat(att)))
     elif local is not None and "heading" in local:
-        body = (local["timestamp"] * 1e-6, local["heading"].astype(float))
+        body = Attitude(local["timestamp"] * 1e-6, local["heading"].astype(float))
     gimbal = None
     gim = data.get("gimbal_device_attitude_status")
     if gim is not None and len(gim["timestamp"]):
-        yaw, pitch = quaternion_yaw_pitch(_quat(gim))
-        flags = gim["device_flags"].astype(int)
-        earth = yaw_is_earth_frame(flags)
-        gimbal = (gim["timestamp"] * 1e-6, yaw, pitch, earth)
+        gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]))
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,
