@@ -111,12 +111,12 @@ def test_turning_setpoints_carry_the_yaw_rate():
     assert rates == pytest.approx([0.8] * len(rates), abs=1e-3)
 
 
-def _stream_until_fault(peer_kwargs, options, on_tick=None):
+def _stream_until_fault(peer_kwargs, options, on_tick=None, expected=LinkError):
     held = []
     with Peer(position=(0.0, 0.0, -10.0), **peer_kwargs) as peer:  # at the plan's first pose
         link = connect(peer.url, timeout=3)
         info = survey(link, Origin(*EKF))
-        with pytest.raises(LinkError) as caught, holds_on_failure(link, held.append):
+        with pytest.raises(expected) as caught, holds_on_failure(link, held.append):
             stream(link, legs.from_trajectory(line(duration=3.0), 20.0), info.frame, options, on_tick=on_tick)
         link.close()
     return peer, caught.value, held
@@ -127,8 +127,8 @@ def test_ctrl_c_commands_brake_and_stops_streaming():
         if k == 4:
             raise KeyboardInterrupt
 
-    peer, error, held = _stream_until_fault({}, FAST, interrupt)
-    assert "interrupted (Ctrl-C)" in error.message and held == ["commanded BRAKE (acknowledged)"]
+    peer, _, held = _stream_until_fault({}, FAST, interrupt, expected=KeyboardInterrupt)
+    assert held == ["commanded BRAKE (acknowledged)"]  # and the interrupt goes on: exit 130
     assert peer.modes()[-1] == 17
     assert len(peer.setpoints) == 5
 
@@ -375,7 +375,7 @@ def test_a_plan_file_flies_like_its_shot(shot_file, tmp_path):
     assert from_plan["would_send"]["mission"] == from_shot["would_send"]["mission"]
 
 
-def test_ctrl_c_in_a_streamed_flight_holds_and_exits_1(shot_file):
+def test_ctrl_c_in_a_streamed_flight_holds_and_exits_130(shot_file):
     import signal
     import threading
 
@@ -390,7 +390,7 @@ def test_ctrl_c_in_a_streamed_flight_holds_and_exits_1(shot_file):
         r = run(shot_file, "--connect", peer.url, "--mode", "stream")
         presser.join()
         peer.wait_until(lambda: peer.modes()[-1:] == [17])
-    assert r.exit_code == 1
+    assert r.exit_code == 130
     assert "interrupted (Ctrl-C)" in r.stderr and "abort: commanded BRAKE (acknowledged)" in r.stderr
     assert peer.modes() == [4, 17]  # GUIDED, then BRAKE; never the end action
 

@@ -1,3 +1,23 @@
-from wyfiwyg_cli.cli import main
+"""The `wyfiwyg` console script and `python -m wyfiwyg_cli`. Signals are set up before anything heavy
+is imported, so that a Ctrl-C while the program starts ends it as quietly as one later."""
 
-main()
+from __future__ import annotations
+
+
+def run() -> None:
+    import sys
+
+    from wyfiwyg_cli import interrupt
+
+    interrupt.install()
+    try:
+        from wyfiwyg_cli.cli import main
+    except KeyboardInterrupt as exc:
+        sys.stderr.write("interrupted (Ctrl-C)\n" if not isinstance(exc, interrupt.Terminated) else
+                         "terminated (SIGTERM)\n")
+        interrupt.leave(interrupt.exit_code(exc))
+    main()
+
+
+if __name__ == "__main__":
+    run()

@@ -78,6 +78,11 @@ def run_job(job: PlanJob) -> dict:
     except Exception as exc:  # noqa: BLE001 - a worker must report, not die
         return {"ok": False, "file": job.shot, "error": [f"internal error: {type(exc).__name__}: {exc}"],
                 "exit_code": 1}
+    except KeyboardInterrupt as exc:
+        from wyfiwyg_cli.interrupt import end_worker_process
+
+        end_worker_process(exc)
+        raise
 
 
 def run_jobs(jobs: list[PlanJob], workers: int, progress=None) -> list[dict]:
@@ -91,11 +96,23 @@ def run_jobs(jobs: list[PlanJob], workers: int, progress=None) -> list[dict]:
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
+    from wyfiwyg_cli.interrupt import worker_process_init
+
     results: list[dict | None] = [None] * len(jobs)
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=worker_process_init)
+    try:
         futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
         for fut in as_completed(futures):
             results[futures[fut]] = fut.result()
             if progress:
                 progress()
+    except BaseException:
+        # Ctrl-C or SIGTERM: no queued shot starts, running ones end now (their SIGTERM handler removes
+        # their temporary files), and nothing more is written.
+        workers = list((pool._processes or {}).values())  # shutdown forgets them
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in workers:
+            proc.terminate()
+        raise
+    pool.shutdown()
     return results

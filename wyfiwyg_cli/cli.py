@@ -55,4 +55,10 @@ for _name, _module in COMMANDS.items():
 
 
 def main() -> None:
-    app()
+    """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
+    from wyfiwyg_cli.interrupt import leave
+
+    try:
+        app()
+    except SystemExit as exc:
+        leave(exc.code if isinstance(exc.code, int) else 1)

@@ -201,8 +201,14 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
         except SolverError:
             if backend == "osqp":
                 raise
-    solver = PiqpSolver(qp)
-    sol = solver.solve()
+    try:
+        solver = PiqpSolver(qp)
+        sol = solver.solve()
+    except SolverError:
+        # Badly conditioned problems (keyframes far out of reach in little time) can exhaust PIQP's
+        # iterations where OSQP, run to eps 1e-6 without an iteration cap that matters, converges.
+        solver = Solver(qp)
+        sol = solver.solve(refine=True)
     traj = trajectory_from_solution(qp, sol, shot, times)
     slack, _ = check_bounds(qp, traj)
     return Solved(qp, sol, traj, slack, build_time, solver)

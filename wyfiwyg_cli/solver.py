@@ -81,7 +81,7 @@ class Solver:
         self.prob = osqp.OSQP()
         # osqp writes updates into the arrays passed to setup: the scaled ones are private copies.
         try:
-            self.prob.setup(P, q, A, l, u, **self.settings)
+            _native(self.prob.setup, P, q, A, l, u, **self.settings)
         except Exception as exc:  # osqp raises its own bare exception types with an error code
             raise SolverError(f"the QP solver (osqp) could not be set up: {exc!r}") from None
         self.pattern = sparsity_pattern(qp)
@@ -107,10 +107,10 @@ class Solver:
             else:
                 self.prob.warm_start(x=(warm.x - self.x_ref) / self.D)
         t0 = time.perf_counter()
-        res = self.prob.solve(raise_error=False)
+        res = self._solve()
         if refine and not self._trusted(res) and str(res.info.status) == "solved":
             self.prob.update_settings(eps_abs=1e-6, eps_rel=1e-6, max_iter=20000)
-            res = self.prob.solve(raise_error=False)
+            res = self._solve()
             self.prob.update_settings(eps_abs=self.settings["eps_abs"], eps_rel=self.settings["eps_rel"],
                                       max_iter=self.settings["max_iter"])
         elapsed = time.perf_counter() - t0
@@ -124,6 +124,12 @@ class Solver:
                         objective=float(res.info.obj_val) + self.const, setup_time=self.setup_time,
                         solve_time=elapsed,
                         raw={"polish": int(res.info.status_polish), "trusted": self._trusted(res)})
+
+    def _solve(self):
+        res = _native(self.prob.solve, raise_error=False)
+        if "interrupted" in str(res.info.status).lower():  # OSQP caught the Ctrl-C meant for us
+            raise KeyboardInterrupt
+        return res
 
     def _trusted(self, res) -> bool:
         """Polished and feasible to 1e-6 (SI units): a polish on a slightly wrong active set still
@@ -139,6 +145,14 @@ class Solver:
         kept from setup, which only changes how well conditioned the update is, not its solution."""
         P, q, A, l, u = self._scaled(qp)
         self.prob.update(q=q, l=l, u=u, Px=P.data, Ax=A.data)
+
+
+def _native(fn, *args, **kwargs):
+    """A solver call: interruptible at once, its prints kept out of stdout (wyfiwyg_cli.interrupt)."""
+    from wyfiwyg_cli.interrupt import in_worker, native_stdout_to_stderr
+
+    with native_stdout_to_stderr():
+        return in_worker(fn, *args, **kwargs)
 
 
 def sparsity_pattern(qp) -> tuple:
@@ -176,14 +190,14 @@ class PiqpSolver:
         for key, value in opts.items():
             setattr(self.solver.settings, key, value)
         ineq = ~self.eq
-        self.solver.setup(full_p, q, A[self.eq].tocsc(), l[self.eq], A[ineq].tocsc(), l[ineq], u[ineq])
+        _native(self.solver.setup, full_p, q, A[self.eq].tocsc(), l[self.eq], A[ineq].tocsc(), l[ineq], u[ineq])
         self.setup_time = time.perf_counter() - t0
 
     def solve(self, warm: Solution | None = None) -> Solution:
         import piqp
 
         t0 = time.perf_counter()
-        status = self.solver.solve()
+        status = _native(self.solver.solve)
         elapsed = time.perf_counter() - t0
         res = self.solver.result
         if status != piqp.PIQP_SOLVED:

@@ -57,8 +57,10 @@ def report_error(exc: BaseException) -> int:
             traceback.print_exception(exc, file=sys.stderr)
         return exc.exit_code
     if isinstance(exc, KeyboardInterrupt):
-        err("interrupted")
-        return 1
+        from wyfiwyg_cli.interrupt import Terminated, exit_code
+
+        err("terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)")
+        return exit_code(exc)
     err(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)")
     if STATE["debug"]:
         traceback.print_exception(exc, file=sys.stderr)

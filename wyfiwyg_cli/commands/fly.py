@@ -186,7 +186,8 @@ def _would_send(result, prepared, options) -> dict:
         sp = prepared.setpoints
         sent["setpoints"] = len(sp.t)
         sent["rate_hz"] = options.rate_hz
-        sent["message"] = "SET_POSITION_TARGET_LOCAL_NED type_mask 0 (position, velocity, acceleration, yaw, yaw rate) + GIMBAL_MANAGER_SET_PITCHYAW"
+        sent["message"] = ("SET_POSITION_TARGET_LOCAL_NED type_mask 0 (position, velocity, acceleration, yaw, "
+                           "yaw rate) + GIMBAL_MANAGER_SET_PITCHYAW")
         sent["samples"] = setpoint_rows(sp, result.shot.origin)
     if options.fence:
         sent["fence"] = [describe(item) for item in fence_items(result.shot.limits, result.shot.origin)]

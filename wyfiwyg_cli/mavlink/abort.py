@@ -55,8 +55,8 @@ def command_hold(link) -> str:
 
 @contextlib.contextmanager
 def holds_on_failure(link, on_hold=None):
-    """Run a flight step; on any failure or interruption command a hold and raise LinkError (exit 1)
-    that says why and what the vehicle was told."""
+    """Run a flight step; on any failure or interruption command a hold, then raise LinkError (exit 1)
+    that says why and what the vehicle was told, or let Ctrl-C / SIGTERM go on (exit 130 / 143)."""
     try:
         yield
     except PilotTookOver as exc:
@@ -67,11 +67,8 @@ def holds_on_failure(link, on_hold=None):
         if on_hold is not None:
             on_hold(held)
         if isinstance(exc, KeyboardInterrupt):
-            reason = "interrupted (Ctrl-C)"
-        elif isinstance(exc, WyfiwygError):
-            reason = exc.message
-        else:
-            reason = f"{type(exc).__name__}: {exc}"
+            raise
+        reason = exc.message if isinstance(exc, WyfiwygError) else f"{type(exc).__name__}: {exc}"
         lines = exc.lines() if isinstance(exc, WyfiwygError) else [reason]
         kind = type(exc) if isinstance(exc, LinkError) else LinkError
         raise kind(f"{reason}; {held}", [*lines, f"abort: {held}"]) from exc

@@ -1,0 +1,133 @@
+"""Ctrl-C and SIGTERM always win: they end any command at once with exit 130 or 143.
+
+Python raises KeyboardInterrupt in the main thread only between bytecodes, so a long call into C (a
+QP factorisation, a solve) would hold it back, and OSQP replaces the SIGINT handler while it solves,
+then reports "interrupted" as a status that a fallback solver could take for a failure. So native work
+runs in a worker thread (`in_worker`) while the main thread holds the signals back and takes them
+itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints go to
+stderr, never into stdout that belongs to --json. SIGTERM is turned into `Terminated` (a
+KeyboardInterrupt) so that the same clean-up runs: temporary files removed, the vehicle told to hold.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import threading
+
+_ABANDONED: list[threading.Thread] = []  # workers left running by an interrupt
+
+
+def leave(code: int) -> None:
+    """End the process with `code`. A worker abandoned in native code cannot be stopped, and letting
+    the interpreter finalise around it can abort the process (C++ frames unwound by pthread_exit:
+    "terminate called without an active exception"), so then exit at once, output flushed."""
+    if any(w.is_alive() for w in _ABANDONED):
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the program is so that it cleans up as for Ctrl-C."""
+
+
+def exit_code(exc: BaseException) -> int:
+    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def install() -> None:
+    """SIGTERM raises Terminated (in the main thread: where signal handlers run)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+_IN_POOL = []  # set in a batch's worker process
+
+
+def worker_process_init() -> None:
+    """A batch's worker process: Ctrl-C is for its parent to act on (it stops the pool and terminates
+    the workers), SIGTERM raises Terminated so that the worker cleans up."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    install()
+    _IN_POOL.append(True)
+
+
+def end_worker_process(exc: KeyboardInterrupt) -> None:
+    """In a batch's worker process, an interrupt ends the process once its clean-up has run: the
+    pool's own loop would take the exception as a job's result and start the next job."""
+    if _IN_POOL:
+        os._exit(exit_code(exc))
+
+
+def in_worker(fn, *args, **kwargs):
+    """fn(*args, **kwargs) in a worker thread, with SIGINT and SIGTERM held back from every thread while
+    it runs: no handler runs at all (OSQP's neither, which would swallow a Ctrl-C that came too late
+    for it to stop on), and the caller takes a pending signal itself at once and raises it. The
+    worker wakes the caller with SIGUSR1 when it is done. An interrupted fn runs on unheard in a daemon
+    thread, which does not hold the process at exit."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "pthread_sigmask"):
+        return fn(*args, **kwargs)
+    watched = {signal.SIGTERM}
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:  # a background job's Ctrl-C stays ignored
+        watched.add(signal.SIGINT)
+    main_id = threading.get_ident()
+    box: dict = {}
+    lock = threading.Lock()
+    waiting = [True]
+
+    def run():
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller as it is
+            box["error"] = exc
+        with lock:
+            if waiting[0]:
+                signal.pthread_kill(main_id, signal.SIGUSR1)
+
+    # SIGINT is held back even when ignored: OSQP would install its handler and take it.
+    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, watched | {signal.SIGINT, signal.SIGUSR1})
+    try:
+        worker = threading.Thread(target=run, daemon=True)  # inherits the mask: signals come to us
+        worker.start()
+        got = signal.sigwait(watched | {signal.SIGUSR1})
+        with lock:
+            waiting[0] = False
+        if got in (signal.SIGTERM, signal.SIGINT):
+            _ABANDONED.append(worker)
+            raise Terminated() if got == signal.SIGTERM else KeyboardInterrupt
+    finally:
+        with lock:
+            waiting[0] = False
+        signal.sigtimedwait({signal.SIGUSR1}, 0)  # a wake-up sent as we left must not fire later
+        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
+@contextlib.contextmanager
+def native_stdout_to_stderr():
+    """What C code prints with printf goes to stderr while the block runs: stdout carries only our
+    own output (a table, or JSON)."""
+    try:
+        out_fd, err_fd = sys.__stdout__.fileno(), sys.__stderr__.fileno()
+    except (AttributeError, OSError, ValueError):  # no real descriptors (an embedding, a test runner)
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(out_fd)
+    try:
+        os.dup2(err_fd, out_fd)
+        yield
+    finally:
+        os.dup2(saved, out_fd)
+        os.close(saved)
