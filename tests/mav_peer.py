@@ -20,7 +20,10 @@ ARDUPILOT, PX4 = 3, 12
 DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "WPNAV_SPEED_DN": 150.0,
                               "RTL_ALT": 1500.0, "WP_YAW_BEHAVIOR": 2.0, "ANGLE_MAX": 3000.0,
                               "WPNAV_ACCEL": 250.0, "MNT1_TYPE": 1.0, "MNT1_PITCH_MIN": -90.0,
-                              "MNT1_PITCH_MAX": 30.0, "MNT1_YAW_MIN": -30.0, "MNT1_YAW_MAX": 30.0},
+                              "MNT1_PITCH_MAX": 30.0, "MNT1_YAW_MIN": -30.0, "MNT1_YAW_MAX": 30.0,
+                              "WPNAV_ACCEL_Z": 100.0, "WPNAV_JERK": 1.0, "WPNAV_ACCEL_C": 0.0, "WPNAV_RADIUS": 200.0,
+                              "ATC_RATE_R_MAX": 0.0, "ATC_RATE_P_MAX": 0.0, "ATC_ACCEL_R_MAX": 110000.0,
+                              "ATC_ACCEL_P_MAX": 110000.0, "ATC_INPUT_TC": 0.15, "SCHED_LOOP_RATE": 400.0},
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
                         "RTL_RETURN_ALT": 30.0}}
 

@@ -245,8 +245,11 @@ def shot_file(tmp_path_factory):
     return path
 
 
-def run(*args, input=None):
-    return CliRunner().invoke(app, ["fly", *map(str, args)], input=input)
+def run(*args, input=None, timing=False):
+    """fly; the tiny shot (2.5 s between its keyframes) cannot keep its timing as an ArduPilot mission,
+    which only the tests that say `timing=True` are about."""
+    extra = [] if timing else ["--accept-timing"]
+    return CliRunner().invoke(app, ["fly", *map(str, args), *extra], input=input)
 
 
 def test_dry_run_needs_no_vehicle_and_prints_the_mission(shot_file):
@@ -490,15 +493,17 @@ def test_mission_sets_wp_yaw_behavior_for_the_flight_and_restores_it(shot_file, 
         r = run(shot_file, "--connect", peer.url, "--arm", "--yes", "--json", "--param-record", record)
         assert r.exit_code == 0, r.stderr
         report = json.loads(r.stdout)
-        assert peer.params["WP_YAW_BEHAVIOR"] == 2.0 and peer.params["WPNAV_ACCEL"] == 250.0  # restored
-    # the tiny shot (default profile) accelerates harder than ArduCopter's default WPNAV_ACCEL
+        restored_values = {k: peer.params[k] for k in report["params_set"]}
+    # the engine's limits raised so that it can keep the plan's pace, WP_YAW_BEHAVIOR 0 for the headings
     assert report["params_set"]["WP_YAW_BEHAVIOR"] == [2.0, 0.0]
+    assert report["params_set"]["WPNAV_JERK"] == [1.0, 10.0]
     old, new = report["params_set"]["WPNAV_ACCEL"]
     assert old == 250.0 and new > 250.0
-    assert report["params_restored"] == {"WP_YAW_BEHAVIOR": 2.0, "WPNAV_ACCEL": 250.0}
+    originals = {k: v[0] for k, v in report["params_set"].items()}
+    assert report["params_restored"] == originals and restored_values == originals
     # set before the upload, put back once the mission had been flown (armed, after the last waypoint)
     assert sets[0] == ("WP_YAW_BEHAVIOR", 0.0, False, False) and sets[-1][2:] == (True, True)
-    assert [s[:2] for s in sets[-2:]] == [("WP_YAW_BEHAVIOR", 2.0), ("WPNAV_ACCEL", 250.0)]
+    assert {s[0]: s[1] for s in sets[-len(originals):]} == originals
     assert json.loads(record.read_text())["vehicles"] == {}
 
 
@@ -577,3 +582,16 @@ def test_stream_is_not_judged_by_wpnav_accel_but_a_mission_flies_with_enough(sho
         assert r.exit_code == 0, r.stderr
         assert report["params_set"]["WPNAV_ACCEL"][0] == 100.0
         assert "(WPNAV_ACCEL)" in {c["name"]: c for c in report["checks"]}["vehicle limits"]["detail"]
+
+
+def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(shot_file):
+    r = run(shot_file, "--dry-run", "--json", timing=True)
+    assert r.exit_code == 3
+    report = json.loads(r.stdout)
+    check = {c["name"]: c for c in report["checks"]}["mission timing"]
+    assert check["status"] == "fail" and "--accept-timing" in check["detail"]
+    predicted = report["predicted"]
+    # ArduCopter's engine cannot cover 7 m in 2.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
+    assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]
+    r = run(shot_file, "--dry-run", "--json")
+    assert r.exit_code == 0 and "accepted (--accept-timing)" in r.stdout

@@ -314,7 +314,7 @@ def test_export_shot_with_bom_and_windows_line_endings(tmp_path):
 
 
 def test_fly_dry_run_json_skips_what_needs_a_vehicle(shot_file):
-    r = run_cli("fly", shot_file, "--dry-run", "--json", "--mode", "mission")
+    r = run_cli("fly", shot_file, "--dry-run", "--json", "--mode", "mission", "--accept-timing")
     assert r.exit_code == 0, r.stderr
     report = json.loads(r.stdout)
     status = {c["name"]: c["status"] for c in report["checks"]}
@@ -397,7 +397,9 @@ def test_ardupilot_holds_keep_their_fraction_of_a_second():
             nav += 1
         elif it.command == 93 and nav >= 0:
             flown[nav] += it.params[0]
-    assert flown == pytest.approx(holds, abs=0.05)
+    # the first waypoint always gets a NAV_DELAY on ArduPilot (at least 0.1 s): the vehicle stops there
+    assert flown[0] == pytest.approx(max(holds[0], 0.1), abs=1e-9)
+    assert flown[1:] == pytest.approx(holds[1:], abs=0.05)
 
 
 def test_ardupilot_fence_band_floor_is_active():
@@ -466,7 +468,7 @@ def test_fly_mission_to_arducopter_with_an_east_facing_start(tmp_path):
     shot = tmp_path / "east.yaml"
     shot.write_text(TINY_EAST)
     with ArduCopterStorage(faults=Faults(legacy_requests=True, ardupilot_readback=True)) as peer:
-        r = run_cli("fly", shot, "--connect", peer.url, "--json")
+        r = run_cli("fly", shot, "--connect", peer.url, "--json", "--accept-timing")
     assert r.exit_code == 0, r.stderr
     assert json.loads(r.stdout)["verified"] is True
 
@@ -592,7 +594,8 @@ def test_fly_mission_with_arm_watches_the_corridor(tmp_path):
     shot = tmp_path / "east.yaml"
     shot.write_text(TINY_EAST.replace("heading: 90", "heading: 0").replace("heading: 110", "heading: 20"))
     with StraysAfterMissionStart(faults=Faults(ardupilot_readback=True)) as peer:
-        r = run_cli("fly", shot, "--connect", peer.url, "--arm", "--yes", "--corridor", "5", "--link-timeout", "1")
+        r = run_cli("fly", shot, "--connect", peer.url, "--arm", "--yes", "--corridor", "5", "--link-timeout", "1",
+                    "--accept-timing")
         assert 300 in peer.command_ids()
         assert r.exit_code == 1 and "corridor" in r.stderr
         peer.wait_until(lambda: 17 in peer.modes() or 5 in peer.modes(), timeout=0.5)

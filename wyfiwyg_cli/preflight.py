@@ -47,7 +47,8 @@ def failures(checks: list[Check]) -> list[Check]:
 
 
 def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
-        waypoint_plan=None, params: dict[str, float] | None = None) -> list[Check]:
+        waypoint_plan=None, params: dict[str, float] | None = None, prediction=None,
+        accept_timing: bool = False) -> list[Check]:
     """All checks; `info` is the vehicle's VehicleInfo (None in a dry run), `params` what fly sets for
     the flight (raw ArduPilot units), so that the vehicle is judged as it will fly."""
     checks = [_origin(shot), _home(shot, info, max_home_distance_m)]
@@ -58,6 +59,8 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
+    if prediction is not None:
+        checks.append(_timing(prediction, waypoint_plan.tolerance_m, accept_timing))
     checks.append(_frame(info))
     if flight.mode == "stream":
         checks.append(_arming(flight.arm, info))
@@ -209,6 +212,26 @@ def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
         return Check(name, FAIL, "planned for more than the vehicle can do: " + ", ".join(bad)
                      + " (plan for this vehicle, e.g. --vehicle sitl-copter, or change the parameter)")
     return Check(name, PASS, ", ".join(parts))
+
+
+# What a mission must keep of the plan's timing, as ArduCopter's engine is predicted to fly it.
+TIMING_DURATION = 0.05  # relative
+TIMING_RMS_M = 1.0  # at least; the mission tolerance when it is larger
+
+
+def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
+    p = prediction
+    limit = max(TIMING_RMS_M, tolerance_m)
+    ok = abs(p.duration_error) <= TIMING_DURATION and p.position_rms_m <= limit
+    detail = (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
+              f"({100 * p.duration_error:+.0f}%, limit 5%), {p.position_rms_m:.2f} m rms and {p.position_max_m:.2f} m "
+              f"at most from the plan at equal time (limit {limit:g} m rms), heading {p.heading_rms_deg:.1f} deg rms")
+    if ok:
+        return Check("mission timing", PASS, detail)
+    if accept:
+        return Check("mission timing", PASS, detail + "; accepted (--accept-timing)")
+    return Check("mission timing", FAIL, detail + "; fly --mode stream keeps the plan's timing, or pass "
+                                                  "--accept-timing")
 
 
 def _waypoints(wp) -> Check:

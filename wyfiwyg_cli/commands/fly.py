@@ -47,6 +47,9 @@ def command(
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "
                                         "local position (an ArduCopter needs about 40 s after boot), s."),
+    accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
+                                       "waypoint engine is predicted to miss the plan's timing (duration "
+                                       "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
     tlog: Path | None = typer.Option(None, "--tlog", help="Record the MAVLink traffic with the vehicle, both "
                                      "directions, to this .tlog file (for compare and import-flight)."),
     param_record: Path | None = typer.Option(None, "--param-record", help="Where the original values of "
@@ -66,7 +69,7 @@ def command(
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
-                         tolerance_deg, gimbal, video, param_record)
+                         tolerance_deg, gimbal, video, param_record, accept_timing)
     options.check()
     if not (math.isfinite(ready_timeout) and ready_timeout > 0):
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")
@@ -167,7 +170,8 @@ def _report(result, prepared, options, dry_run: bool) -> dict:
             "firmware": prepared.firmware, "dry_run": dry_run,
             "checks": [c.as_dict() for c in prepared.checks],
             "duration_s": round(prepared.setpoints.duration, 3),
-            "shot_s": round(prepared.setpoints.phase_duration("shot"), 3)}
+            "shot_s": round(prepared.setpoints.phase_duration("shot"), 3),
+            **({"predicted": prepared.prediction.as_dict()} if prepared.prediction is not None else {})}
 
 
 def _would_send(result, prepared, options) -> dict:

@@ -44,6 +44,7 @@ class ExportOptions:
     gimbal: str = "auto"
     end: str = "hold"
     video: bool = True
+    vehicle_params: dict | None = None  # ArduPilot parameters the mission flies with (None: the defaults)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,8 @@ class Export:
     mission_items: int | None
     max_waypoints: int | None = None
     limit_problems: tuple[str, ...] = ()  # why the format cannot fly the waypoints as planned
+    prediction: object = None  # ardupilot_mission.Prediction: how ArduCopter's AUTO will fly it
+    suggested_params: dict | None = None  # what would let it keep the plan's pace (fly sets these itself)
 
     @property
     def within_tolerance(self) -> bool:
@@ -72,6 +75,8 @@ class Export:
             "within_tolerance": self.within_tolerance,
             "max_waypoints": self.max_waypoints,
             "limit_problems": list(self.limit_problems),
+            **({"predicted": self.prediction.as_dict(), "suggested_params": self.suggested_params}
+               if self.prediction is not None else {}),
         }
 
 
@@ -103,6 +108,13 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine)
     items = None
     problems = tuple(litchi.limit_problems(plan)) if fmt.name == "litchi" else ()
+    prediction = suggested = None
+    if mavlink and opts.firmware == "ardupilot":
+        from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
+
+        tuned = tune(plan, traj, opts.vehicle_params, raise_limits=False)
+        plan, prediction = tuned.plan, tuned.prediction
+        suggested = flight_params(traj, opts.vehicle_params)
     if mavlink:
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video)
     if fmt.name == "qgc-plan":
@@ -121,4 +133,4 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     else:
         data = trajectory_csv.trajectory_csv(traj, origin)
     return Export(fmt, data, plan, len(items) if items is not None else None, cap if fmt.waypoints else None,
-                  problems)
+                  problems, prediction, suggested)

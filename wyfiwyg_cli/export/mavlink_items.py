@@ -60,6 +60,10 @@ MIN_TAKEOFF_ALT_M = 2.5
 # A leg's speed is only re-commanded when it changes by more than this (m/s).
 SPEED_STEP = 0.05
 NAN = float("nan")
+# ArduPilot: a NAV_DELAY this long at the first waypoint when it has no hold, so that the vehicle stops
+# there as the plan starts at rest (a waypoint followed by a waypoint is flown through at speed); a
+# NAV_DELAY of 0 s would wait for the next whole UTC second (ModeAuto::do_nav_delay).
+START_STOP_S = 0.1
 
 
 def _gimbal_item(kind: str, pitch_deg: float, firmware: str) -> MissionItem:
@@ -113,14 +117,15 @@ def mission_items(
         # The shot starts on arrival at the first waypoint: record its hold too, so wait after VIDEO_START.
         # ArduPilot stores NAV_WAYPOINT's hold as whole seconds (AP_Mission cmd.p1), NAV_DELAY's as a float.
         start_video = i == 0 and video
-        delay = start_video or (firmware == "ardupilot" and abs(w.hold_s - round(w.hold_s)) > 1e-3)
+        delay = start_video or (firmware == "ardupilot" and (i == 0 or abs(w.hold_s - round(w.hold_s)) > 1e-3))
         hold = 0.0 if delay else w.hold_s
+        wait = max(w.hold_s, START_STOP_S) if i == 0 and firmware == "ardupilot" else w.hold_s
         items.append(MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (hold, 0.0, 0.0, headings[i]),
                                  x=float(lat[i]), y=float(lon[i]), z=float(up[i])))
         if start_video:
             items.append(MissionItem(VIDEO_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
-        if delay and w.hold_s > 0:
-            items.append(MissionItem(NAV_DELAY, FRAME_MISSION, (w.hold_s, -1.0, -1.0, -1.0)))
+        if delay and wait > 0:
+            items.append(MissionItem(NAV_DELAY, FRAME_MISSION, (wait, -1.0, -1.0, -1.0)))
     if video:
         items.append(MissionItem(VIDEO_STOP_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
     if end == "rtl":

@@ -22,8 +22,7 @@ CMD_ARM = 400
 # What an ArduPilot mission flies with: no waypoint re-aims the vehicle (the mission's CONDITION_YAW
 # items hold the heading across waypoints; with the default 2 each NAV item would face the next one).
 ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
-DEFAULT_WPNAV_ACCEL = 2.5  # m/s^2, ArduCopter's default, for a vehicle that does not say
-ACCEL_MARGIN = 1.1
+DEFAULT_ANGLE_MAX = math.radians(30.0)  # ArduCopter's ANGLE_MAX, for a vehicle that does not say
 
 
 @dataclass(frozen=True)
@@ -41,6 +40,7 @@ class FlyOptions:
     gimbal: str = "auto"
     video: bool = True
     param_record: Path | None = None  # where changed parameters are recorded (None: the default place)
+    accept_timing: bool = False  # fly a mission whose predicted timing misses the plan's
 
     def check(self) -> None:
         """Exit 2 for options that make no sense, before anything is planned or opened."""
@@ -65,6 +65,7 @@ class Prepared:
     waypoint_plan: object = None
     items: list | None = None  # mission mode: exactly what is uploaded (ArduPilot home at seq 0)
     params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
+    prediction: object = None  # ArduPilot missions: ardupilot_mission.Prediction of the engine's flight
 
     @property
     def failed(self) -> list:
@@ -92,18 +93,6 @@ def approach_vehicle(vehicle, info):
     return with_overrides(vehicle, caps)
 
 
-def ardupilot_mission_params(setpoints, info) -> dict[str, float]:
-    """What fly sets for an ArduPilot mission (raw units): WP_YAW_BEHAVIOR 0, and WPNAV_ACCEL raised to
-    the flight's peak horizontal acceleration where the vehicle's is lower (the tilt check still
-    judges whether the vehicle can)."""
-    params = dict(ARDUPILOT_MISSION_PARAMS)
-    accel = float(np.max(np.linalg.norm(setpoints.acceleration[:, :2], axis=1))) if len(setpoints.t) else 0.0
-    have = (info.capabilities.get("WPNAV_ACCEL") if info is not None else None) or DEFAULT_WPNAV_ACCEL
-    if accel * ACCEL_MARGIN > have:
-        params["WPNAV_ACCEL"] = math.ceil(accel * ACCEL_MARGIN * 10.0) * 10.0  # cm/s^2, up to the next 10
-    return params
-
-
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     from wyfiwyg_cli.mavlink.stream import flight_setpoints
 
@@ -111,22 +100,29 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
     yaw_now = float(traj.body_heading[0])
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), start, yaw_now, traj, options.rate_hz)
-    wp = items = None
+    wp = items = prediction = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
 
         wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
+        if firmware == "ardupilot":
+            from wyfiwyg_cli.export.ardupilot_mission import tune
+
+            angle_max = info.capabilities.get("ANGLE_MAX", DEFAULT_ANGLE_MAX) if info is not None else DEFAULT_ANGLE_MAX
+            tuned = tune(wp, traj, info.engine_params if info is not None else {}, angle_max_rad=angle_max)
+            wp, prediction = tuned.plan, tuned.prediction
+            params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
                               home_alt=home.alt)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
-            params = ardupilot_mission_params(setpoints, info)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
-    checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params)
-    return Prepared(firmware, setpoints, checks, wp, items, params)
+    checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
+                           options.accept_timing)
+    return Prepared(firmware, setpoints, checks, wp, items, params, prediction)
 
 
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:

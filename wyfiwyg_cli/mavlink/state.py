@@ -92,6 +92,7 @@ class VehicleInfo:
     rtl_altitude: tuple[str, float] | None = None  # (param, m above home)
     waited_s: float = 0.0  # how long it took to get ready (or to give up)
     capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
+    engine_params: dict[str, float] = field(default_factory=dict)  # ArduPilot's waypoint engine, raw units
 
     @property
     def missing(self) -> tuple[str, ...]:
@@ -230,4 +231,12 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
         value = read_param(link, name, timeout=min(timeout, 0.5))
         if value is not None:
             capabilities[name] = value * scale
-    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities)
+    engine = {}
+    if link.firmware == "ardupilot":
+        from wyfiwyg_cli.export.ardupilot_engine import WpnavParams
+
+        for name in WpnavParams.PARAM_NAMES:
+            value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)
+            if value is not None:
+                engine[name] = value
+    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine)

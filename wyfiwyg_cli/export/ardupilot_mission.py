@@ -1,0 +1,208 @@
+"""An ArduPilot mission that flies the plan's timing, and the prediction of how it will fly.
+
+A waypoint mission cannot carry time: ArduCopter's AUTO flies each leg with its jerk-limited s-curves
+(export/ardupilot_engine.py, a port of AC_WPNav and SCurve) at the leg's DO_CHANGE_SPEED, so what
+decides the timing is the engine's limits and the leg speeds. Measured on ArduCopter SITL with the
+defaults (WPNAV_JERK 1 m/s^3, WPNAV_ACCEL 2.5 m/s^2), a 61 s orbit took 85 s and a 12.9 s shot 54 s: the
+engine never reached the plan's speeds between waypoints a few metres apart. So:
+
+1. `flight_params`: the engine's limits are raised, for the flight only (fly records and restores
+   them), to what the plan itself needs with a margin: WPNAV_JERK and WPNAV_ACCEL from the plan's
+   peak horizontal jerk and acceleration, WPNAV_ACCEL_Z from its vertical acceleration. Never
+   lowered; the tilt they need is judged by preflight against ANGLE_MAX.
+2. `fit_speeds`: the leg speeds are fitted, by flying the engine model, so that every waypoint is
+   reached when the plan reaches it (a damped fixed-point iteration on the ratio of the engine's
+   leg time to the plan's).
+3. `predict`: the engine's flight against the plan at equal shot time (position, camera heading
+   with CONDITION_YAW's constant-rate turn starting with each leg, gimbal pitch stepped at leg start
+   to the whole degree AP_Mission stores), and the shot's duration: what export and fly report
+   before anything flies.
+The shot's clock starts on arrival at the first waypoint (where recording starts); the vehicle
+stops there (the plan starts at rest), waits for the first keyframe's hold, then flies the legs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wyfiwyg_cli.export.ardupilot_engine import WpnavParams, fly
+from wyfiwyg_cli.export.mavlink_items import START_STOP_S
+from wyfiwyg_cli.export.waypoints import WaypointPlan
+
+# The engine's limits for the flight. Its legs are s-curves that speed up and slow down around every
+# waypoint, so it needs more jerk and acceleration than the plan itself uses to keep the plan's pace:
+# on the model, a 61 s orbit at WPNAV_JERK 5 and WPNAV_ACCEL 3 is 4.8 m rms behind the plan at best,
+# at 10 and 4 (WPNAV_ACCEL_C 8) 0.8 m rms and 61.1 s.
+FLIGHT_JERK = 10.0  # m/s^3 (WPNAV_JERK's range is 1..20)
+FLIGHT_ACCEL = 4.0  # m/s^2, at most TILT_SHARE of what ANGLE_MAX allows
+FLIGHT_ACCEL_Z = 2.0  # m/s^2
+TILT_SHARE = 0.75
+G = 9.80665
+ACCEL_MARGIN = 1.5  # above the plan's own peaks, where those are higher still
+SPEED_FIT_ITERATIONS = 8
+MIN_SPEED, SPEED_CAP_FACTOR = 0.2, 2.0  # m/s; legs never asked faster than twice the plan's top speed
+ENGINE_DT = 0.05  # s between the prediction's samples
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The engine's flight of the mission against the plan, over the shot (from the first waypoint)."""
+
+    position_rms_m: float
+    position_max_m: float
+    heading_rms_deg: float
+    heading_max_deg: float
+    pitch_rms_deg: float
+    pitch_max_deg: float
+    duration_s: float  # first waypoint to last waypoint, as the engine flies it
+    plan_duration_s: float
+
+    @property
+    def duration_error(self) -> float:
+        return self.duration_s / self.plan_duration_s - 1.0 if self.plan_duration_s > 0 else 0.0
+
+    def as_dict(self) -> dict:
+        out = {k: round(v, 3) for k, v in dataclasses.asdict(self).items()}
+        out["duration_error"] = round(self.duration_error, 4)
+        return out
+
+
+@dataclass(frozen=True)
+class TunedMission:
+    plan: WaypointPlan  # the waypoints with their fitted leg speeds
+    engine: WpnavParams  # what the engine flies with (the vehicle's parameters and `params`)
+    params: dict[str, float]  # raw ArduPilot parameters to set for the flight (only raised ones)
+    prediction: Prediction
+
+
+def _peaks(traj) -> tuple[float, float, float]:
+    """Peak horizontal jerk and acceleration, and peak vertical acceleration, of the plan."""
+    acc = traj.acceleration
+    t_mid = 0.5 * (traj.t[:-1] + traj.t[1:])
+    horizontal = np.linalg.norm(acc[:, :2], axis=1) if len(acc) else np.zeros(1)
+    jerk = np.linalg.norm(np.diff(acc[:, :2], axis=0), axis=1) / np.maximum(np.diff(t_mid), 1e-9) \
+        if len(acc) > 1 else np.zeros(1)
+    vertical = np.abs(acc[:, 2]) if len(acc) else np.zeros(1)
+    return (float(np.max(jerk, initial=0.0)), float(np.max(horizontal, initial=0.0)),
+            float(np.max(vertical, initial=0.0)))
+
+
+def flight_params(traj, vehicle_params: dict[str, float] | None = None,
+                  angle_max_rad: float = math.radians(30.0)) -> dict[str, float]:
+    """Raw parameters to raise for the flight so that the engine keeps the plan's pace (never lowered;
+    the horizontal accelerations within the tilt ANGLE_MAX allows)."""
+    have = WpnavParams.from_params(vehicle_params or {})
+    _, accel, accel_z = _peaks(traj)
+    tilt_accel = G * math.tan(angle_max_rad)
+    # FLIGHT_ACCEL where it leaves the position controller a margin of tilt; more only as the plan needs.
+    accel_xy = min(tilt_accel, max(min(FLIGHT_ACCEL, TILT_SHARE * tilt_accel), ACCEL_MARGIN * accel))
+    wanted = {  # name: (now, wanted, raw units per SI unit)
+        "WPNAV_JERK": (have.jerk, FLIGHT_JERK, 1.0),
+        "WPNAV_ACCEL": (have.accel_xy, accel_xy, 100.0),
+        "WPNAV_ACCEL_C": (have.corner_accel, min(2.0 * accel_xy, G * math.tan(angle_max_rad) * 0.9), 100.0),
+        "WPNAV_ACCEL_Z": (have.accel_z, max(FLIGHT_ACCEL_Z, ACCEL_MARGIN * accel_z), 100.0),
+    }
+    return {name: math.floor(want * scale * 10) / 10 for name, (now, want, scale) in wanted.items()
+            if want > now + 1e-6}
+
+
+def _legs(plan: WaypointPlan, speeds) -> list:
+    wps = plan.waypoints
+    return [(w.position, float(s), w.hold_s) for w, s in zip(wps[1:], speeds, strict=True)]
+
+
+def _first_departure(plan: WaypointPlan) -> float:
+    w0 = plan.waypoints[0]
+    return w0.t + max(w0.hold_s, START_STOP_S)
+
+
+def _engine_flight(plan: WaypointPlan, speeds, engine: WpnavParams):
+    return fly(plan.waypoints[0].position, _legs(plan, speeds), engine, dt=ENGINE_DT)
+
+
+def _leg_times(flight, plan: WaypointPlan) -> tuple[np.ndarray, np.ndarray]:
+    """(engine leg durations, plan leg durations) of the legs after the first waypoint."""
+    wps = plan.waypoints
+    engine_depart = np.concatenate([[0.0], flight.hold_end[:-1]])
+    plan_depart = np.array([_first_departure(plan)] + [w.t + w.hold_s for w in wps[1:-1]])
+    plan_arrive = np.array([w.t for w in wps[1:]])
+    return flight.arrival - engine_depart, np.maximum(plan_arrive - plan_depart, 1e-3)
+
+
+def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams,
+               top_speed: float) -> tuple[WaypointPlan, object, Prediction]:
+    """The plan's waypoints with the leg speeds whose engine flight stays closest to the plan at equal
+    time (rms), the engine's flight and its prediction. Each leg's speed is scaled by how much longer
+    than the plan's leg the engine took, from two starts (the plan's leg speeds, and its top speed for
+    every leg); a leg's speed also moves its neighbours' corners, so the best iterate is kept, not
+    the last."""
+    if len(plan.waypoints) < 2:
+        return plan, None, predict(plan, None, traj)
+    cap = max(SPEED_CAP_FACTOR * top_speed, MIN_SPEED)
+    best = None
+    for start in (np.array([w.speed for w in plan.waypoints[1:]]), np.full(len(plan.waypoints) - 1, top_speed)):
+        speeds = np.clip(start, MIN_SPEED, cap)
+        for _ in range(SPEED_FIT_ITERATIONS):
+            flight = _engine_flight(plan, speeds, engine)
+            guess = predict(plan, flight, traj, speeds)
+            if best is None or guess.position_rms_m < best[2].position_rms_m:
+                best = (speeds.copy(), flight, guess)
+            took, wanted = _leg_times(flight, plan)
+            speeds = np.clip(speeds * np.sqrt(took / wanted), MIN_SPEED, cap)
+    speeds, flight, prediction = best
+    wps = [plan.waypoints[0]] + [dataclasses.replace(w, speed=float(s))
+                                 for w, s in zip(plan.waypoints[1:], speeds, strict=True)]
+    return dataclasses.replace(plan, waypoints=wps), flight, prediction
+
+
+def _wrap180(deg):
+    return (np.asarray(deg, float) + 180.0) % 360.0 - 180.0
+
+
+def predict(plan: WaypointPlan, flight, traj, speeds=None) -> Prediction:
+    """The engine's `flight` of `plan` against the plan's trajectory at equal shot time."""
+    wps = plan.waypoints
+    t0, t_end = wps[0].t, wps[-1].t
+    shift = _first_departure(plan)  # engine time 0 is this plan time
+    if flight is None:
+        return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_end - t0)
+    t_plan = traj.t[(traj.t >= t0) & (traj.t <= t_end)]
+    tau = np.clip(t_plan - shift, 0.0, flight.t[-1])
+    pos = np.column_stack([np.interp(tau, flight.t, flight.position[:, k]) for k in range(3)])
+    sample = traj.at_time(t_plan)
+    dist = np.linalg.norm(pos - sample.position, axis=1)
+    # Angles: each leg's items start as the leg does (engine departure); CONDITION_YAW turns at the rate
+    # that spans the plan's leg, the gimbal steps to the whole degree AP_Mission keeps.
+    depart = np.concatenate([[0.0], flight.hold_end[:-1]])
+    leg = np.clip(np.searchsorted(depart, tau, side="right") - 1, 0, len(depart) - 1)
+    head = np.array([w.heading_deg for w in wps])
+    pitch = np.trunc(np.array([w.gimbal_pitch_deg for w in wps]))
+    plan_leg = np.maximum(np.array([wps[i + 1].t - wps[i].t - wps[i].hold_s for i in range(len(wps) - 1)]), 1e-3)
+    change = _wrap180(head[1:] - head[:-1])
+    turned = np.minimum(np.abs(change[leg]), np.abs(change[leg]) / plan_leg[leg] * (tau - depart[leg]))
+    heading = head[leg] + np.sign(change[leg]) * turned
+    gimbal = np.where(tau > 0, pitch[leg + 1], pitch[0])
+    d_head = np.abs(_wrap180(heading - np.degrees(sample.heading)))
+    d_pitch = np.abs(gimbal - np.degrees(sample.pitch))
+    duration = float(flight.arrival[-1] + shift - t0)
+
+    def rms(x):
+        return float(np.sqrt(np.mean(x ** 2))) if len(x) else 0.0
+
+    return Prediction(rms(dist), float(np.max(dist, initial=0.0)), rms(d_head), float(np.max(d_head, initial=0.0)),
+                      rms(d_pitch), float(np.max(d_pitch, initial=0.0)), duration, t_end - t0)
+
+
+def tune(plan: WaypointPlan, traj, vehicle_params: dict[str, float] | None = None,
+         raise_limits: bool = True, angle_max_rad: float = math.radians(30.0)) -> TunedMission:
+    """Leg speeds, the parameters to raise (unless `raise_limits` is off: an exported mission flies
+    with the vehicle's parameters as they are), and the prediction."""
+    params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
+    engine = WpnavParams.from_params({**(vehicle_params or {}), **params})
+    top = float(np.max(np.linalg.norm(traj.velocity[:, :2], axis=1), initial=0.0))
+    fitted, _, prediction = fit_speeds(plan, traj, engine, top)
+    return TunedMission(fitted, engine, params, prediction)
