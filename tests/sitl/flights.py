@@ -147,13 +147,15 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
         t0 = time.monotonic()
         r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", mode, "--arm", "--yes",
                  "--json", "--tlog", work / "fly.tlog", "--param-record", work / "params.json",
-                 "--ready-timeout", "120"], timeout=240 + 4 * duration)
+                 "--ready-timeout", "120", *(["--accept-timing"] if mode == "mission" else [])],
+                timeout=240 + 4 * duration)
         row["fly_exit"] = r.returncode
         row["fly_s"] = round(time.monotonic() - t0, 1)
         (work / "fly.out").write_text(r.stdout + "\n--- stderr\n" + r.stderr)
         if r.returncode == 0:
             report = json.loads(r.stdout)
-            row["predicted"] = {k: report[k] for k in report if k.startswith("predicted")}
+            row["predicted"] = report.get("predicted")
+            row["params_set"] = report.get("params_set")
         else:
             row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
         time.sleep(3)  # the hold at the end, in the logs
@@ -179,7 +181,8 @@ def _cell(c: dict, key: str) -> str:
 
 
 def table(rows: list[dict]) -> str:
-    head = ["flight", "log", *[label + " rms/max" for _, label in FIGURES], "duration plan/flown s", "predicted"]
+    head = ["flight", "log", *[label + " rms/max" for _, label in FIGURES], "duration plan/flown s",
+            "predicted (mission)"]
     lines = [head]
     for row in rows:
         for source in ("dataflash", "tlog"):
@@ -187,12 +190,11 @@ def table(rows: list[dict]) -> str:
             if "error" in c or "error" in row and source == "dataflash":
                 lines.append([row["flight"], source, c.get("error") or row.get("error", ""), "", "", "", "", ""])
                 continue
-            dur = c.get("duration", {})
-            duration = (f"{dur.get('plan_s', math.nan):.1f}/{dur.get('flown_s', math.nan):.1f}"
-                        if isinstance(dur, dict) else "-")
-            pred = row.get("predicted") or {}
-            lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration,
-                          ", ".join(f"{k.removeprefix('predicted_')} {v}" for k, v in pred.items()) or "-"])
+            dur = c.get("duration_s") or {}
+            duration = f"{dur.get('plan', math.nan):.1f}/{dur.get('flown', math.nan):.1f}"
+            pred = row.get("predicted")
+            predicted = (f"{pred['position_rms_m']:.2f} m rms, {pred['duration_s']:.1f} s" if pred else "-")
+            lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration, predicted])
     widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
     return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in lines)
 

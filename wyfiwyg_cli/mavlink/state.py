@@ -25,7 +25,8 @@ CMD_REQUEST_MESSAGE = 512
 CMD_SET_MESSAGE_INTERVAL = 511
 # What the corridor check and progress need, and how often (ArduPilot sends nothing unasked on
 # some ports).
-STREAMS_HZ = {32: 10.0, 33: 5.0, 30: 10.0}  # LOCAL_POSITION_NED, GLOBAL_POSITION_INT, ATTITUDE
+STREAMS_HZ = {32: 10.0, 33: 5.0, 30: 10.0, 285: 10.0}  # LOCAL_POSITION_NED, GLOBAL_POSITION_INT, ATTITUDE,
+# GIMBAL_DEVICE_ATTITUDE_STATUS (so that a --tlog has the camera too)
 
 # Speed limits each firmware reports as parameters: name -> (what it limits, scale to m/s).
 SPEED_PARAMS = {
