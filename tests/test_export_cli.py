@@ -112,3 +112,25 @@ def test_px4_mission_has_no_condition_yaw(files):
     commands = [i["command"] for i in mission["items"]]
     assert mission["firmwareType"] == 12 and 115 not in commands and commands[-1] == 20
     assert json.loads(out.read_text())["geoFence"]["polygons"]
+
+
+def test_ardupilot_export_predicts_the_flight_for_the_given_parameters(tmp_path):
+    """ArduCopter's default WPNAV_JERK of 1 m/s^3 cannot keep an orbit's pace; the parameters the
+    export suggests can, on the engine model (fly sets them itself)."""
+    orbit = tmp_path / "orbit.plan"
+    from tests.conftest import SHOTS_DIR
+
+    shot = SHOTS_DIR / "orbit.yaml"
+    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json")
+    assert r.exit_code == 0, r.stderr
+    slow = json.loads(r.stdout)
+    assert slow["predicted"]["duration_error"] > 0.2 and slow["suggested_params"]["WPNAV_JERK"] == 10.0
+    parm = tmp_path / "fast.parm"
+    parm.write_text("# as fly sets them\n" + "\n".join(f"{k},{v}" for k, v in slow["suggested_params"].items()))
+    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json", "--params", parm)
+    fast = json.loads(r.stdout)
+    assert abs(fast["predicted"]["duration_error"]) < 0.05 and fast["predicted"]["position_rms_m"] < 1.5
+    assert fast["suggested_params"] == {}
+    parm.write_text("WPNAV_JERK ten\n")
+    r = run(shot, "--format", "qgc-plan", "-o", orbit, "--params", parm)
+    assert r.exit_code == 2 and f"{parm}:1:12: WPNAV_JERK: expected a number" in r.stderr

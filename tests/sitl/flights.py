@@ -47,11 +47,12 @@ def binary(sitl_dir: Path) -> Path:
     return sitl_dir / "build" / "sitl" / "bin" / "arducopter"
 
 
-def shot_home(shot: Path) -> tuple[float, float, float]:
+def shot_home(shot: Path) -> tuple[tuple[float, float, float], bool]:
+    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin)."""
     from wyfiwyg_cli.shot import load_shot
 
     o = load_shot(shot).origin
-    return (o.lat, o.lon, o.alt) if o is not None else DEFAULT_HOME
+    return ((o.lat, o.lon, o.alt), True) if o is not None else (DEFAULT_HOME, False)
 
 
 class Sitl:
@@ -128,8 +129,8 @@ def run(cmd: list, timeout: float, **kwargs) -> subprocess.CompletedProcess:
                           **kwargs)
 
 
-def compare(plan: Path, log: Path) -> dict:
-    r = run([*WYFIWYG, "compare", plan, log, "--json"], 300)
+def compare(plan: Path, log: Path, origin: list[str]) -> dict:
+    r = run([*WYFIWYG, "compare", plan, log, "--json", *origin], 300)
     if r.returncode != 0:
         return {"error": (r.stderr.strip().splitlines() or ["?"])[-1]}
     return json.loads(r.stdout)
@@ -138,7 +139,9 @@ def compare(plan: Path, log: Path) -> dict:
 def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instance: int, air: dict) -> dict:
     name = f"{plan.name.removesuffix('.plan.json')}-{mode}" + ("-wind" if air else "")
     work = out / name
-    sitl = Sitl(sitl_dir, work, instance, shot_home(shot), air)
+    home, has_origin = shot_home(shot)
+    origin = [] if has_origin else ["--origin", ",".join(f"{v:.7f}" for v in home)]
+    sitl = Sitl(sitl_dir, work, instance, home, air)
     watcher = Watcher(sitl.port + 2, work / "watch.tlog")
     watcher.start()
     duration = json.loads(plan.read_text())["summary"]["duration_s"]
@@ -147,7 +150,8 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
         t0 = time.monotonic()
         r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", mode, "--arm", "--yes",
                  "--json", "--tlog", work / "fly.tlog", "--param-record", work / "params.json",
-                 "--ready-timeout", "120", *(["--accept-timing"] if mode == "mission" else [])],
+                 "--ready-timeout", "120", *(["--accept-timing"] if mode == "mission" else []),
+                 *origin],
                 timeout=240 + 4 * duration)
         row["fly_exit"] = r.returncode
         row["fly_s"] = round(time.monotonic() - t0, 1)
@@ -166,8 +170,8 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
         watcher.join(5)
         sitl.stop()
     log = sitl.dataflash()
-    row["dataflash"] = compare(plan, log) if log else {"error": "no DataFlash log"}
-    row["tlog"] = compare(plan, work / "fly.tlog") if (work / "fly.tlog").exists() else {"error": "no tlog"}
+    row["dataflash"] = compare(plan, log, origin) if log else {"error": "no DataFlash log"}
+    row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
     return row
 
 

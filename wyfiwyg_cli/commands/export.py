@@ -38,6 +38,9 @@ def command(
                                "manager, mount (legacy DO_MOUNT_CONTROL) or none."),
     end: str = typer.Option("hold", "--end", help="After the last waypoint: hold, rtl or land."),
     video: bool = typer.Option(True, "--video/--no-video", help="Start and stop recording with the shot."),
+    params: Path | None = typer.Option(None, "--params", help="ArduPilot parameter file (NAME VALUE lines) of "
+                                       "the vehicle that will fly the mission, for the predicted flight "
+                                       "(default: ArduCopter's default parameters)."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
 ):
     """Export a plan as a mission (QGC .plan, WPL, Litchi CSV, DJI KMZ), a KML camera tour, a trajectory
@@ -53,6 +56,11 @@ def command(
 
     fmt = get_format(format_name)
     check_options(firmware, gimbal, end)
+    vehicle_params = None
+    if params is not None:
+        from wyfiwyg_cli.export.param_file import read_param_file
+
+        vehicle_params = read_param_file(params)
     path = output or _default_output(source, fmt.suffix, fmt.name)
     if path.resolve() == source.resolve():
         raise InputError(f"{path}: the output would overwrite the input; choose another -o")
@@ -63,7 +71,7 @@ def command(
         err(f"warning: {warning}")
     if fmt.geographic:
         require_origin(shot.origin, f"{source}: --format {fmt.name}")
-    options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video)
+    options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options)
     if exported.within_tolerance:
         # Written before the summary, which must not claim a file that a failed write never produced.
@@ -101,6 +109,16 @@ def _print_table(summary: dict) -> None:
         ]
     if summary["mission_items"] is not None:
         rows.append(("mission items", str(summary["mission_items"])))
+    p = summary.get("predicted")
+    if p is not None:
+        rows.append(("predicted flight", f"ArduCopter's engine: {p['duration_s']:.1f} s of "
+                                         f"{p['plan_duration_s']:.1f} s ({100 * p['duration_error']:+.0f}%), "
+                                         f"{p['position_rms_m']:.2f} m rms and {p['position_max_m']:.2f} m at most "
+                                         "from the plan at equal time"))
+        suggested = summary.get("suggested_params")
+        if suggested:
+            rows.append(("to keep the pace", "set " + ", ".join(f"{k} {v:g}" for k, v in suggested.items())
+                         + " for the flight (fly --mode mission does, and restores them)"))
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         out(f"{key:<{width}}  {value}")

@@ -106,8 +106,8 @@ def flight_params(traj, vehicle_params: dict[str, float] | None = None,
         "WPNAV_ACCEL_C": (have.corner_accel, min(2.0 * accel_xy, G * math.tan(angle_max_rad) * 0.9), 100.0),
         "WPNAV_ACCEL_Z": (have.accel_z, max(FLIGHT_ACCEL_Z, ACCEL_MARGIN * accel_z), 100.0),
     }
-    return {name: math.floor(want * scale * 10) / 10 for name, (now, want, scale) in wanted.items()
-            if want > now + 1e-6}
+    raw = {name: (now * scale, math.floor(want * scale * 10) / 10) for name, (now, want, scale) in wanted.items()}
+    return {name: want for name, (now, want) in raw.items() if want > now + 1e-6}
 
 
 def _legs(plan: WaypointPlan, speeds) -> list:
