@@ -36,10 +36,11 @@ def test_ardupilot_items(plan):
         assert np.allclose(back, w.position, atol=1e-6)
         assert it.params[0] == pytest.approx(w.hold_s if k else 0.0)
         assert it.params[3] == pytest.approx(w.heading_deg % 360)
-    # the first hold is filmed: recording starts on arrival, then the vehicle waits
+    # the vehicle settles at the first waypoint, then the shot starts: recording, then its first hold (filmed)
     first = _cmds(items).index(mi.NAV_WAYPOINT)
-    assert _cmds(items)[first + 1 : first + 3] == [mi.VIDEO_START_CAPTURE, mi.NAV_DELAY]
-    assert items[first + 2].params == pytest.approx((plan.waypoints[0].hold_s, -1, -1, -1))
+    assert _cmds(items)[first + 1 : first + 4] == [mi.NAV_DELAY, mi.VIDEO_START_CAPTURE, mi.NAV_DELAY]
+    assert items[first + 1].params == pytest.approx((mi.ARDUPILOT_SETTLE_S, -1, -1, -1))
+    assert items[first + 3].params == pytest.approx((plan.waypoints[0].hold_s, -1, -1, -1))
     assert plan.waypoints[0].hold_s > 2.0
     for it in items:
         if it.command not in (mi.NAV_TAKEOFF, mi.NAV_WAYPOINT):

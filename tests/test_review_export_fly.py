@@ -397,8 +397,8 @@ def test_ardupilot_holds_keep_their_fraction_of_a_second():
             nav += 1
         elif it.command == 93 and nav >= 0:
             flown[nav] += it.params[0]
-    # the first waypoint always gets a NAV_DELAY on ArduPilot (at least 0.1 s): the vehicle stops there
-    assert flown[0] == pytest.approx(max(holds[0], 0.1), abs=1e-9)
+    # the first waypoint also gets ArduPilot's settling delay before the shot starts
+    assert flown[0] == pytest.approx(holds[0] + 2.0, abs=0.05)
     assert flown[1:] == pytest.approx(holds[1:], abs=0.05)
 
 

@@ -17,8 +17,8 @@ engine never reached the plan's speeds between waypoints a few metres apart. So:
    with CONDITION_YAW's constant-rate turn starting with each leg, gimbal pitch stepped at leg start
    to the whole degree AP_Mission stores), and the shot's duration: what export and fly report
    before anything flies.
-The shot's clock starts on arrival at the first waypoint (where recording starts); the vehicle
-stops there (the plan starts at rest), waits for the first keyframe's hold, then flies the legs.
+The shot's clock starts at the first waypoint, once the vehicle has settled there (where recording
+starts); it waits for the first keyframe's hold, then flies the legs.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from wyfiwyg_cli.export.ardupilot_engine import WpnavParams, fly
-from wyfiwyg_cli.export.mavlink_items import START_STOP_S
 from wyfiwyg_cli.export.waypoints import WaypointPlan
 
 # The engine's limits for the flight. Its legs are s-curves that speed up and slow down around every
@@ -116,8 +115,9 @@ def _legs(plan: WaypointPlan, speeds) -> list:
 
 
 def _first_departure(plan: WaypointPlan) -> float:
+    """Plan time of the first leg's start (the mission settles at the first waypoint before t = 0)."""
     w0 = plan.waypoints[0]
-    return w0.t + max(w0.hold_s, START_STOP_S)
+    return w0.t + w0.hold_s
 
 
 def _engine_flight(plan: WaypointPlan, speeds, engine: WpnavParams):

@@ -60,10 +60,11 @@ MIN_TAKEOFF_ALT_M = 2.5
 # A leg's speed is only re-commanded when it changes by more than this (m/s).
 SPEED_STEP = 0.05
 NAN = float("nan")
-# ArduPilot: a NAV_DELAY this long at the first waypoint when it has no hold, so that the vehicle stops
-# there as the plan starts at rest (a waypoint followed by a waypoint is flown through at speed); a
-# NAV_DELAY of 0 s would wait for the next whole UTC second (ModeAuto::do_nav_delay).
-START_STOP_S = 0.1
+# ArduPilot: a NAV_DELAY this long on arrival at the first waypoint before the shot starts, so that the
+# vehicle stops and settles there (a waypoint followed by a waypoint is flown through at speed, and one
+# counts as reached within WPNAV_RADIUS of the stopped target): on ArduCopter SITL without it the first
+# leg began with the vehicle still closing in, lagging its target, and ran 1 s late.
+ARDUPILOT_SETTLE_S = 2.0
 
 
 def _gimbal_item(kind: str, pitch_deg: float, firmware: str) -> MissionItem:
@@ -119,9 +120,13 @@ def mission_items(
         start_video = i == 0 and video
         delay = start_video or (firmware == "ardupilot" and (i == 0 or abs(w.hold_s - round(w.hold_s)) > 1e-3))
         hold = 0.0 if delay else w.hold_s
-        wait = max(w.hold_s, START_STOP_S) if i == 0 and firmware == "ardupilot" else w.hold_s
+        wait = w.hold_s
         items.append(MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (hold, 0.0, 0.0, headings[i]),
                                  x=float(lat[i]), y=float(lon[i]), z=float(up[i])))
+        if i == 0 and firmware == "ardupilot":
+            # "Reached" is within WPNAV_RADIUS of a stopped target, the vehicle may still be closing in:
+            # let it settle before the shot (and its recording) starts.
+            items.append(MissionItem(NAV_DELAY, FRAME_MISSION, (ARDUPILOT_SETTLE_S, -1.0, -1.0, -1.0)))
         if start_video:
             items.append(MissionItem(VIDEO_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
         if delay and wait > 0:
