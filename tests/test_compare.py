@@ -332,3 +332,15 @@ def test_a_flight_that_never_settles_has_no_duration(tmp_path):
 def test_the_help_states_the_arrival_rule():
     text = " ".join(run("--help").stdout.split())
     assert f"within {ARRIVAL_RADIUS:g} m of the plan's final position and stays there until {SETTLE_S:g} s" in text
+
+
+def test_angles_past_nadir_compare_as_the_same_pointing():
+    from wyfiwyg_cli.recordings.deviation import angle_errors
+
+    r = np.radians
+    # a gimbal at its -90 deg stop on a vehicle pitched 3 deg nose-down: pitch -87, heading turned round
+    dh, dp = angle_errors(np.array([r(190.0)]), np.array([r(-87.0)]), np.array([r(10.0)]), np.array([r(-90.0)]))
+    assert np.degrees(dh[0]) == pytest.approx(0.0, abs=1e-9) and np.degrees(dp[0]) == pytest.approx(-3.0)
+    # away from nadir nothing changes
+    dh, dp = angle_errors(np.array([r(30.0)]), np.array([r(-20.0)]), np.array([r(10.0)]), np.array([r(-25.0)]))
+    assert np.degrees(dh[0]) == pytest.approx(20.0) and np.degrees(dp[0]) == pytest.approx(5.0)

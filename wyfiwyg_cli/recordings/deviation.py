@@ -59,6 +59,22 @@ class Deviation:
     duration: float | None  # s the flight took for the shot (None: it never settled at the end)
 
 
+def _wrap(a):
+    return (np.asarray(a, float) + math.pi) % (2 * math.pi) - math.pi
+
+
+def angle_errors(heading, pitch, plan_heading, plan_pitch) -> tuple[np.ndarray, np.ndarray]:
+    """Log minus plan. Past nadir (or zenith) a camera's angles have two spellings, (h, p) and
+    (h + 180 deg, -180 deg - p), which point it the same way: a gimbal at its -90 deg stop on a vehicle
+    that pitches nose-down reads as pitch -87 deg and the heading turned round. The spelling nearer
+    the plan's is the one compared."""
+    dh, dp = _wrap(heading - plan_heading), pitch - plan_pitch
+    flipped_p = np.where(pitch < 0, -math.pi - pitch, math.pi - pitch)
+    dh2, dp2 = _wrap(heading + math.pi - plan_heading), flipped_p - plan_pitch
+    use = dh2 ** 2 + dp2 ** 2 < dh ** 2 + dp ** 2
+    return np.where(use, dh2, dh), np.where(use, dp2, dp)
+
+
 def _mean_square(
     traj: Trajectory, rec: Recording, t: np.ndarray, offsets: np.ndarray, pace: float = 1.0
 ) -> np.ndarray:
@@ -219,11 +235,12 @@ def deviation(traj: Trajectory, rec: Recording, offset: float | None = None, rat
     duration = flown_duration(traj, rec, offset, match[1])
     shot = (rec.t >= offset) & (rec.t <= offset + (traj.duration if duration is None else duration))
     dist, nearest, nearest_t = path_distance(traj, rec.position[shot])
+    heading_error, pitch_error = angle_errors(heading, pitch, pose.heading, pose.pitch)
     return Deviation(
         t=t,
         position_error=np.linalg.norm(pos - pose.position, axis=1),
-        heading_error=(heading - pose.heading + math.pi) % (2 * math.pi) - math.pi,
-        pitch_error=pitch - pose.pitch,
+        heading_error=heading_error,
+        pitch_error=pitch_error,
         offset=float(offset),
         fitted=fitted,
         coverage=_coverage(traj.duration, rec, offset),
