@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import signal
 import subprocess
@@ -195,7 +194,7 @@ def table(rows: list[dict]) -> str:
                 lines.append([row["flight"], source, c.get("error") or row.get("error", ""), "", "", "", "", ""])
                 continue
             dur = c.get("duration_s") or {}
-            duration = f"{dur.get('plan', math.nan):.1f}/{dur.get('flown', math.nan):.1f}"
+            duration = "/".join("-" if dur.get(k) is None else f"{dur[k]:.1f}" for k in ("plan", "flown"))
             pred = row.get("predicted")
             predicted = (f"{pred['position_rms_m']:.2f} m rms, {pred['duration_s']:.1f} s" if pred else "-")
             lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration, predicted])
