@@ -4,6 +4,7 @@ stdout, and a `fly` that was interrupted never arms, takes off or streams."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -76,8 +77,12 @@ def test_ctrl_c_during_plan_leaves_the_old_plan_and_exits_130(shot, tmp_path, af
         pytest.skip(f"the plan finished within {after} s on this machine")
     assert code in SIGINT_CODES, stderr
     assert took < 3.0  # at once, not after the solve
-    assert out.read_text() == OLD and stdout == ""
-    assert "interrupted (Ctrl-C)" in stderr and "Traceback" not in stderr and "Solver interrupted" not in stdout
+    # what is there is the old plan, or (a signal just after the rename) the whole new one: never half
+    assert out.read_text() == OLD or json.loads(out.read_text())["format"] == "wyfiwyg-plan"
+    assert stdout == "" or out.read_text() != OLD
+    # a process ended by the signal itself (before Python has started, or as it exits) prints nothing
+    assert code == -signal.SIGINT or "interrupted (Ctrl-C)" in stderr
+    assert "Traceback" not in stderr and "Solver interrupted" not in stdout
     assert not list(tmp_path.glob(".*.tmp"))
 
 
@@ -114,13 +119,31 @@ def test_ctrl_c_during_optimize_time_json_prints_no_json(tmp_path):
     assert not (tmp_path / "long.retimed.yaml").exists()
 
 
-@pytest.mark.parametrize("after", [0.3, 1.0])
-def test_ctrl_c_before_fly_is_ready_never_arms_or_streams(tmp_path, after):
+@pytest.mark.parametrize("after", [0.3, 1.0, 2.0])
+def test_after_ctrl_c_fly_never_arms_takes_off_or_streams(tmp_path, after):
+    """Sent while fly plans, waits or flies: whatever the vehicle hears after the signal is at most the
+    hold; no arming, take-off or setpoint (UDP in flight when the signal came gets GRACE_S to land)."""
+    grace_s = 0.1
     with Peer(position=(0.0, 0.0, 0.0)) as peer:
         shot = long_shot(tmp_path / "long.yaml", duration=300.0, origin=peer.ekf_origin)
         proc = start(["fly", shot, "--connect", peer.url, "--mode", "stream", "--arm", "--yes"], tmp_path)
-        code, took, _, stderr = interrupt(proc, after)
+        time.sleep(after)
+        sent = time.monotonic()
+        code, _, _, stderr = interrupt(proc, 0.0)
         time.sleep(0.3)  # anything sent after the interrupt would have arrived by now
-        commands = peer.command_ids()
-    assert code in SIGINT_CODES, stderr
-    assert 400 not in commands and 22 not in commands and not peer.setpoints  # no arm, take-off, setpoint
+        late = [r.msg.command for r in peer.commands if r.t > sent + grace_s]
+        late_setpoints = [r for r in peer.setpoints if r.t > sent + grace_s]
+    assert code in SIGINT_CODES, (code, stderr)
+    assert not {400, 22} & set(late) and not late_setpoints, (late, len(late_setpoints))
+
+
+def test_an_interrupt_wrapped_by_python_is_still_an_interrupt():
+    from wyfiwyg_cli.commands._common import report_error
+
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as inner:
+            raise RuntimeError("Error calling __set_name__ on 'Field' instance") from inner
+    except RuntimeError as wrapped:
+        assert report_error(wrapped) == 130

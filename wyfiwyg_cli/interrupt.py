@@ -17,6 +17,7 @@ import signal
 import sys
 import threading
 
+WAIT_STEP_S = 0.1
 _ABANDONED: list[threading.Thread] = []  # workers left running by an interrupt
 
 
@@ -34,6 +35,18 @@ def leave(code: int) -> None:
 
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the program is so that it cleans up as for Ctrl-C."""
+
+
+def interrupt_in(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt behind `exc`, if one is: Python wraps a KeyboardInterrupt raised in some places
+    (a class body's __set_name__ while a module imports) in a RuntimeError."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def exit_code(exc: BaseException) -> int:
@@ -93,12 +106,19 @@ def in_worker(fn, *args, **kwargs):
             if waiting[0]:
                 signal.pthread_kill(main_id, signal.SIGUSR1)
 
-    # SIGINT is held back even when ignored: OSQP would install its handler and take it.
-    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, watched | {signal.SIGINT, signal.SIGUSR1})
+    old_mask = None
     try:
+        # SIGINT is held back even when ignored: OSQP would install its handler and take it. Blocked
+        # inside the try: an interrupt that comes just before must still find the mask restored.
+        old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, watched | {signal.SIGINT, signal.SIGUSR1})
         worker = threading.Thread(target=run, daemon=True)  # inherits the mask: signals come to us
         worker.start()
-        got = signal.sigwait(watched | {signal.SIGUSR1})
+        # In short waits: a thread that started before the mask (a BLAS pool's) may take the signal into
+        # Python's handler instead, which raises it here the moment we run Python code again.
+        got = None
+        while got is None:
+            info = signal.sigtimedwait(watched | {signal.SIGUSR1}, WAIT_STEP_S)
+            got = info.si_signo if info is not None else None
         with lock:
             waiting[0] = False
         if got in (signal.SIGTERM, signal.SIGINT):
@@ -107,8 +127,9 @@ def in_worker(fn, *args, **kwargs):
     finally:
         with lock:
             waiting[0] = False
-        signal.sigtimedwait({signal.SIGUSR1}, 0)  # a wake-up sent as we left must not fire later
-        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+        if old_mask is not None:
+            signal.sigtimedwait({signal.SIGUSR1}, 0)  # a wake-up sent as we left must not fire later
+            signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
     if "error" in box:
         raise box["error"]
     return box["value"]

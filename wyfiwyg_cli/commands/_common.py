@@ -56,6 +56,9 @@ def report_error(exc: BaseException) -> int:
         if STATE["debug"]:
             traceback.print_exception(exc, file=sys.stderr)
         return exc.exit_code
+    from wyfiwyg_cli.interrupt import interrupt_in
+
+    exc = interrupt_in(exc) or exc
     if isinstance(exc, KeyboardInterrupt):
         from wyfiwyg_cli.interrupt import Terminated, exit_code
 

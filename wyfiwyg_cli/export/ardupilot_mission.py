@@ -43,6 +43,9 @@ TILT_SHARE = 0.75
 G = 9.80665
 ACCEL_MARGIN = 1.5  # above the plan's own peaks, where those are higher still
 SPEED_FIT_ITERATIONS = 8
+# Engine flights the fit may simulate, in mission seconds (each costs about 30 ms per minute of
+# mission): a 1 min orbit gets all 2 x 8, a 10 min shot one flight, so that an export stays quick.
+SPEED_FIT_BUDGET_S = 1200.0
 MIN_SPEED, SPEED_CAP_FACTOR = 0.2, 2.0  # m/s; legs never asked faster than twice the plan's top speed
 ENGINE_DT = 0.05  # s between the prediction's samples
 
@@ -139,14 +142,18 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams,
     time (rms), the engine's flight and its prediction. Each leg's speed is scaled by how much longer
     than the plan's leg the engine took, from two starts (the plan's leg speeds, and its top speed for
     every leg); a leg's speed also moves its neighbours' corners, so the best iterate is kept, not
-    the last."""
+    the last. Long missions get fewer tries (SPEED_FIT_BUDGET_S)."""
     if len(plan.waypoints) < 2:
         return plan, None, predict(plan, None, traj)
     cap = max(SPEED_CAP_FACTOR * top_speed, MIN_SPEED)
+    flights = int(SPEED_FIT_BUDGET_S // max(plan.waypoints[-1].t - plan.waypoints[0].t, 1.0))
+    starts = [np.array([w.speed for w in plan.waypoints[1:]]), np.full(len(plan.waypoints) - 1, top_speed)]
+    starts = starts[: max(1, min(2, flights // 2))]
+    iterations = int(np.clip(flights // len(starts), 1, SPEED_FIT_ITERATIONS))
     best = None
-    for start in (np.array([w.speed for w in plan.waypoints[1:]]), np.full(len(plan.waypoints) - 1, top_speed)):
+    for start in starts:
         speeds = np.clip(start, MIN_SPEED, cap)
-        for _ in range(SPEED_FIT_ITERATIONS):
+        for _ in range(iterations):
             flight = _engine_flight(plan, speeds, engine)
             guess = predict(plan, flight, traj, speeds)
             if best is None or guess.position_rms_m < best[2].position_rms_m:
