@@ -7,12 +7,12 @@ defaults (WPNAV_JERK 1 m/s^3, WPNAV_ACCEL 2.5 m/s^2), a 61 s orbit took 85 s and
 engine never reached the plan's speeds between waypoints a few metres apart. So:
 
 1. `flight_params`: the engine's limits are raised, for the flight only (fly records and restores
-   them), to what the plan itself needs with a margin: WPNAV_JERK and WPNAV_ACCEL from the plan's
-   peak horizontal jerk and acceleration, WPNAV_ACCEL_Z from its vertical acceleration. Never
+   them): WPNAV_JERK to FLIGHT_JERK, WPNAV_ACCEL (and WPNAV_ACCEL_C) to FLIGHT_ACCEL or the plan's
+   peak horizontal acceleration with a margin, WPNAV_ACCEL_Z likewise from its vertical one. Never
    lowered; the tilt they need is judged by preflight against ANGLE_MAX.
-2. `fit_speeds`: the leg speeds are fitted, by flying the engine model, so that every waypoint is
-   reached when the plan reaches it (a damped fixed-point iteration on the ratio of the engine's
-   leg time to the plan's).
+2. `fit_speeds`: the leg speeds are fitted by flying the engine model: each leg's speed scaled by the
+   ratio of the engine's leg time to the plan's, keeping the iterate that stays closest to the plan
+   at equal time.
 3. `predict`: the engine's flight against the plan at equal shot time (position, camera heading
    with CONDITION_YAW's constant-rate turn starting with each leg, gimbal pitch stepped at leg start
    to the whole degree AP_Mission stores), and the shot's duration: what export and fly report
@@ -81,16 +81,12 @@ class TunedMission:
     prediction: Prediction
 
 
-def _peaks(traj) -> tuple[float, float, float]:
-    """Peak horizontal jerk and acceleration, and peak vertical acceleration, of the plan."""
+def _peaks(traj) -> tuple[float, float]:
+    """Peak horizontal and vertical acceleration of the plan."""
     acc = traj.acceleration
-    t_mid = 0.5 * (traj.t[:-1] + traj.t[1:])
-    horizontal = np.linalg.norm(acc[:, :2], axis=1) if len(acc) else np.zeros(1)
-    jerk = np.linalg.norm(np.diff(acc[:, :2], axis=0), axis=1) / np.maximum(np.diff(t_mid), 1e-9) \
-        if len(acc) > 1 else np.zeros(1)
-    vertical = np.abs(acc[:, 2]) if len(acc) else np.zeros(1)
-    return (float(np.max(jerk, initial=0.0)), float(np.max(horizontal, initial=0.0)),
-            float(np.max(vertical, initial=0.0)))
+    if not len(acc):
+        return 0.0, 0.0
+    return float(np.max(np.linalg.norm(acc[:, :2], axis=1))), float(np.max(np.abs(acc[:, 2])))
 
 
 def flight_params(traj, vehicle_params: dict[str, float] | None = None,
@@ -98,7 +94,7 @@ def flight_params(traj, vehicle_params: dict[str, float] | None = None,
     """Raw parameters to raise for the flight so that the engine keeps the plan's pace (never lowered;
     the horizontal accelerations within the tilt ANGLE_MAX allows)."""
     have = WpnavParams.from_params(vehicle_params or {})
-    _, accel, accel_z = _peaks(traj)
+    accel, accel_z = _peaks(traj)
     tilt_accel = G * math.tan(angle_max_rad)
     # FLIGHT_ACCEL where it leaves the position controller a margin of tilt; more only as the plan needs.
     accel_xy = min(tilt_accel, max(min(FLIGHT_ACCEL, TILT_SHARE * tilt_accel), ACCEL_MARGIN * accel))
@@ -155,7 +151,7 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams,
         speeds = np.clip(start, MIN_SPEED, cap)
         for _ in range(iterations):
             flight = _engine_flight(plan, speeds, engine)
-            guess = predict(plan, flight, traj, speeds)
+            guess = predict(plan, flight, traj)
             if best is None or guess.position_rms_m < best[2].position_rms_m:
                 best = (speeds.copy(), flight, guess)
             took, wanted = _leg_times(flight, plan)
@@ -170,7 +166,7 @@ def _wrap180(deg):
     return (np.asarray(deg, float) + 180.0) % 360.0 - 180.0
 
 
-def predict(plan: WaypointPlan, flight, traj, speeds=None) -> Prediction:
+def predict(plan: WaypointPlan, flight, traj) -> Prediction:
     """The engine's `flight` of `plan` against the plan's trajectory at equal shot time."""
     wps = plan.waypoints
     t0, t_end = wps[0].t, wps[-1].t

@@ -143,13 +143,6 @@ def _origin_of(msg) -> Origin:
     return Origin(msg.latitude * 1e-7, msg.longitude * 1e-7, msg.altitude * 1e-3)
 
 
-def read_frame(link, origin: Origin, timeout: float = 1.0) -> tuple[VehicleFrame | None, Origin | None]:
-    """The vehicle's frame relative to the shot origin, and its home (either may be None)."""
-    home_msg = request_message(link, MSG_HOME_POSITION, "HOME_POSITION", timeout)
-    ekf = request_message(link, MSG_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN", timeout)
-    return _frame_from(link, origin, ekf, home_msg), (_origin_of(home_msg) if home_msg is not None else None)
-
-
 def _frame_from(link, origin: Origin, ekf, home_msg) -> VehicleFrame | None:
     if ekf is not None:
         return VehicleFrame(origin, _origin_of(ekf), np.zeros(3), link.firmware, "EKF origin")
