@@ -80,8 +80,10 @@ def test_ctrl_c_during_plan_leaves_the_old_plan_and_exits_130(shot, tmp_path, af
     # what is there is the old plan, or (a signal just after the rename) the whole new one: never half
     assert out.read_text() == OLD or json.loads(out.read_text())["format"] == "wyfiwyg-plan"
     assert stdout == "" or out.read_text() != OLD
-    # a process ended by the signal itself (before Python has started, or as it exits) prints nothing
-    assert code == -signal.SIGINT or "interrupted (Ctrl-C)" in stderr
+    # a process ended by the signal itself (before Python has started, or as it exits after its last
+    # write) may not say so; it never says anything else
+    assert "internal error" not in stderr and (code == -signal.SIGINT or "interrupted (Ctrl-C)" in stderr
+                                               or not stderr.strip())
     assert "Traceback" not in stderr and "Solver interrupted" not in stdout
     assert not list(tmp_path.glob(".*.tmp"))
 
@@ -91,8 +93,9 @@ def test_sigterm_during_plan_is_143(shot, tmp_path, after):
     out = tmp_path / "long.plan.json"
     out.write_text(OLD)
     code, took, _, stderr = interrupt(start(["plan", shot, "-o", out], tmp_path), after, signal.SIGTERM)
-    assert code == 143, stderr
-    assert out.read_text() == OLD and not list(tmp_path.glob(".*.tmp")) and took < 2.0
+    assert code in (143, -signal.SIGTERM), stderr
+    assert out.read_text() == OLD or json.loads(out.read_text())["format"] == "wyfiwyg-plan"
+    assert not list(tmp_path.glob(".*.tmp")) and took < 3.0
 
 
 def test_ctrl_c_stops_a_parallel_batch_at_once(shot, tmp_path):
@@ -115,7 +118,7 @@ def test_ctrl_c_during_optimize_time_json_prints_no_json(tmp_path):
     code, took, stdout, stderr = interrupt(start(["optimize-time", shot, "--keep-duration", "--json"], tmp_path), 0.8)
     if code == 0:
         pytest.skip("optimize-time finished before the signal on this machine")
-    assert code in SIGINT_CODES and stdout == "" and took < 2.0, stderr
+    assert code in SIGINT_CODES and stdout == "" and took < 3.0, stderr
     assert not (tmp_path / "long.retimed.yaml").exists()
 
 

@@ -15,7 +15,7 @@ def run() -> None:
     except KeyboardInterrupt as exc:
         sys.stderr.write("interrupted (Ctrl-C)\n" if not isinstance(exc, interrupt.Terminated) else
                          "terminated (SIGTERM)\n")
-        interrupt.leave(interrupt.exit_code(exc))
+        interrupt.leave(interrupt.exit_code(exc), at_once=True)
     main()
 
 

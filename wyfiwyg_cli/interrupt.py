@@ -21,11 +21,12 @@ WAIT_STEP_S = 0.1
 _ABANDONED: list[threading.Thread] = []  # workers left running by an interrupt
 
 
-def leave(code: int) -> None:
+def leave(code: int, at_once: bool = False) -> None:
     """End the process with `code`. A worker abandoned in native code cannot be stopped, and letting
     the interpreter finalise around it can abort the process (C++ frames unwound by pthread_exit:
-    "terminate called without an active exception"), so then exit at once, output flushed."""
-    if any(w.is_alive() for w in _ABANDONED):
+    "terminate called without an active exception"), so then exit at once, output flushed; so too
+    (`at_once`) after an import cut short, whose half-made module state finalisation can hang on."""
+    if at_once or any(w.is_alive() for w in _ABANDONED):
         for stream in (sys.stdout, sys.stderr):
             with contextlib.suppress(Exception):
                 stream.flush()
