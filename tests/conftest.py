@@ -67,6 +67,10 @@ def bound_violations(traj, shot) -> dict[str, float]:
     box("gimbal yaw rate", traj.gimbal_rates[:, 0], -v.gimbal_yaw_rate, v.gimbal_yaw_rate)
     box("gimbal pitch rate", traj.gimbal_rates[:, 1], -v.gimbal_pitch_rate, v.gimbal_pitch_rate)
     polygon("horizontal speed", traj.velocity[:, :2], v.max_horizontal_speed)
+    if v.max_horizontal_jerk is not None:
+        polygon("horizontal jerk", traj.jerk[:, :2], v.max_horizontal_jerk)
+    if v.max_vertical_jerk is not None:
+        box("vertical jerk", traj.jerk[:, 2], -v.max_vertical_jerk, v.max_vertical_jerk)
     box("vertical speed", traj.velocity[:, 2], -v.max_descent_speed, v.max_ascent_speed)
     box("body yaw rate", traj.body_yaw_rate, -v.max_yaw_rate, v.max_yaw_rate)
     box("gimbal yaw range", traj.gimbal_yaw, *v.gimbal_yaw_range)

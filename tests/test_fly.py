@@ -227,26 +227,32 @@ def test_preflight_flags_the_fence_and_band():
 # ---- the command
 
 
+# Jerk within ArduCopter's GUIDED shaping (PSC_JERK_XY, PSC_JERK_Z: 5 m/s^3), which preflight judges a stream by.
 SHOT = """version: 1
 name: tiny
 origin: {lat: %(lat).8f, lon: %(lon).8f, alt: %(alt).3f}
-vehicle: default
+vehicle: {base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}
 limits: {max_altitude: 40, max_distance: 60}
 keyframes:
   - {name: a, position: [0, 0, 10], heading: 0, pitch: -10, time: 0}
-  - {name: b, position: [6, 4, 10], heading: 20, pitch: -20, time: 2.5}
+  - {name: b, position: [6, 4, 10], heading: 20, pitch: -20, time: %(time_b)g}
 """
+TIME_B = 4.5
+
+
+def shot_text(lat=EKF[0], lon=EKF[1], alt=EKF[2], time_b=TIME_B) -> str:
+    return SHOT % {"lat": lat, "lon": lon, "alt": alt, "time_b": time_b}
 
 
 @pytest.fixture(scope="module")
 def shot_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("fly") / "tiny.yaml"
-    path.write_text(SHOT % dict(zip(("lat", "lon", "alt"), EKF, strict=True)))
+    path.write_text(shot_text())
     return path
 
 
 def run(*args, input=None, timing=False):
-    """fly; the tiny shot (2.5 s between its keyframes) cannot keep its timing as an ArduPilot mission,
+    """fly; the tiny shot (4.5 s between its keyframes) cannot keep its timing as an ArduPilot mission,
     which only the tests that say `timing=True` are about."""
     extra = [] if timing else ["--accept-timing"]
     return CliRunner().invoke(app, ["fly", *map(str, args), *extra], input=input)
@@ -277,7 +283,7 @@ def test_usage_errors_are_exit_2(shot_file, tmp_path):
     assert run(shot_file, "--dry-run", "--rate", "5").exit_code == 2
     assert run(shot_file, "--dry-run", "--end", "crash").exit_code == 2
     no_origin = tmp_path / "no_origin.yaml"
-    no_origin.write_text("\n".join(line for line in (SHOT % {"lat": 0, "lon": 0, "alt": 0}).splitlines()
+    no_origin.write_text("\n".join(line for line in shot_text(0, 0, 0).splitlines()
                                    if not line.startswith("origin")))
     r = run(no_origin, "--dry-run")
     assert r.exit_code == 2 and "--origin LAT,LON,ALT" in r.stderr
@@ -562,6 +568,7 @@ def test_a_damaged_parameter_record_is_exit_2(shot_file, tmp_path):
     ({"ANGLE_MAX": 1000.0}, "tilt"),  # 10 deg: the tiny shot accelerates at over 5 m/s^2
     ({"MNT1_PITCH_MIN": -15.0}, "gimbal pitch -20..-10 outside -15..30 deg (MNT1_PITCH_MIN, MNT1_PITCH_MAX)"),
     ({"MNT1_TYPE": 0.0}, "no gimbal (MNT1_TYPE 0), and the plan moves one"),
+    ({"PSC_JERK_XY": 1.0}, "> 1.0 m/s^3 (PSC_JERK_XY)"),  # GUIDED would cut its corners
 ])
 def test_a_plan_beyond_the_vehicle_fails_preflight_naming_the_parameter(shot_file, params, words):
     with Peer(params=params) as peer:
@@ -591,7 +598,20 @@ def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(shot_file):
     check = {c["name"]: c for c in report["checks"]}["mission timing"]
     assert check["status"] == "fail" and "--accept-timing" in check["detail"]
     predicted = report["predicted"]
-    # ArduCopter's engine cannot cover 7 m in 2.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
+    # ArduCopter's engine cannot cover 7 m in 4.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
     assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]
     r = run(shot_file, "--dry-run", "--json")
     assert r.exit_code == 0 and "accepted (--accept-timing)" in r.stdout
+
+
+def test_a_servo_mount_without_roll_servo_is_pointed_through_the_bank(shot_file):
+    pans = {}
+    for roll_servo in (False, True):
+        with Peer(params={"SERVO11_FUNCTION": 8.0} if roll_servo else {}) as peer:
+            r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes")
+        assert r.exit_code == 0, r.stderr
+        pans[roll_servo] = np.array([g.msg.yaw for g in peer.gimbal])
+    # the tiny shot accelerates sideways to its heading: without a roll servo the camera pans through
+    # the bank by degrees; with one, ArduPilot levels the camera and gets the plan's own angles
+    n = min(len(pans[False]), len(pans[True]))
+    assert np.max(np.abs(pans[False][:n] - pans[True][:n])) > math.radians(1.0)

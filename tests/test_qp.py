@@ -57,6 +57,13 @@ keyframes:
   - {position: [20, 0, 11.9], heading: 0, time: 4}
   - {position: [30, 0, 5.1], heading: 0, time: 6}
 """, {"thrust"}),
+    "jerk": ("""version: 1
+vehicle: {max_horizontal_jerk: 2, max_vertical_jerk: 1}
+keyframes:
+  - {position: [0, 0, 10], heading: 0}
+  - {position: [8, 0, 14], heading: 0, time: 3}
+  - {position: [8, 8, 10], heading: 0, time: 6}
+""", {"horizontal jerk", "vertical jerk"}),
     "swing": ("""version: 1
 keyframes:
   - {position: [0, 0, 10], heading: 0}

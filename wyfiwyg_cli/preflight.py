@@ -19,6 +19,7 @@ PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
 FENCE_TOLERANCE_M = 0.01
 ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
+JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
 G = 9.80665
 
 
@@ -168,7 +169,8 @@ def _speeds(sp, info) -> Check:
 
 def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
     """The flight against what the vehicle says it can do: tilt, its gimbal and the gimbal's ranges,
-    and for a mission the acceleration AUTO's waypoint engine is limited to. (GUIDED limits only its
+    for a stream the jerk GUIDED's shaping allows, and for a mission the acceleration AUTO's waypoint
+    engine is limited to. (GUIDED limits only its
     corrections to WPNAV_ACCEL, not the plan's own acceleration: AC_PosControl::input_pos_vel_accel_NE
     with limit_output false.)"""
     name = "vehicle limits"
@@ -196,6 +198,19 @@ def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
         limit = cap["WPNAV_ACCEL"]
         check(accel <= limit * (1 + 1e-3), f"acceleration {accel:.2f} {'<=' if accel <= limit else '>'} "
                                            f"{limit:.2f} m/s^2 (WPNAV_ACCEL)")
+    if mode == "stream" and len(sp.t) > 1:
+        # GUIDED shapes its desired acceleration to change no faster than these; a plan that asks for
+        # more is flown with its corners cut. Judged over JERK_WINDOW_S: the plan's acceleration is
+        # constant per stage, and the step between two stages, spread by the shaper, costs centimetres.
+        w = max(1, int(round(JERK_WINDOW_S / float(np.median(np.diff(sp.t))))))
+        w = min(w, len(sp.t) - 1)
+        jerk = (sp.acceleration[w:] - sp.acceleration[:-w]) / (sp.t[w:] - sp.t[:-w])[:, None]
+        for param, kind, peak in (("PSC_JERK_XY", "horizontal", np.max(np.linalg.norm(jerk[:, :2], axis=1))),
+                                  ("PSC_JERK_Z", "vertical", np.max(np.abs(jerk[:, 2])))):
+            if param in cap:
+                limit = cap[param]
+                check(peak <= limit * (1 + 1e-3), f"{kind} jerk {peak:.1f} {'<=' if peak <= limit else '>'} "
+                                                  f"{limit:.1f} m/s^3 ({param})")
     pitch, yaw = sp.gimbal_pitch, sp.gimbal_yaw
     moves = len(pitch) and (np.ptp(pitch) > 1e-3 or np.max(np.abs(pitch)) > 1e-3 or np.max(np.abs(yaw)) > 1e-3)
     if cap.get("MNT1_TYPE") == 0:

@@ -301,23 +301,37 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
     g8, h8 = g16[: POLYGON_SIDES // 2], h16[0]  # opposite pairs: 8 two-sided rows describe the 16-gon
     n8 = len(g8)
 
-    def polygon_rows(name, col_x, col_y, count, radius, times_):
-        rows = np.repeat(np.arange(count * n8), 2)
-        cols = np.column_stack([np.repeat(col_x, n8), np.repeat(col_y, n8)]).ravel()
-        vals = np.tile(g8, (count, 1)).ravel()
+    def polygon_rows(name, terms, count, radius, times_):
+        """sum of sign * (x, y) over `terms` [(sign, cols_x, cols_y)] inside the 16-gon of `radius`."""
+        rows = np.repeat(np.arange(count * n8), 2 * len(terms))
+        cols = np.column_stack([np.repeat(c, n8) for _, cx, cy in terms for c in (cx, cy)]).ravel()
+        vals = np.column_stack([np.tile(sign * g8[:, i], count) for sign, _, _ in terms for i in (0, 1)]).ravel()
         add(name, rows, cols, vals, count * n8, -radius * h8, radius * h8, np.repeat(times_, n8))
 
     def box_rows(name, cols, count, lo, hi, times_):
         add(name, np.arange(count), cols, 1.0, count, lo, hi, times_)
 
-    polygon_rows("horizontal force", lay.u(stage, 0), lay.u(stage, 1), n, veh.max_horizontal_force, t_stage)
+    polygon_rows("horizontal force", [(1.0, lay.u(stage, 0), lay.u(stage, 1))], n, veh.max_horizontal_force,
+                 t_stage)
     box_rows("thrust", lay.u(stage, 2), n, veh.min_thrust, veh.max_thrust, t_stage)
     box_rows("yaw torque", lay.u(stage, model.M), n, -veh.max_yaw_torque, veh.max_yaw_torque, t_stage)
     box_rows("gimbal yaw rate", lay.u(stage, model.UG_PSI), n, -veh.gimbal_yaw_rate, veh.gimbal_yaw_rate, t_stage)
     box_rows("gimbal pitch rate", lay.u(stage, model.UG_PHI), n, -veh.gimbal_pitch_rate, veh.gimbal_pitch_rate,
              t_stage)
+    # Jerk bounds: the force may change by at most m j dt from one stage to the next.
+    later, earlier = stage[1:], stage[:-1]
+    if veh.max_horizontal_jerk is not None and n > 1:
+        polygon_rows("horizontal jerk", [(1.0, lay.u(later, 0), lay.u(later, 1)),
+                                         (-1.0, lay.u(earlier, 0), lay.u(earlier, 1))],
+                     n - 1, mass * veh.max_horizontal_jerk * dt, t_stage[1:])
+    if veh.max_vertical_jerk is not None and n > 1:
+        step = mass * veh.max_vertical_jerk * dt
+        add("vertical jerk", np.repeat(np.arange(n - 1), 2),
+            np.column_stack([lay.u(later, 2), lay.u(earlier, 2)]).ravel(), np.tile([1.0, -1.0], n - 1), n - 1,
+            -step, step, t_stage[1:])
     # State bounds
-    polygon_rows("horizontal speed", lay.x(node, 4), lay.x(node, 5), n + 1, veh.max_horizontal_speed, t_node)
+    polygon_rows("horizontal speed", [(1.0, lay.x(node, 4), lay.x(node, 5))], n + 1, veh.max_horizontal_speed,
+                 t_node)
     box_rows("vertical speed", lay.x(node, 6), n + 1, -veh.max_descent_speed, veh.max_ascent_speed, t_node)
     box_rows("body yaw rate", lay.x(node, model.OMEGA), n + 1, -veh.max_yaw_rate, veh.max_yaw_rate, t_node)
     box_rows("gimbal yaw range", lay.x(node, model.PSI_G), n + 1, *veh.gimbal_yaw_range, t_node)
@@ -334,7 +348,7 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
         add("fence", rows, cols, np.tile(gf, (n + 1, 1)).ravel(), (n + 1) * kf, -np.inf, np.tile(hf, n + 1),
             np.repeat(t_node, kf))
     if lim.max_distance is not None:
-        polygon_rows("max distance", lay.x(node, 0), lay.x(node, 1), n + 1, lim.max_distance, t_node)
+        polygon_rows("max distance", [(1.0, lay.x(node, 0), lay.x(node, 1))], n + 1, lim.max_distance, t_node)
 
     A = con.matrix(nv).tocsc()
     lo, hi = con.vectors()

@@ -26,6 +26,8 @@ _VEHICLE_DOC = {
     "gimbal_yaw_rate": "deg/s", "cruise_speed": "m/s, fills in missing keyframe times",
     "cruise_yaw_rate": "deg/s, fills in missing keyframe times", "max_flight_time": "s, endurance",
     "camera_hfov": "deg", "camera_aspect": "width / height",
+    "max_horizontal_jerk": "m/s^3, bound on the horizontal jerk's magnitude (absent: unbounded)",
+    "max_vertical_jerk": "m/s^3, bound on the vertical jerk (absent: unbounded)",
 }
 
 

@@ -40,6 +40,11 @@ class Vehicle:
     max_flight_time: float  # s
     camera_hfov: float  # rad
     camera_aspect: float
+    # m/s^3, None: unbounded. An autopilot that shapes its own setpoints (ArduCopter's GUIDED limits the
+    # rate of change of its desired acceleration to PSC_JERK_XY / PSC_JERK_Z) cuts every corner of a
+    # plan that changes acceleration faster, by metres where the plan switches between its limits.
+    max_horizontal_jerk: float | None = None
+    max_vertical_jerk: float | None = None
     description: str = ""
 
     @property
@@ -51,6 +56,8 @@ class Vehicle:
         out = {}
         for key, (field, conv) in FILE_KEYS.items():
             value = getattr(self, field)
+            if value is None:
+                continue
             if conv is _DEG:
                 value = [math.degrees(v) for v in value] if isinstance(value, tuple) else math.degrees(value)
             out[key] = value
@@ -78,6 +85,8 @@ FILE_KEYS: dict[str, tuple[str, object]] = {
     "max_flight_time": ("max_flight_time", None),
     "camera_hfov": ("camera_hfov", _DEG),
     "camera_aspect": ("camera_aspect", None),
+    "max_horizontal_jerk": ("max_horizontal_jerk", None),
+    "max_vertical_jerk": ("max_vertical_jerk", None),
 }
 
 
@@ -163,6 +172,9 @@ PROFILES: dict[str, Vehicle] = {
             gimbal_pitch_rate=math.radians(90), gimbal_yaw_rate=math.radians(90),
             cruise_speed=4.0, cruise_yaw_rate=math.radians(30), max_flight_time=1200.0,
             camera_hfov=math.radians(72.0), camera_aspect=16 / 9, min_thrust_to_weight=(G - 1.0) / G,
+            # PSC_JERK_XY and PSC_JERK_Z default to 5 m/s^3 (AC_PosControl.h); a fifth is left for the
+            # shaper's own corrections of tracking errors.
+            max_horizontal_jerk=4.0, max_vertical_jerk=4.0,
         ),
     ]
 }

@@ -3,7 +3,7 @@ the vehicle is to the first pose, then the plan itself.
 
 The approach is a vertical leg to the first pose's altitude, then a straight horizontal leg, each a
 rest-to-rest minimum-jerk (quintic) profile timed so its peak speed and acceleration stay within the
-vehicle's cruise speed, climb/descent speeds and half its force authority. Both legs join points
+vehicle's cruise speed, climb/descent speeds, half its force authority and its jerk bounds. Both legs join points
 that are inside the (convex) fence and altitude band, so they stay inside them as well.
 """
 
@@ -19,7 +19,11 @@ from wyfiwyg_cli.trajectory import Trajectory
 # Peak speed and acceleration of the quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 over distance 1, time 1.
 _PEAK_SPEED = 1.875
 _PEAK_ACCEL = 10 / math.sqrt(3)
+_PEAK_JERK = 60.0
 MIN_LEG_S = 1.0
+# m/s^3, for a vehicle whose profile has no jerk bound: gentle, and within every autopilot's shaping
+# (ArduCopter's PSC_JERK_XY and PSC_JERK_Z default to 5).
+APPROACH_JERK = 2.0
 SAME_POINT_M = 0.05
 
 
@@ -73,12 +77,12 @@ def from_trajectory(traj: Trajectory, rate_hz: float, name: str = "shot") -> Set
 
 
 def leg_duration(distance: float, speed: float, accel: float, turn: float = 0.0,
-                 yaw_rate: float = 1.0) -> float:
+                 yaw_rate: float = 1.0, jerk: float = APPROACH_JERK) -> float:
     """Rest-to-rest quintic time for `distance` (and a `turn` of the body) within the given peaks."""
     if distance < SAME_POINT_M and abs(turn) < 1e-3:
         return 0.0
     return max(MIN_LEG_S, _PEAK_SPEED * distance / speed, math.sqrt(_PEAK_ACCEL * distance / accel),
-               _PEAK_SPEED * abs(turn) / yaw_rate)
+               _PEAK_SPEED * abs(turn) / yaw_rate, (_PEAK_JERK * distance / jerk) ** (1 / 3))
 
 
 def quintic_leg(start: np.ndarray, end: np.ndarray, yaw0: float, yaw1: float, gimbal0, gimbal1,
@@ -112,9 +116,13 @@ def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rat
     above = np.array([start[0], start[1], target[2]])
     dz = target[2] - start[2]
     vertical_speed = vehicle.max_ascent_speed if dz > 0 else vehicle.max_descent_speed
-    t_up = leg_duration(abs(dz), min(vertical_speed, vehicle.cruise_speed), accel)
+    vertical_accel = 0.5 * min(vehicle.max_thrust - vehicle.hover_thrust, vehicle.hover_thrust - vehicle.min_thrust) \
+        / vehicle.mass
+    t_up = leg_duration(abs(dz), min(vertical_speed, vehicle.cruise_speed), vertical_accel,
+                        jerk=vehicle.max_vertical_jerk or APPROACH_JERK)
     dist = float(np.linalg.norm(above[:2] - target[:2]))
-    t_across = leg_duration(dist, vehicle.cruise_speed, accel, yaw1 - yaw0, vehicle.cruise_yaw_rate)
+    t_across = leg_duration(dist, vehicle.cruise_speed, accel, yaw1 - yaw0, vehicle.cruise_yaw_rate,
+                            vehicle.max_horizontal_jerk or APPROACH_JERK)
     legs = Setpoints.empty()
     if t_up > 0:
         legs = legs.then(quintic_leg(start, above, yaw0, yaw0, gimbal1, gimbal1, t_up, rate_hz, "climb"))

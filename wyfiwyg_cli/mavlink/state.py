@@ -16,6 +16,7 @@ import numpy as np
 
 from wyfiwyg_cli.errors import LinkError
 from wyfiwyg_cli.geo import enu_to_geodetic, geodetic_to_enu
+from wyfiwyg_cli.mavlink import mount
 from wyfiwyg_cli.mavlink.projection import from_north_east, to_north_east
 from wyfiwyg_cli.shot import Origin
 
@@ -40,7 +41,8 @@ SPEED_PARAMS = {
 CAPABILITY_PARAMS = {
     "ardupilot": {"ANGLE_MAX": math.radians(0.01), "WPNAV_ACCEL": 0.01, "MNT1_TYPE": 1.0,
                   "MNT1_PITCH_MIN": math.radians(1), "MNT1_PITCH_MAX": math.radians(1),
-                  "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1)},
+                  "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1),
+                  "PSC_JERK_XY": 1.0, "PSC_JERK_Z": 1.0},
     "px4": {"MPC_TILTMAX_AIR": math.radians(1)},
 }
 
@@ -94,6 +96,7 @@ class VehicleInfo:
     waited_s: float = 0.0  # how long it took to get ready (or to give up)
     capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
     engine_params: dict[str, float] = field(default_factory=dict)  # ArduPilot's waypoint engine, raw units
+    servo_mount_without_roll: bool = False  # ArduPilot's servo mount, levelled by subtraction (mount.py)
 
     @property
     def missing(self) -> tuple[str, ...]:
@@ -233,4 +236,8 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
             value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)
             if value is not None:
                 engine[name] = value
-    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine)
+    servo_mount = link.firmware == "ardupilot" and capabilities.get("MNT1_TYPE") == mount.SERVO_MOUNT
+    without_roll = servo_mount and not mount.has_roll_servo(
+        lambda name: read_param(link, name, timeout=min(timeout, 0.3), retries=1))
+    return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine,
+                       without_roll)

@@ -18,7 +18,7 @@ import numpy as np
 
 from wyfiwyg_cli.errors import LinkError
 from wyfiwyg_cli.geo import enu_to_ned
-from wyfiwyg_cli.mavlink import legs
+from wyfiwyg_cli.mavlink import legs, mount
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
 from wyfiwyg_cli.mavlink.link import result_words
 from wyfiwyg_cli.mavlink.modes import (
@@ -238,7 +238,9 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
             _take_off(link, altitude, vehicle.max_ascent_speed)
             climbed = current_position(link, frame)
             start = climbed if climbed is not None else np.array([start[0], start[1], altitude])
-    report = stream(link, flight_setpoints(vehicle, start, yaw_now, traj, options.rate_hz), frame, options,
-                    progress, on_tick, mode=STREAM_MODE[link.firmware])
+    sp = flight_setpoints(vehicle, start, yaw_now, traj, options.rate_hz)
+    if info.servo_mount_without_roll:
+        sp = mount.levelled(sp)
+    report = stream(link, sp, frame, options, progress, on_tick, mode=STREAM_MODE[link.firmware])
     set_mode(link, END_MODES[link.firmware][options.end])
     return report
