@@ -252,8 +252,8 @@ def shot_file(tmp_path_factory):
 
 
 def run(*args, input=None, timing=False):
-    """fly; the tiny shot (4.5 s between its keyframes) cannot keep its timing as an ArduPilot mission,
-    which only the tests that say `timing=True` are about."""
+    """fly; a mission whose predicted timing misses the goals fails preflight, which only the tests
+    that say `timing=True` are about."""
     extra = [] if timing else ["--accept-timing"]
     return CliRunner().invoke(app, ["fly", *map(str, args), *extra], input=input)
 
@@ -591,14 +591,17 @@ def test_stream_is_not_judged_by_wpnav_accel_but_a_mission_flies_with_enough(sho
         assert "(WPNAV_ACCEL)" in {c["name"]: c for c in report["checks"]}["vehicle limits"]["detail"]
 
 
-def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(shot_file):
+def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
+    shot_file = tmp_path / "tight.yaml"  # without a jerk bound, faster than ArduCopter's engine can follow
+    shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
+                                                        "default"))
     r = run(shot_file, "--dry-run", "--json", timing=True)
     assert r.exit_code == 3
     report = json.loads(r.stdout)
     check = {c["name"]: c for c in report["checks"]}["mission timing"]
     assert check["status"] == "fail" and "--accept-timing" in check["detail"]
     predicted = report["predicted"]
-    # ArduCopter's engine cannot cover 7 m in 4.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
+    # ArduCopter's engine cannot cover 7 m in 2.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
     assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]
     r = run(shot_file, "--dry-run", "--json")
     assert r.exit_code == 0 and "accepted (--accept-timing)" in r.stdout

@@ -286,7 +286,8 @@ def test_export_json_is_the_only_stdout_and_names_deviation(shot_file, tmp_path)
     assert r.exit_code == 0, r.stderr
     summary = json.loads(r.stdout)
     assert any("deviation" in k for k in summary)
-    assert summary["max_deviation_m"] <= 1.0 and summary["max_deviation_deg"] <= 3.0
+    assert summary["max_deviation_m"] <= summary["tolerance_m"]
+    assert summary["max_deviation_deg"] <= summary["tolerance_deg"]
     doc = json.loads(target.read_text())
     nav = [it for it in doc["mission"]["items"] if it["command"] == 16]
     assert len(nav) == summary["waypoints"] and str(target) in r.stderr

@@ -229,15 +229,16 @@ def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
     return Check(name, PASS, ", ".join(parts))
 
 
-# What a mission must keep of the plan's timing, as ArduCopter's engine is predicted to fly it.
-TIMING_DURATION = 0.05  # relative
-TIMING_RMS_M = 1.0  # at least; the mission tolerance when it is larger
 
 
 def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
+    """What a mission keeps of the plan's timing as ArduCopter's engine is predicted to fly it: the
+    duration, and the position at equal time (the mission tolerance, when that is larger)."""
+    from wyfiwyg_cli.export.ardupilot_mission import GOAL_DURATION, GOAL_RMS_M
+
     p = prediction
-    limit = max(TIMING_RMS_M, tolerance_m)
-    ok = abs(p.duration_error) <= TIMING_DURATION and p.position_rms_m <= limit
+    limit = max(GOAL_RMS_M, tolerance_m)
+    ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
     detail = (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
               f"({100 * p.duration_error:+.0f}%, limit 5%), {p.position_rms_m:.2f} m rms and {p.position_max_m:.2f} m "
               f"at most from the plan at equal time (limit {limit:g} m rms), heading {p.heading_rms_deg:.1f} deg rms")

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wyfiwyg_cli.export.ardupilot_engine import WpnavParams, fly
-from wyfiwyg_cli.export.waypoints import WaypointPlan
+from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
 
 # The engine's limits for the flight. Its legs are s-curves that speed up and slow down around every
 # waypoint, so it needs more jerk and acceleration than the plan itself uses to keep the plan's pace:
@@ -48,6 +48,12 @@ SPEED_FIT_ITERATIONS = 8
 SPEED_FIT_BUDGET_S = 1200.0
 MIN_SPEED, SPEED_CAP_FACTOR = 0.2, 2.0  # m/s; legs never asked faster than twice the plan's top speed
 ENGINE_DT = 0.05  # s between the prediction's samples
+# What a mission must keep of the plan, as the engine flies it: the goals the fit aims at and that
+# preflight's "mission timing" check holds it to.
+GOAL_RMS_M, GOAL_DURATION, GOAL_ANGLE_RMS_DEG = 1.0, 0.05, 3.0
+LADDER = (1.0, 2.0, 3.0, 5.0, 8.0)  # multiples of the tolerances whose waypoints are tried
+FINALISTS = 2
+MIN_HOLD_S = 0.1  # a hold the fit shortens stays a stop (a hold of 0 would blend into the next leg)
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,7 @@ class TunedMission:
     engine: WpnavParams  # what the engine flies with (the vehicle's parameters and `params`)
     params: dict[str, float]  # raw ArduPilot parameters to set for the flight (only raised ones)
     prediction: Prediction
+    tolerance_factor: float = 1.0  # the waypoints are those of this multiple of the tolerances
 
 
 def _peaks(traj) -> tuple[float, float]:
@@ -108,9 +115,8 @@ def flight_params(traj, vehicle_params: dict[str, float] | None = None,
     return {name: want for name, (now, want) in raw.items() if want > now + 1e-6}
 
 
-def _legs(plan: WaypointPlan, speeds) -> list:
-    wps = plan.waypoints
-    return [(w.position, float(s), w.hold_s) for w, s in zip(wps[1:], speeds, strict=True)]
+def _legs(plan: WaypointPlan, speeds, holds) -> list:
+    return [(w.position, float(s), float(h)) for w, s, h in zip(plan.waypoints[1:], speeds, holds, strict=True)]
 
 
 def _first_departure(plan: WaypointPlan) -> float:
@@ -119,8 +125,18 @@ def _first_departure(plan: WaypointPlan) -> float:
     return w0.t + w0.hold_s
 
 
-def _engine_flight(plan: WaypointPlan, speeds, engine: WpnavParams):
-    return fly(plan.waypoints[0].position, _legs(plan, speeds), engine, dt=ENGINE_DT)
+def _engine_flight(plan: WaypointPlan, speeds, engine: WpnavParams, holds=None):
+    holds = [w.hold_s for w in plan.waypoints[1:]] if holds is None else holds
+    return fly(plan.waypoints[0].position, _legs(plan, speeds, holds), engine, dt=ENGINE_DT)
+
+
+def _fitted_holds(flight, plan: WaypointPlan) -> np.ndarray:
+    """Each hold of the legs, made to end when the plan's does: a vehicle that arrives late waits
+    less, one that arrives early waits longer (never less than MIN_HOLD_S, so it still stops)."""
+    wps = plan.waypoints[1:]
+    planned = np.array([w.hold_s for w in wps])
+    leave = np.array([w.t + w.hold_s for w in wps]) - _first_departure(plan)
+    return np.where(planned > 0, np.maximum(leave - flight.arrival, MIN_HOLD_S), 0.0)
 
 
 def _leg_times(flight, plan: WaypointPlan) -> tuple[np.ndarray, np.ndarray]:
@@ -132,33 +148,35 @@ def _leg_times(flight, plan: WaypointPlan) -> tuple[np.ndarray, np.ndarray]:
     return flight.arrival - engine_depart, np.maximum(plan_arrive - plan_depart, 1e-3)
 
 
-def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams,
-               top_speed: float) -> tuple[WaypointPlan, object, Prediction]:
+def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
+               budget_s: float = SPEED_FIT_BUDGET_S) -> tuple[WaypointPlan, object, Prediction]:
     """The plan's waypoints with the leg speeds whose engine flight stays closest to the plan at equal
     time (rms), the engine's flight and its prediction. Each leg's speed is scaled by how much longer
     than the plan's leg the engine took, from two starts (the plan's leg speeds, and its top speed for
     every leg); a leg's speed also moves its neighbours' corners, so the best iterate is kept, not
-    the last. Long missions get fewer tries (SPEED_FIT_BUDGET_S)."""
+    the last. Long missions get fewer tries (`budget_s` of simulated mission)."""
     if len(plan.waypoints) < 2:
         return plan, None, predict(plan, None, traj)
     cap = max(SPEED_CAP_FACTOR * top_speed, MIN_SPEED)
-    flights = int(SPEED_FIT_BUDGET_S // max(plan.waypoints[-1].t - plan.waypoints[0].t, 1.0))
+    flights = int(budget_s // max(plan.waypoints[-1].t - plan.waypoints[0].t, 1.0))
     starts = [np.array([w.speed for w in plan.waypoints[1:]]), np.full(len(plan.waypoints) - 1, top_speed)]
     starts = starts[: max(1, min(2, flights // 2))]
     iterations = int(np.clip(flights // len(starts), 1, SPEED_FIT_ITERATIONS))
     best = None
     for start in starts:
         speeds = np.clip(start, MIN_SPEED, cap)
+        holds = np.array([w.hold_s for w in plan.waypoints[1:]])
         for _ in range(iterations):
-            flight = _engine_flight(plan, speeds, engine)
+            flight = _engine_flight(plan, speeds, engine, holds)
             guess = predict(plan, flight, traj)
-            if best is None or guess.position_rms_m < best[2].position_rms_m:
-                best = (speeds.copy(), flight, guess)
+            if best is None or guess.position_rms_m < best[3].position_rms_m:
+                best = (speeds.copy(), holds.copy(), flight, guess)
             took, wanted = _leg_times(flight, plan)
             speeds = np.clip(speeds * np.sqrt(took / wanted), MIN_SPEED, cap)
-    speeds, flight, prediction = best
-    wps = [plan.waypoints[0]] + [dataclasses.replace(w, speed=float(s))
-                                 for w, s in zip(plan.waypoints[1:], speeds, strict=True)]
+            holds = _fitted_holds(flight, plan)
+    speeds, holds, flight, prediction = best
+    wps = [plan.waypoints[0]] + [dataclasses.replace(w, speed=float(s), hold_s=float(h))
+                                 for w, s, h in zip(plan.waypoints[1:], speeds, holds, strict=True)]
     return dataclasses.replace(plan, waypoints=wps), flight, prediction
 
 
@@ -200,12 +218,43 @@ def predict(plan: WaypointPlan, flight, traj) -> Prediction:
                       rms(d_pitch), float(np.max(d_pitch, initial=0.0)), duration, t_end - t0)
 
 
-def tune(plan: WaypointPlan, traj, vehicle_params: dict[str, float] | None = None,
-         raise_limits: bool = True, angle_max_rad: float = math.radians(30.0)) -> TunedMission:
-    """Leg speeds, the parameters to raise (unless `raise_limits` is off: an exported mission flies
-    with the vehicle's parameters as they are), and the prediction."""
+def score(p: Prediction) -> float:
+    """How far a prediction is from what a mission must keep (1 = at the goals), the worst goal."""
+    return max(p.position_rms_m / GOAL_RMS_M, abs(p.duration_error) / GOAL_DURATION,
+               p.heading_rms_deg / GOAL_ANGLE_RMS_DEG, p.pitch_rms_deg / GOAL_ANGLE_RMS_DEG)
+
+
+def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoints: int | None = None,
+         vehicle_params: dict[str, float] | None = None, raise_limits: bool = True,
+         angle_max_rad: float = math.radians(30.0)) -> TunedMission:
+    """The waypoints, leg speeds and holds whose engine flight comes closest to the plan's goals, the
+    parameters to raise (unless `raise_limits` is off: an exported mission flies with the vehicle's
+    parameters as they are), and the prediction. The engine slows for every waypoint it passes, so
+    the waypoints of the tolerances are only where the search starts: coarser ones (LADDER times the
+    tolerances) often keep the plan's pace far better, and the one that scores best is kept."""
     params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
     engine = WpnavParams.from_params({**(vehicle_params or {}), **params})
     top = float(np.max(np.linalg.norm(traj.velocity[:, :2], axis=1), initial=0.0))
-    fitted, _, prediction = fit_speeds(plan, traj, engine, top)
-    return TunedMission(fitted, engine, params, prediction)
+    # A quarter of the budget screens the ladder; then the tolerances' own waypoints get the whole
+    # budget (a screening's few flights undersell waypoints that need many speed changes), and the
+    # best screened other half of it.
+    screened, seen = [], set()
+    for factor in LADDER:
+        plan = choose_waypoints(traj, factor * tolerance_m, factor * tolerance_deg, max_waypoints,
+                                mission_engine("ardupilot"))
+        key = tuple(w.t for w in plan.waypoints)
+        if key in seen:
+            continue
+        seen.add(key)
+        fitted, _, prediction = fit_speeds(plan, traj, engine, top, SPEED_FIT_BUDGET_S / (4 * len(LADDER)))
+        screened.append((score(prediction) if factor != 1.0 else -1.0, factor, plan, fitted, prediction))
+    screened.sort(key=lambda c: c[0])
+    best = None
+    for _, factor, plan, fitted, prediction in screened[:FINALISTS]:
+        budget = SPEED_FIT_BUDGET_S if factor == 1.0 else SPEED_FIT_BUDGET_S / 2
+        refitted, _, better = fit_speeds(plan, traj, engine, top, budget)
+        if score(better) < score(prediction):
+            fitted, prediction = refitted, better
+        if best is None or score(prediction) < score(best.prediction):
+            best = TunedMission(fitted, engine, params, prediction, factor)
+    return best

@@ -103,18 +103,18 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     plan = None
     cap = _cap(fmt, opts.max_waypoints)
     mavlink = fmt.name in ("qgc-plan", "wpl")
-    if fmt.waypoints:
-        engine = mission_engine(opts.firmware) if mavlink else "straight"
-        plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine)
-    items = None
-    problems = tuple(litchi.limit_problems(plan)) if fmt.name == "litchi" else ()
     prediction = suggested = None
     if mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
-        tuned = tune(plan, traj, opts.vehicle_params, raise_limits=False)
+        tuned = tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, raise_limits=False)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
+    elif fmt.waypoints:
+        engine = mission_engine(opts.firmware) if mavlink else "straight"
+        plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine)
+    items = None
+    problems = tuple(litchi.limit_problems(plan)) if fmt.name == "litchi" else ()
     if mavlink:
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video)
     if fmt.name == "qgc-plan":

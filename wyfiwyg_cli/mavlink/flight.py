@@ -106,14 +106,16 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
 
-        wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
         if firmware == "ardupilot":
             from wyfiwyg_cli.export.ardupilot_mission import tune
 
             angle_max = info.capabilities.get("ANGLE_MAX", DEFAULT_ANGLE_MAX) if info is not None else DEFAULT_ANGLE_MAX
-            tuned = tune(wp, traj, info.engine_params if info is not None else {}, angle_max_rad=angle_max)
+            tuned = tune(traj, options.tolerance_m, options.tolerance_deg,
+                         vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max)
             wp, prediction = tuned.plan, tuned.prediction
             params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
+        else:
+            wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
                               home_alt=home.alt)
