@@ -1,38 +1,107 @@
-"""The `wyfiwyg` command line: a thin typer layer over the library (see shared CLI contract)."""
+"""The `wyfiwyg` command line: a thin typer layer over the library (docs/cli.md is its contract)."""
 
 from __future__ import annotations
 
 import importlib
+import re
 
 import typer
+from typer.core import TyperArgument, TyperCommand, TyperOption
 
 from wyfiwyg_cli import __version__
 from wyfiwyg_cli.commands._common import STATE
+
+REFERENCE = ("Reference: docs/cli.md (commands, options, exit codes, outputs) and docs/shot-format.md "
+             "(shot files) in the wyfiwyg repository.")
 
 app = typer.Typer(
     name="wyfiwyg",
     help="What you fly is what you get: design an aerial video shot as camera keyframes, get a smooth, "
     "feasible quadrotor + gimbal trajectory, preview it, export it, fly it.\n\n"
     "Exit codes: 0 done, 1 runtime failure, 2 bad input or usage, 3 result misses what it must.",
+    epilog=REFERENCE,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    # Plain help, as a man page has it: rich's panels show Python type names and cut summaries.
+    rich_markup_mode=None,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
-# command name -> module in wyfiwyg_cli.commands that defines `command`
+# command name -> (module in wyfiwyg_cli.commands that defines `command`, one-line summary for the list)
 COMMANDS = {
-    "validate": "validate",
-    "plan": "plan",
-    "optimize-time": "optimize_time",
-    "profiles": "profiles",
-    "schema": "schema",
-    "export": "export",
-    "fly": "fly",
-    "preview": "preview",
-    "import-flight": "import_flight",
-    "compare": "compare",
+    "validate": ("validate", "Check shot files without solving."),
+    "plan": ("plan", "Solve shots into trajectories and write plan files."),
+    "optimize-time": ("optimize_time", "Re-time a shot's keyframes for a smoother plan."),
+    "profiles": ("profiles", "List the vehicle profiles and their limits."),
+    "schema": ("schema", "Print the JSON Schema of shot files."),
+    "export": ("export", "Write a mission, camera tour or trajectory file."),
+    "fly": ("fly", "Preflight, then fly a plan over MAVLink."),
+    "preview": ("preview", "Draw a shot sheet, contact sheet, video and tour."),
+    "import-flight": ("import_flight", "Turn a recorded flight into a shot."),
+    "compare": ("compare", "Measure how far a flown log strayed from its plan."),
 }
+
+# Value names in help, by option or argument (a command's own entry first); without one an option is
+# named after itself (--gradient GRADIENT) and a whole number is N.
+METAVARS = {
+    "--out": "FILE", "--output": "FILE", "--params": "FILE", "--tlog": "FILE", "--param-record": "FILE",
+    "--plot": "FILE", "--out-dir": "DIR", "--origin": "LAT,LON,ALT", "--vehicle": "PROFILE",
+    "--connect": "URL", "--tolerance-m": "M", "--corridor": "M", "--max-home-distance": "M",
+    "--tolerance-deg": "DEG", "--pitch": "DEG", "--interval": "SECONDS", "--offset": "SECONDS",
+    "--link-timeout": "SECONDS", "--ready-timeout": "SECONDS", "--rate": "HZ", "--fps": "FPS",
+    "--width": "PX", "--dpi": "DPI", "--baud": "BAUD", "--time-weight": "W", "--rtol": "X",
+    "import-flight --start": "T0", "import-flight --end": "T1", "source": "SHOT|PLAN",
+}
+
+
+def _metavar(command: str, param) -> str:
+    names = [o for o in param.opts if o.startswith("--")] or [param.name]
+    for key in (f"{command} {names[0]}", names[0]):
+        if key in METAVARS:
+            return METAVARS[key]
+    if isinstance(param, TyperOption) and param.type_descriptor.annotation is int:
+        return "N"
+    return names[0].lstrip("-").upper().replace("-", "_")
+
+
+def _range_words(help_text: str) -> str:
+    """typer writes bounds as x>=0 and 1<=x<=3; a man page says at least 0, 1 to 3."""
+    help_text = re.sub(r"(?<=[\[; ])(-?[\d.]+)<=x<=(-?[\d.]+)", r"\1 to \2", help_text)
+    help_text = re.sub(r"(?<=[\[; ])x>=(-?[\d.]+)", r"at least \1", help_text)
+    return re.sub(r"(?<=[\[; ])x<=(-?[\d.]+)", r"at most \1", help_text)
+
+
+class ManCommand(TyperCommand):
+    """A command whose help names values as a man page does (FILE, N, SECONDS), flags with no value."""
+
+    def __init__(self, name, **kwargs):
+        super().__init__(name, **kwargs)
+        for param in self.params:
+            if param.metavar is None and not getattr(param, "is_flag", False):
+                param.metavar = _metavar(name, param)
+
+    def collect_usage_pieces(self, ctx) -> list[str]:
+        pieces = [self.options_metavar] if self.options_metavar else []
+        for param in self.get_params(ctx):
+            if isinstance(param, TyperArgument):
+                name = param.metavar + ("..." if param.nargs != 1 and not param.metavar.endswith("...") else "")
+                pieces.append(name if param.required else f"[{name}]")
+        return pieces
+
+    def format_options(self, ctx, formatter) -> None:
+        args, opts = [], []
+        for param in self.get_params(ctx):
+            if isinstance(param, TyperArgument):
+                args.append((param.metavar, param.help or ""))
+            elif not param.hidden:
+                record = param.get_help_record(ctx)
+                if record is not None:
+                    opts.append((record[0], _range_words(record[1])))
+        for title, rows in (("Arguments", args), ("Options", opts)):
+            if rows:
+                with formatter.section(title):
+                    formatter.write_dl(rows)
 
 
 def _version(value: bool):
@@ -49,9 +118,10 @@ def _root(
     STATE["debug"] = debug
 
 
-for _name, _module in COMMANDS.items():
+for _name, (_module, _summary) in COMMANDS.items():
     _mod = importlib.import_module(f"wyfiwyg_cli.commands.{_module}")
-    app.command(_name, help=_mod.command.__doc__)(_mod.command)
+    app.command(_name, cls=ManCommand, help=_mod.command.__doc__, short_help=_summary, epilog=REFERENCE)(
+        _mod.command)
 
 
 def main() -> None:
