@@ -1,4 +1,4 @@
-"""Shot files (format version 1, see the README and shared/spec/shot-format.md): types, loading with
+"""Shot files (format version 1, docs/shot-format.md is the contract): types, loading with
 file:line marks, validation with one message per problem, keyframe times and angle resolution.
 
 Degrees exist only in the file; a loaded `Shot` holds SI units and radians.
