@@ -130,7 +130,7 @@ def test_cleaning_is_reported(tmp_path):
     log = rf.write_tlog(tmp_path / "g.tlog", truth)
     r = run(log, "-o", tmp_path / "g.yaml", "--json")
     assert r.exit_code == 0, r.stderr
-    assert re.search(r"note: .*g.tlog: dropped 3 samples that jump 4\d m in 0.1 s", r.stderr)
+    assert re.search(r"g.tlog: note: dropped 3 samples that jump 4\d m in 0.1 s", r.stderr)
     assert "before take-off" in r.stderr
     notes = json.loads(r.stdout)["notes"]
     assert any("jump" in n for n in notes)

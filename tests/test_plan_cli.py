@@ -281,7 +281,7 @@ def test_exit_3_with_strict_when_a_keyframe_is_missed(cwd):
     name = _write(cwd / "fast.yaml", MISSED)
     relaxed = run_cli("plan", name)
     assert relaxed.exit_code == 0
-    assert any("warning: fast.yaml: keyframes[1] (far) missed by" in line and "horizontal speed limit" in line
+    assert any("fast.yaml: warning: keyframes[1] (far) missed by" in line and "horizontal speed limit" in line
                for line in relaxed.stderr.splitlines())
     strict = run_cli("plan", name, "--strict")
     assert strict.exit_code == 3

@@ -92,7 +92,8 @@ def load_plan(path: str | Path) -> PlanResult:
         raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     except InputError as exc:
         raise InputError(f"{file}: the plan's shot is invalid: {exc.message}") from None
-    return PlanResult(shot=shot, trajectory=traj, summary=data["summary"], warnings=data["summary"].get("warnings", []))
+    # Its warnings were reported when it was planned; the summary keeps them. This run has none.
+    return PlanResult(shot=shot, trajectory=traj, summary=data["summary"])
 
 
 def _check_samples(samples, file: str) -> None:
@@ -116,19 +117,28 @@ def _check_samples(samples, file: str) -> None:
 
 
 def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_m: float = 0.5,
-                      tolerance_deg: float = 3.0, vehicle: str | None = None) -> PlanResult:
+                      tolerance_deg: float = 3.0, vehicle: str | None = None,
+                      origin_for: str | None = None) -> PlanResult:
     """A plan file is read; a shot is loaded and planned (for the profile `vehicle` when given). `origin`
-    fills in a missing shot origin."""
+    fills in a missing shot origin; `origin_for` (what needs it) makes a missing one an error before
+    anything is planned."""
+    from wyfiwyg_cli.geo import require_origin
     from wyfiwyg_cli.planner import plan_shot
     from wyfiwyg_cli.shot import load_shot
 
-    if is_plan_file(path):
+    plan_file = is_plan_file(path)
+    if plan_file:
         if vehicle is not None:
             raise InputError(f"{path}: --vehicle: a plan file is planned already (for {vehicle!r}, plan its "
                              f"shot with `wyfiwyg plan SHOT --vehicle {vehicle}`)")
         result = load_plan(path)
+        shot = result.shot
     else:
-        result = plan_shot(load_shot(path, vehicle=vehicle), tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
-    if origin is not None and result.shot.origin is None:
-        result.shot.origin = origin
+        shot = load_shot(path, vehicle=vehicle)
+    if origin is not None and shot.origin is None:
+        shot.origin = origin
+    if origin_for is not None:
+        require_origin(shot.origin, origin_for)
+    if not plan_file:
+        result = plan_shot(shot, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
     return result

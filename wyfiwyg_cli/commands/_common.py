@@ -29,6 +29,15 @@ def err(message: str = "") -> None:
     typer.echo(message, err=True)
 
 
+def warn(source, message: str) -> None:
+    """A warning about one input, worded the same way by every command."""
+    err(f"{source}: warning: {message}")
+
+
+def note(source, message: str) -> None:
+    err(f"{source}: note: {message}")
+
+
 def out(message: str = "") -> None:
     """Results go to stdout."""
     typer.echo(message)

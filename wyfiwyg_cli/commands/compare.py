@@ -4,7 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, note, origin_option, out, out_json, warn
 from wyfiwyg_cli.errors import InputError
 
 # Comparisons per second: more than a log's finest rate only costs memory (a 1 h plan: 3.6 M samples).
@@ -115,18 +115,18 @@ def command(
     if shot_origin is None:
         track = read_track(log, fmt, pitch)
         if track.geodetic is not None or (track.origin is not None and track.enu is not None):
-            err(f"note: {plan} has no origin: the log's own origin (take-off point) is taken as the plan's")
+            note(plan, "no origin: the log's own origin (take-off point) is taken as the plan's")
         rec = prepare(track)
     else:
         rec = load_recording(log, fmt, origin=shot_origin, pitch_deg=pitch)
     start = None if offset is None else offset - rec.log_start
     dev = deviation(result.trajectory, rec, start, rate)
     s = {"plan": plan, **summary(dev, result.trajectory, rec)}
-    for note in rec.notes:
-        err(f"note: {log}: {note}")
+    for text in rec.notes:
+        note(log, text)
     if dev.coverage < MIN_COVERAGE:
         span = result.trajectory.duration
-        err(f"warning: {log}: the log covers only {100 * dev.coverage:.0f}% of the plan's {span:.1f} s")
+        warn(log, f"the log covers only {100 * dev.coverage:.0f}% of the plan's {span:.1f} s")
     if plot_path:
         plot(dev, result.trajectory, f"{result.shot.name}: flown ({log}) minus planned", plot_path)
         err(f"wrote {plot_path}")

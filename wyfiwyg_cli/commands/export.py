@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json, vehicle_option, warn
 
 _FORMATS_HELP = "qgc-plan, wpl, litchi, dji-kmz, kml, csv, geojson"
 
@@ -51,7 +51,7 @@ def command(
     from wyfiwyg_cli.export.formats import ExportOptions, export_trajectory, get_format
     from wyfiwyg_cli.export.mavlink_items import check_options
     from wyfiwyg_cli.fileio import write_atomic
-    from wyfiwyg_cli.geo import parse_origin_option, require_origin
+    from wyfiwyg_cli.geo import parse_origin_option
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
     fmt = get_format(format_name)
@@ -65,12 +65,11 @@ def command(
     if path.resolve() == source.resolve():
         raise InputError(f"{path}: the output would overwrite the input; choose another -o")
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle,
+                               origin_for=f"{source}: --format {fmt.name}" if fmt.geographic else None)
     shot = result.shot
     for warning in result.warnings:
-        err(f"warning: {warning}")
-    if fmt.geographic:
-        require_origin(shot.origin, f"{source}: --format {fmt.name}")
+        warn(source, warning)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options)
     if exported.within_tolerance:

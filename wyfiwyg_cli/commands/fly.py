@@ -9,7 +9,16 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    is_terminal,
+    origin_option,
+    out,
+    out_json,
+    vehicle_option,
+    warn,
+)
 
 
 @handles_errors
@@ -64,7 +73,7 @@ def command(
     as position+velocity+acceleration+yaw setpoints with gimbal commands.
     Ctrl-C, a lost link or leaving the corridor commands a hold and exits 1."""
     from wyfiwyg_cli.errors import InputError, ResultError
-    from wyfiwyg_cli.geo import parse_origin_option, require_origin
+    from wyfiwyg_cli.geo import parse_origin_option
     from wyfiwyg_cli.mavlink.flight import FIRMWARE_CHOICES, FlyOptions, prepare
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
@@ -82,8 +91,7 @@ def command(
 
         check_url(connect)
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
-    require_origin(result.shot.origin, f"{source}: fly")
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly")
 
     if dry_run:
         if firmware == "auto":
@@ -146,8 +154,8 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         raise WyfiwygError("arming not confirmed: nothing was sent")
     report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
     if report.get("fence_enabled") is False:
-        err("warning: the fence is uploaded but FENCE_ENABLE is 0: the vehicle enforces it only once "
-            "it is enabled")
+        warn(result.shot.file, "the fence is uploaded but FENCE_ENABLE is 0: the vehicle enforces it only "
+             "once it is enabled")
     return report
 
 

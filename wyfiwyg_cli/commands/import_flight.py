@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, warn
 
 
 @handles_errors
@@ -66,11 +66,11 @@ def command(
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
     shot = recording_to_shot(rec, opts, output=str(target))
     load_shot(target, text=shot.text)  # the contract: what is written is a valid shot
-    for note in rec.notes:
-        err(f"note: {log}: {note}")
-    err(f"note: {log}: camera angles from {rec.angle_source}")
+    for text in rec.notes:
+        note(log, text)
+    note(log, f"camera angles from {rec.angle_source}")
     for w in shot.warnings:
-        err(f"warning: {log}: {w}")
+        warn(log, w)
     write_atomic(target, shot.text)
     err(f"wrote {target}")
     s = shot.summary

@@ -4,7 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json, warn
 
 # label, summary key, unit, format, whether a relative change means something
 COMPARE = [
@@ -76,7 +76,7 @@ def command(
     err(f"wrote {shot_out}")
     err(f"wrote {plan_out}")
     for w in result.after.warnings:
-        err(f"warning: {shot_out}: {w}")
+        warn(shot_out, w)
     if as_json:
         out_json(result.to_json())
     else:

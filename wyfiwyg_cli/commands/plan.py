@@ -4,7 +4,7 @@ import os
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option, warn
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
@@ -69,7 +69,7 @@ def command(
             summaries.append(r["summary"])
             listing.append(r["summary"])
             for w in r["summary"]["warnings"]:
-                err(f"warning: {r['summary']['file']}: {w}")
+                warn(r["summary"]["file"], w)
             err(f"wrote {r['summary']['output']}")
         if not r["ok"]:
             for line in r["error"]:

@@ -7,7 +7,16 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out_json, report_error
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    is_terminal,
+    note,
+    origin_option,
+    out_json,
+    report_error,
+    warn,
+)
 from wyfiwyg_cli.fileio import file_stem
 
 
@@ -41,9 +50,9 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
             codes.append(report_error(exc))
     if codes:
         raise typer.Exit(worst_exit_code(codes))
-    for r in results:
+    for path, r in zip(inputs, results, strict=True):
         for w in r.warnings:
-            err(f"warning: {r.shot.name}: {w}")
+            warn(path, w)
     return results
 
 
@@ -99,7 +108,7 @@ def command(
         if video:
             made = _video(r, files["video"], fps, width, video_fmt)
             if made.warning:
-                err(f"warning: {made.warning}")
+                warn(path, made.warning)
             wrote("video", made.path, path)
     if as_json:
         out_json({"files": written})
@@ -113,7 +122,7 @@ def _per_input(path: str, result, files: dict, fmt: str, dpi: float, wrote) -> N
 
     wrote("contact", plots.save_figure(contact.contact_sheet(result, dpi=dpi), files["contact"], fmt), path)
     if result.shot.origin is None:
-        err(f"note: {path}: no origin, so no Google Earth tour (add `origin:` to the shot or pass --origin)")
+        note(path, "no origin, so no Google Earth tour (add `origin:` to the shot or pass --origin)")
         return
     kml = kml_document(result.trajectory, result.shot.origin, result.shot.name, tour=True)
     wrote("kml", write_atomic(files["kml"], kml), path)
