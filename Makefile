@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint bench sitl-test clean
+.PHONY: setup demo test lint bench images sitl-test clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,6 +26,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
+
+# The README's pictures (docs/images) and the figures they show, from a fresh plan of shots/reveal.yaml.
+images: $(STAMP)
+	$(BIN)/python docs/make_images.py
 
 # Flies every bundled shot on ArduPilot's own firmware: needs a built SITL (SITL_DIR=path/to/ardupilot,
 # with build/sitl/bin/arducopter); without one it says how to get one. Not part of `make test`.

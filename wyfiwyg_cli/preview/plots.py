@@ -45,6 +45,14 @@ def save_figure(fig, path: Path, fmt: str) -> Path:
     return write_atomic(path, buf.getvalue())
 
 
+def sheet_title(result) -> str:
+    """The figures a shot sheet quotes at its top, one line per plan."""
+    s = result.summary
+    return (f"{result.shot.name}: {result.trajectory.duration:.1f} s, max speed {s['max_speed_mps']:.1f} m/s, "
+            f"keyframe error {s['max_position_error_m']:.2f} m / "
+            f"{max(s['max_heading_error_deg'], s['max_pitch_error_deg']):.1f}°, force use {s['max_force_use']:.2f}")
+
+
 def shot_sheet(results, dpi: float = 100):
     """Figure for one PlanResult or several (overlaid in distinct colours, speed colours shared)."""
     import matplotlib
@@ -273,9 +281,4 @@ def _decorate(fig, ax_map, ax_alt, ax, results, speed_lines) -> None:
     ax["force"].legend(loc="upper right", fontsize=7, ncol=2)
     handles = [Line2D([], [], color="#b22222", linestyle="--", label="limit")]
     ax["speed"].legend(handles=handles, loc="upper right", fontsize=7)
-    summaries = [f"{r.shot.name}: {r.trajectory.duration:.1f} s, "
-                 f"max speed {r.summary['max_speed_mps']:.1f} m/s, "
-                 f"keyframe error {r.summary['max_position_error_m']:.2f} m / "
-                 f"{max(r.summary['max_heading_error_deg'], r.summary['max_pitch_error_deg']):.1f}°, "
-                 f"force use {r.summary['max_force_use']:.2f}" for r in results]
-    fig.suptitle("\n".join(summaries), fontsize=11)
+    fig.suptitle("\n".join(sheet_title(r) for r in results), fontsize=11)
