@@ -253,11 +253,14 @@ keyframes:
     assert times[1] == 3.0004 and times[3] == 9.12345, times
 
 
-def test_keep_duration_keeps_a_filled_in_duration():
+def test_keep_duration_keeps_a_filled_in_duration_to_the_millisecond():
+    """A duration the file left to be filled in is written like every other chosen time, in
+    milliseconds (the re-timed file says no more digits than it means)."""
     text = "version: 1\nkeyframes:\n" + "".join(
         f"  - {{position: {p}, heading: {h}}}\n"
         for p, h in (([0, 0, 10], 0), ([3, 0, 10], 0), ([20, 2, 12], 20), ([24, 2.1, 12], 30)))
     shot = load_shot("filled.yaml", text)
     assert not shot.keyframes[-1].time_given and shot.duration * 1000 % 1 > 0.1
     result = optimize_times(shot, keep_duration=True)
-    assert result.shot.duration == pytest.approx(shot.duration, abs=1e-9)
+    assert result.shot.duration == pytest.approx(shot.duration, abs=5e-4)
+    assert result.shot.duration == round(result.shot.duration, 3)

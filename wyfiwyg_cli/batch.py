@@ -53,13 +53,16 @@ def run_job(job: PlanJob) -> dict:
     from wyfiwyg_cli.shot import load_shot
 
     summary = None
+    notes = []
     try:
         shot = load_shot(job.shot, vehicle=job.vehicle)
         if job.optimize_time:
             from wyfiwyg_cli.timing import optimize_untimed
 
+            retimed = optimize_untimed(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
+            notes.append(f"--optimize-time: {retimed.change()}")
             # The re-timed shot's plan was made by the optimisation already.
-            result = optimize_untimed(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg).after
+            result = retimed.after
         else:
             result = plan_shot(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
         result.summary["file"] = job.shot
@@ -71,10 +74,10 @@ def run_job(job: PlanJob) -> dict:
             if missed:
                 raise ResultError(f"{job.shot}: --strict: {', '.join(missed)} missed beyond the tolerance "
                                   f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
-        return {"ok": True, "summary": summary}
+        return {"ok": True, "summary": summary, "notes": notes}
     except WyfiwygError as exc:
         return {"ok": False, "file": job.shot, "error": exc.lines(), "exit_code": exc.exit_code,
-                "summary": summary}
+                "summary": summary, "notes": notes}
     except Exception as exc:  # noqa: BLE001 - a worker must report, not die
         return {"ok": False, "file": job.shot, "error": [f"internal error: {type(exc).__name__}: {exc}"],
                 "exit_code": 1}

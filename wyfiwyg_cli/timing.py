@@ -73,7 +73,23 @@ class RetimeResult:
             "evaluations": self.evaluations,
             "objective_before": self.objective_before,
             "objective_after": self.objective_after,
+            "changed": self.changed,
         }
+
+    @property
+    def changed(self) -> bool:
+        """Whether any keyframe time differs from the shot's own (given or filled in)."""
+        return not np.array_equal(self.shot.times, self.before.shot.times)
+
+    def change(self) -> str:
+        """What the re-timing did, in one line for people."""
+        if not self.changed:
+            return f"no change ({self.stop_reason})"
+        moved = np.abs(self.shot.times - self.before.shot.times)
+        b, a = self.before.summary, self.after.summary
+        return (f"moved {int(np.count_nonzero(moved))} of {len(moved)} keyframe times, by up to {moved.max():.3f} s; "
+                f"duration {b['duration_s']:.2f} -> {a['duration_s']:.2f} s, jerk {b['mean_jerk_mps3']:.3f} -> "
+                f"{a['mean_jerk_mps3']:.3f} m/s^3")
 
 
 class _Param:
@@ -345,12 +361,13 @@ def _unchanged(shot: Shot, before: PlanResult, obj: _Objective, t_start: float, 
 
 
 def _rounded_times(times: np.ndarray, shot: Shot, anchored: np.ndarray) -> np.ndarray:
-    """Free times rounded to milliseconds (what the re-timed file says); anchors keep their exact
-    value. Rounding never breaks the minimum gap: forward, a free time moves up to the gap after its
-    predecessor; backward, down to the gap before its successor."""
+    """Times rounded to milliseconds (what the re-timed file says), but for the file's own: an anchor
+    the file gave keeps its exact value (an anchor it left untimed, the filled-in end of a shot kept at
+    its duration, is rounded too). Rounding never breaks the minimum gap: forward, a free time moves up
+    to the gap after its predecessor; backward, down to the gap before its successor."""
     scale = 10**TIME_DECIMALS
-    exact = shot.times
-    out = np.where(anchored, exact, np.round(times * scale) / scale)
+    anchored = anchored & np.array([k.time_given or k.index == 0 for k in shot.keyframes])
+    out = np.where(anchored, shot.times, np.round(times * scale) / scale)
     gap = shot.timing.min_gap
     holds = shot.holds
     for j in range(1, len(out)):

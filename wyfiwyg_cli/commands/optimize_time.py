@@ -70,7 +70,8 @@ def command(
     result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
                             max_iter=max_iter, rtol=rtol)
     text = Path(shot).read_text(encoding="utf-8")
-    write_atomic(shot_out, with_times(text, result.shot.times, file=shot))
+    # Unchanged, the file is written as it was: its filled-in times stay implicit, as the user left them.
+    write_atomic(shot_out, with_times(text, result.shot.times, file=shot) if result.changed else text)
     result.after.summary["file"] = shot_out
     write_json_atomic(plan_out, plan_to_dict(result.after))
     err(f"wrote {shot_out}")
@@ -83,3 +84,4 @@ def command(
         out(before_after_table(result))
         out(f"\n{result.iterations} iterations, {result.evaluations} solves, {result.time_s:.2f} s: "
             f"{result.stop_reason}")
+        out(result.change())

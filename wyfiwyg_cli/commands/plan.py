@@ -4,7 +4,7 @@ import os
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option, warn
+from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, note, out, out_json, vehicle_option, warn
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
@@ -68,6 +68,8 @@ def command(
         if r["ok"] or r.get("summary"):
             summaries.append(r["summary"])
             listing.append(r["summary"])
+            for text in r["notes"]:
+                note(r["summary"]["file"], text)
             for w in r["summary"]["warnings"]:
                 warn(r["summary"]["file"], w)
             err(f"wrote {r['summary']['output']}")
