@@ -35,7 +35,7 @@ def test_ardupilot_items(plan):
         back = geodetic_to_enu(it.x, it.y, ORIGIN.alt + it.z, ORIGIN)
         assert np.allclose(back, w.position, atol=1e-6)
         assert it.params[0] == pytest.approx(w.hold_s if k else 0.0)
-        assert it.params[3] == pytest.approx(w.heading_deg % 360)
+        assert it.params[3] == pytest.approx(w.heading_deg % 360, abs=5e-4)
     # the vehicle settles at the first waypoint, then the shot starts: recording, then its first hold (filmed)
     first = _cmds(items).index(mi.NAV_WAYPOINT)
     assert _cmds(items)[first + 1 : first + 4] == [mi.NAV_DELAY, mi.VIDEO_START_CAPTURE, mi.NAV_DELAY]
@@ -57,7 +57,7 @@ def test_ardupilot_yaw_turns_over_the_leg(plan):
         leg = w.t - prev.t - prev.hold_s
         change = w.heading_deg - prev.heading_deg
         p1, rate, direction, relative = yaws[k].params
-        assert p1 == pytest.approx(w.heading_deg % 360) and relative == 0
+        assert p1 == pytest.approx(w.heading_deg % 360, abs=5e-4) and relative == 0
         assert rate * leg == pytest.approx(abs(change), abs=1e-4)
         assert direction == (1.0 if change >= 0 else -1.0)
 

@@ -68,7 +68,7 @@ keyframes:
 
 def _touched(result) -> set[str]:
     prefix = "limit touched: "
-    return {w[len(prefix):].split(" between")[0] for w in result.warnings if w.startswith(prefix)}
+    return {w[len(prefix):].split(" at t = ")[0] for w in result.warnings if w.startswith(prefix)}
 
 
 @pytest.fixture(scope="module")

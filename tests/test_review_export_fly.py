@@ -140,7 +140,8 @@ def _north_facing_traj():
 def test_px4_upload_verifies_a_north_facing_mission():
     wp = choose_waypoints(_north_facing_traj())
     sent = mission_items(wp, ORIGIN, "px4")
-    assert any(it.command == 16 and it.params[3] > 359.0 for it in sent)
+    # Solver noise just below north is written as 0, not 359.999…, which float32 storage would make 360.
+    assert [it.params[3] for it in sent if it.command == 16][0] == 0.0
     with PX4Storage(PX4) as peer:
         assert _upload_problems(peer, sent) == []  # today: "item N: param4 360 -> 0"
 

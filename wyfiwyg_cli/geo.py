@@ -67,8 +67,9 @@ def ned_to_enu(v: np.ndarray) -> np.ndarray:
 
 
 def wrap_deg_360(deg):
-    """Degrees into [0, 360)."""
-    return np.mod(deg, 360.0)
+    """Degrees into [0, 360) (np.mod gives 360.0 itself for a tiny negative angle)."""
+    out = np.mod(deg, 360.0)
+    return np.where(out >= 360.0, 0.0, out)
 
 
 def wrap_deg_180(deg):

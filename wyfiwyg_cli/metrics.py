@@ -54,6 +54,7 @@ def force_use(traj: Trajectory, vehicle) -> np.ndarray:
 
 def summary_figures(traj: Trajectory, shot: Shot) -> dict:
     errs = keyframe_errors(traj, shot)
+    v, veh = traj.velocity, shot.vehicle
     return {
         "max_position_error_m": float(errs["position_m"].max()),
         "max_heading_error_deg": float(math.degrees(errs["heading_rad"].max())),
@@ -61,5 +62,11 @@ def summary_figures(traj: Trajectory, shot: Shot) -> dict:
         "mean_jerk_mps3": mean_jerk(traj),
         "mean_angular_jerk_dps3": mean_angular_jerk_deg(traj),
         "max_speed_mps": float(traj.speed.max()),
+        # Against the limits the vehicle has: horizontal speed, and climb and descent each on its own.
+        "max_horizontal_speed_mps": float(np.hypot(v[:, 0], v[:, 1]).max()),
+        "max_ascent_speed_mps": max(float(v[:, 2].max()), 0.0),
+        "max_descent_speed_mps": max(float(-v[:, 2].min()), 0.0),
+        "speed_limits_mps": {"horizontal": veh.max_horizontal_speed, "ascent": veh.max_ascent_speed,
+                             "descent": veh.max_descent_speed},
         "max_force_use": float(force_use(traj, shot.vehicle).max()),
     }

@@ -129,9 +129,22 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             continue
         rows = (qp.row_group == gi) & touching
         if np.any(rows):
-            t_hit = qp.row_time[rows]
-            warnings.append(f"limit touched: {name} between t = {t_hit.min():.2f} and {t_hit.max():.2f} s")
+            spans = episodes(qp.row_time[rows], qp.dt)
+            listed = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in spans[:MAX_EPISODES])
+            more = f" and {len(spans) - MAX_EPISODES} more times" if len(spans) > MAX_EPISODES else ""
+            warnings.append(f"limit touched: {name} at t = {listed} s{more}")
     return warnings
+
+
+MAX_EPISODES = 6  # listed per limit in a warning
+
+
+def episodes(times: np.ndarray, dt: float) -> list[tuple[float, float]]:
+    """The separate stretches of time in `times` (stage times; a gap of more than one stage splits
+    them): a limit held before a hold and again after it is two episodes, not one from start to end."""
+    t = np.unique(times)
+    breaks = np.flatnonzero(np.diff(t) > 1.5 * dt)
+    return [(float(a), float(b)) for a, b in zip(np.r_[t[0], t[breaks + 1]], np.r_[t[breaks], t[-1]], strict=True)]
 
 
 def scene_warnings(traj: Trajectory, shot: Shot) -> list[str]:

@@ -108,7 +108,7 @@ def _fence(shot, sp) -> Check:
     excess = sp.position[:, :2] @ g.T - h
     worst = float(np.max(excess))
     if worst <= FENCE_TOLERANCE_M:
-        return Check("fence", PASS, f"inside the fence with {-worst:.1f} m to spare")
+        return Check("fence", PASS, f"inside the fence with {max(-worst, 0.0):.1f} m to spare")
     first = int(np.argmax(np.max(excess, axis=1) > FENCE_TOLERANCE_M))
     return Check("fence", FAIL, f"{worst:.1f} m outside the fence, first at t = {sp.t[first]:.1f} s of the flight")
 

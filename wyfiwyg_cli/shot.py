@@ -630,7 +630,7 @@ def _keyframe(ch: _Checker, i: int, raw) -> Keyframe | None:
         look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres")
     else:
         if "heading" not in m:
-            ch.p.add(path, "expected heading (with pitch) or look_at, found neither")
+            ch.p.add(path, "expected a heading (pitch is optional, 0 by default) or a look_at point, found neither")
         else:
             heading = ch.number(path + ("heading",), m["heading"])
         pitch = ch.number(path + ("pitch",), m.get("pitch", 0.0), lo=-90, hi=90)

@@ -102,7 +102,7 @@ PROFILES: dict[str, Vehicle] = {
     for p in [
         _profile(
             "default",
-            "generic 1.5 kg camera quadrotor with a 3-axis gimbal (conservative, cinematic limits)",
+            "generic 1.5 kg camera quadrotor with a 2-axis (pitch, yaw) gimbal (conservative, cinematic limits)",
             mass=1.5, tilt_deg=30, thrust_to_weight=2.0, yaw_accel_dps2=360, yaw_inertia=0.03,
             max_horizontal_speed=12.0, max_ascent_speed=5.0, max_descent_speed=3.0,
             max_yaw_rate=math.radians(90), gimbal_pitch_range=(-90.0, 30.0), gimbal_yaw_range=(-30.0, 30.0),

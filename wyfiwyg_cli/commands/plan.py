@@ -10,15 +10,22 @@ TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
     ("pos err m", "max_position_error_m", "{:.3f}"), ("head err", "max_heading_error_deg", "{:.2f}"),
     ("pitch err", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
-    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("v max", "max_speed_mps", "{:.1f}"),
+    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed", "horizontal", "{:.1f}/{:g}"),
+    ("climb", "ascent", "{:.1f}/{:g}"), ("descent", "descent", "{:.1f}/{:g}"),
     ("force use", "max_force_use", "{:.2f}"), ("solve ms", "solve_time_s", "{:.0f}"),
 ]
+
+
+def _cell(s: dict, key: str, fmt: str) -> str:
+    if key in s["speed_limits_mps"]:  # each speed beside its own limit (m/s)
+        return fmt.format(s[f"max_{key}_speed_mps"], s["speed_limits_mps"][key])
+    return fmt.format(s[key] * 1000 if key == "solve_time_s" else s[key])
 
 
 def format_table(summaries: list[dict]) -> str:
     rows = [[h for h, _, _ in TABLE_COLUMNS]]
     for s in summaries:
-        rows.append([fmt.format(s[k] * 1000 if k == "solve_time_s" else s[k]) for _, k, fmt in TABLE_COLUMNS])
+        rows.append([_cell(s, k, fmt) for _, k, fmt in TABLE_COLUMNS])
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = []
     for r in rows:

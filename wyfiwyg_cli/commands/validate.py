@@ -2,7 +2,23 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json, report_error
+from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error
+
+# A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
+# (720 for 72) than meant: validate says so, and accepts it.
+LIKELY_TYPO_DEG = 360.0
+
+
+def heading_notes(shot) -> list[tuple[str, str]]:
+    """(where, text) for each keyframe heading the file gives outside [-360, 360]."""
+    notes = []
+    for k, raw in zip(shot.keyframes, shot.raw.get("keyframes", []), strict=True):
+        h = raw.get("heading")
+        if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > LIKELY_TYPO_DEG:
+            notes.append((shot.marks.where(("keyframes", k.index, "heading")),
+                          f"{k.label}.heading: {h:g} is more than a full turn, read as {h % 360:g} "
+                          "(modulo 360): a typo?"))
+    return notes
 
 
 @handles_errors
@@ -23,6 +39,8 @@ def command(
             results.append({"file": path, "valid": False, "exit_code": exc.exit_code, "problems": exc.lines()})
             continue
         codes.append(0)
+        for where, text in heading_notes(shot):
+            note(where, text)
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
                         "duration_s": shot.duration, "keyframe_times_s": times})

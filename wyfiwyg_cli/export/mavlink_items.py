@@ -102,7 +102,8 @@ def mission_items(
     enu = np.array([w.position for w in wps], dtype=float)
     lat, lon, _ = enu_to_geodetic(enu, origin)
     up = enu[:, 2] + (0.0 if home_alt is None else origin.alt - home_alt)
-    headings = [float(wrap_deg_360(w.heading_deg)) for w in wps]
+    # To a thousandth of a degree, as a ground station shows them (not 359.999995 for a heading of 0).
+    headings = [round(float(wrap_deg_360(w.heading_deg)), 3) % 360.0 for w in wps]
 
     items = [MissionItem(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
                          x=origin.lat, y=origin.lon, z=max(float(up[0]), MIN_TAKEOFF_ALT_M))]
