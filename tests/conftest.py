@@ -22,6 +22,13 @@ def _own_state_dir(tmp_path, monkeypatch):
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
 
 
+@pytest.fixture
+def cwd(tmp_path, monkeypatch):
+    """A scratch folder as the current directory, where commands write their default outputs."""
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
 @functools.cache
 def planned(name: str):
     """The plan of shots/<name>.yaml, computed once per test session."""

@@ -37,12 +37,6 @@ keyframes:
 """
 
 
-@pytest.fixture
-def cwd(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def _write(path, text):
     path.write_text(text, encoding="utf-8")
     return path.name

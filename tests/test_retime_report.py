@@ -23,12 +23,6 @@ keyframes:
 """
 
 
-@pytest.fixture
-def cwd(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def test_nothing_to_change_says_so_and_writes_the_file_as_it_was(cwd):
     (cwd / "two.yaml").write_text(TWO, encoding="utf-8")
     r = run_cli("optimize-time", "two.yaml", "--keep-duration")

@@ -19,9 +19,8 @@ WARNING = re.compile(r"^(\S+): warning: (.+)$")
 
 
 @pytest.fixture
-def slow(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "slow.yaml").write_text(SLOW, encoding="utf-8")
+def slow(cwd):
+    (cwd / "slow.yaml").write_text(SLOW, encoding="utf-8")
     return "slow.yaml"
 
 

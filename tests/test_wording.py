@@ -8,7 +8,6 @@ import re
 from types import SimpleNamespace
 
 import numpy as np
-import pytest
 
 from tests.conftest import planned, run_cli
 
@@ -27,12 +26,6 @@ keyframes:
   - {position: [0, 30, 10], heading: 0}
   - {position: [0, 50, 10], heading: 359.9999}
 """
-
-
-@pytest.fixture
-def cwd(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 def test_speeds_stand_beside_their_own_limits():
