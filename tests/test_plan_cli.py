@@ -37,12 +37,6 @@ keyframes:
 """
 
 
-@pytest.fixture
-def cwd(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def _write(path, text):
     path.write_text(text, encoding="utf-8")
     return path.name
@@ -281,7 +275,7 @@ def test_exit_3_with_strict_when_a_keyframe_is_missed(cwd):
     name = _write(cwd / "fast.yaml", MISSED)
     relaxed = run_cli("plan", name)
     assert relaxed.exit_code == 0
-    assert any("warning: fast.yaml: keyframes[1] (far) missed by" in line and "horizontal speed limit" in line
+    assert any("fast.yaml: warning: keyframes[1] (far) missed by" in line and "horizontal speed limit" in line
                for line in relaxed.stderr.splitlines())
     strict = run_cli("plan", name, "--strict")
     assert strict.exit_code == 3

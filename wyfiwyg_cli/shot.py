@@ -1,4 +1,4 @@
-"""Shot files (format version 1, see the README and shared/spec/shot-format.md): types, loading with
+"""Shot files (format version 1, docs/shot-format.md is the contract): types, loading with
 file:line marks, validation with one message per problem, keyframe times and angle resolution.
 
 Degrees exist only in the file; a loaded `Shot` holds SI units and radians.
@@ -630,7 +630,7 @@ def _keyframe(ch: _Checker, i: int, raw) -> Keyframe | None:
         look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres")
     else:
         if "heading" not in m:
-            ch.p.add(path, "expected heading (with pitch) or look_at, found neither")
+            ch.p.add(path, "expected a heading (pitch is optional, 0 by default) or a look_at point, found neither")
         else:
             heading = ch.number(path + ("heading",), m["heading"])
         pitch = ch.number(path + ("pitch",), m.get("pitch", 0.0), lo=-90, hi=90)

@@ -4,21 +4,28 @@ import os
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, note, out, out_json, vehicle_option, warn
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
     ("pos err m", "max_position_error_m", "{:.3f}"), ("head err", "max_heading_error_deg", "{:.2f}"),
     ("pitch err", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
-    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("v max", "max_speed_mps", "{:.1f}"),
+    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed", "horizontal", "{:.1f}/{:g}"),
+    ("climb", "ascent", "{:.1f}/{:g}"), ("descent", "descent", "{:.1f}/{:g}"),
     ("force use", "max_force_use", "{:.2f}"), ("solve ms", "solve_time_s", "{:.0f}"),
 ]
+
+
+def _cell(s: dict, key: str, fmt: str) -> str:
+    if key in s["speed_limits_mps"]:  # each speed beside its own limit (m/s)
+        return fmt.format(s[f"max_{key}_speed_mps"], s["speed_limits_mps"][key])
+    return fmt.format(s[key] * 1000 if key == "solve_time_s" else s[key])
 
 
 def format_table(summaries: list[dict]) -> str:
     rows = [[h for h, _, _ in TABLE_COLUMNS]]
     for s in summaries:
-        rows.append([fmt.format(s[k] * 1000 if k == "solve_time_s" else s[k]) for _, k, fmt in TABLE_COLUMNS])
+        rows.append([_cell(s, k, fmt) for _, k, fmt in TABLE_COLUMNS])
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = []
     for r in rows:
@@ -68,8 +75,10 @@ def command(
         if r["ok"] or r.get("summary"):
             summaries.append(r["summary"])
             listing.append(r["summary"])
+            for text in r["notes"]:
+                note(r["summary"]["file"], text)
             for w in r["summary"]["warnings"]:
-                err(f"warning: {r['summary']['file']}: {w}")
+                warn(r["summary"]["file"], w)
             err(f"wrote {r['summary']['output']}")
         if not r["ok"]:
             for line in r["error"]:
