@@ -184,17 +184,17 @@ def test_undecodable_file(cwd):
     (cwd / "bin.yaml").write_bytes(b"version: 1\nname: \xff\xfe\n")
     result = run_cli("validate", "bin.yaml")
     assert result.exit_code == 2
-    assert result.stderr.startswith("error: bin.yaml:1:1: expected UTF-8 text")
+    assert result.stderr.startswith("error: bin.yaml:2:7: expected UTF-8 text, found the byte 0xff")
 
 
 def test_min_thrust_above_hover_is_exit_2_naming_the_limits(cwd):
     name = _write(cwd / "thrust.yaml", "version: 1\nvehicle: {min_thrust: 20}\n" + _BODY)
-    assert run_cli("validate", name).exit_code == 0  # valid on its own: the conflict is with resting
-    result = run_cli("plan", name)
-    assert result.exit_code == 2
-    assert result.stderr.splitlines() == [
-        "error: thrust.yaml: limits leave no feasible trajectory: vehicle.min_thrust 20 N and "
-        "vehicle.max_thrust 29.42 N do not include the hover thrust m g = 14.7 N needed to be at rest"]
+    for command in ("validate", "plan"):  # validate runs plan's pre-checks: a valid shot is one plan takes
+        result = run_cli(command, name)
+        assert result.exit_code == 2
+        assert result.stderr.splitlines() == [
+            "error: thrust.yaml: limits leave no feasible trajectory: vehicle.min_thrust 20 N and "
+            "vehicle.max_thrust 29.42 N do not include the hover thrust m g = 14.7 N needed to be at rest"]
     assert not (cwd / "thrust.plan.json").exists()
 
 
@@ -205,10 +205,10 @@ def test_an_absurdly_long_shot_is_exit_2_before_building_the_qp(cwd, monkeypatch
         raise AssertionError(f"a QP for a {shot.duration:.0f} s shot was built")
 
     monkeypatch.setattr(planner, "build_qp", refuse)
-    name = _write(cwd / "far.yaml", GOOD.replace("[0, 10, 10]", "[1000000.0, 0, 10]"))
+    name = _write(cwd / "far.yaml", GOOD.replace("[0, 10, 10]", "[90000.0, 0, 10]"))
     result = run_cli("plan", name, "--jobs", "1")
     assert result.exit_code == 2
-    assert result.stderr.startswith("error: far.yaml")
+    assert result.stderr.startswith("error: far.yaml: keyframes: the shot lasts")
 
 
 def test_limits_the_solver_finds_infeasible_are_exit_2_naming_them(cwd):

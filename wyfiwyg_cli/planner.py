@@ -9,13 +9,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wyfiwyg_cli import metrics, model
-from wyfiwyg_cli.errors import InfeasibleError, InputError, SolverError
-from wyfiwyg_cli.qp import QP, build_qp, stage_count
+from wyfiwyg_cli.errors import InfeasibleError, SolverError
+from wyfiwyg_cli.plannable import precheck
+from wyfiwyg_cli.qp import QP, build_qp
 from wyfiwyg_cli.shot import Shot
 from wyfiwyg_cli.solver import PiqpSolver, Solution, Solver
 from wyfiwyg_cli.trajectory import Trajectory
 
-MAX_STAGES = 100_000  # 83 min at dt 0.05; beyond that the QP's memory outgrows a laptop
 BOUND_TOLERANCE = 1e-3  # of each bound's range, on the forward-simulated states (CLI contract)
 _NOT_LIMITS = ("dynamics", "rest and holds")
 
@@ -28,25 +28,6 @@ class PlanResult:
     warnings: list[str] = field(default_factory=list)
     qp: QP | None = None
     solution: Solution | None = None
-
-
-def precheck(shot: Shot) -> None:
-    """Conflicts that no solver needs to find: name the limits. And shots too long to plan at all."""
-    stages = stage_count(shot.duration, shot.timing.dt)
-    if stages > MAX_STAGES:
-        raise InputError(
-            f"{shot.file}: keyframes: the shot lasts {shot.duration:.0f} s, {stages} stages at timing.dt "
-            f"{shot.timing.dt:g} s: expected at most {MAX_STAGES} stages (check the keyframe positions and "
-            "times, raise timing.dt, or split the shot)")
-    veh = shot.vehicle
-    hover = veh.mass * model.G
-    needs_hover = shot.timing.start == "rest" or shot.timing.end == "rest" or any(k.hold > 0 for k in shot.keyframes)
-    if needs_hover and not (veh.min_thrust <= hover <= veh.max_thrust):
-        raise InfeasibleError(
-            f"{shot.file}: limits leave no feasible trajectory: vehicle.min_thrust {veh.min_thrust:g} N and "
-            f"vehicle.max_thrust {veh.max_thrust:g} N do not include the hover thrust m g = {hover:.3g} N "
-            "needed to be at rest"
-        )
 
 
 def trajectory_from_solution(qp: QP, sol: Solution, shot: Shot, times=None, simulate: bool = True) -> Trajectory:

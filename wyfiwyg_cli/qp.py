@@ -30,6 +30,7 @@ import scipy.sparse as sp
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from wyfiwyg_cli import model
+from wyfiwyg_cli.plannable import stage_count
 from wyfiwyg_cli.shot import POLYGON_SIDES, Shot, regular_polygon_halfplanes
 
 GIMBAL_CENTRING = 1e-3  # relative to the orientation weight, per second
@@ -128,10 +129,6 @@ class _Rows:
 
     def vectors(self) -> tuple[np.ndarray, np.ndarray]:
         return tuple(np.concatenate(x) if x else np.zeros(0) for x in (self.lo, self.hi))
-
-
-def stage_count(duration: float, dt: float) -> int:
-    return max(2, int(round(duration / dt)))
 
 
 def _difference_rows(cost: _Rows, cols: np.ndarray, stencil: list[float], scale: float, pad: float,

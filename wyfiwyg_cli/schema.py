@@ -13,8 +13,9 @@ from wyfiwyg_cli import vehicle as vehicle_mod
 NUM = {"type": "number"}
 
 
-def _vec(n: int, description: str) -> dict:
-    return {"type": "array", "items": NUM, "minItems": n, "maxItems": n, "description": description}
+def _vec(n: int, description: str, mag: float | None = None) -> dict:
+    items = {**NUM, "minimum": -mag, "maximum": mag} if mag else NUM
+    return {"type": "array", "items": items, "minItems": n, "maxItems": n, "description": description}
 
 
 _VEHICLE_DOC = {
@@ -37,19 +38,22 @@ def shot_schema() -> dict:
     }
     vehicle_props["base"] = {"enum": profiles, "description": "profile that the other keys override"}
     w = shot_mod.DEFAULT_WEIGHTS
+    m, t_max, w_max = shot_mod.MAX_COORDINATE_M, shot_mod.MAX_TIME_S, shot_mod.MAX_WEIGHT
     keyframe = {
         "type": "object",
         "additionalProperties": False,
         "required": ["position"],
         "properties": {
-            "position": _vec(3, "[east, north, up] metres from the origin"),
+            "position": _vec(3, "[east, north, up] metres from the origin", m),
             "heading": {**NUM, "description": "camera heading, degrees clockwise from north"},
             "pitch": {**NUM, "minimum": -90, "maximum": 90, "description": "camera pitch, degrees, negative down"},
-            "look_at": _vec(3, "[east, north, up] point centred at this keyframe (instead of heading/pitch)"),
-            "time": {**NUM, "minimum": 0, "description": "seconds from the start; filled in when missing"},
+            "look_at": _vec(3, "[east, north, up] point centred at this keyframe (instead of heading/pitch)", m),
+            "time": {**NUM, "minimum": 0, "maximum": t_max,
+                     "description": "seconds from the start; filled in when missing"},
             "turn": {"enum": ["cw", "ccw"], "description": "direction of the heading change from the previous one"},
-            "hold": {**NUM, "minimum": 0, "description": "seconds to hold this pose"},
-            "weight": {**NUM, "minimum": 0, "description": "multiplies this keyframe's costs"},
+            "hold": {**NUM, "minimum": 0, "maximum": t_max, "description": "seconds to hold this pose"},
+            "weight": {**NUM, "minimum": 0, "maximum": shot_mod.MAX_KEYFRAME_WEIGHT,
+                       "description": "multiplies this keyframe's costs"},
             "name": {"type": "string"},
         },
         "not": {"required": ["look_at", "heading"]},
@@ -71,7 +75,7 @@ def shot_schema() -> dict:
             "type": "object", "additionalProperties": False,
             "properties": {
                 "min_altitude": {**NUM, "default": 0}, "max_altitude": {**NUM, "default": 120},
-                "fence": {"type": "array", "minItems": 3, "items": _vec(2, "[east, north]"),
+                "fence": {"type": "array", "minItems": 3, "items": _vec(2, "[east, north]", m),
                           "description": "convex polygon the trajectory stays inside"},
                 "max_distance": {**NUM, "exclusiveMinimum": 0, "description": "m from the origin (16-gon)"},
             },
@@ -85,11 +89,13 @@ def shot_schema() -> dict:
         "weights": {
             "type": "object", "additionalProperties": False,
             "properties": {
-                "position": {**NUM, "minimum": 0, "default": w["position"], "description": "E^k, per m^2"},
-                "orientation": {**NUM, "minimum": 0, "default": w["orientation"], "description": "E^o, per rad^2"},
-                "smoothness": {**NUM, "exclusiveMinimum": 0, "default": w["smoothness"],
+                "position": {**NUM, "minimum": 0, "maximum": w_max, "default": w["position"],
+                             "description": "E^k, per m^2"},
+                "orientation": {**NUM, "minimum": 0, "maximum": w_max, "default": w["orientation"],
+                                "description": "E^o, per rad^2"},
+                "smoothness": {**NUM, "minimum": 1 / w_max, "maximum": w_max, "default": w["smoothness"],
                                "description": "E^d, per (m/s^3)^2 s"},
-                "time": {**NUM, "exclusiveMinimum": 0, "default": w["time"],
+                "time": {**NUM, "exclusiveMinimum": 0, "maximum": w_max, "default": w["time"],
                          "description": "cost per second of duration in time optimisation"},
             },
         },

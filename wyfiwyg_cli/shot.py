@@ -27,6 +27,15 @@ DEFAULT_WEIGHTS = {"position": 1000.0, "orientation": 1000.0, "smoothness": 1.0,
 DEFAULT_LIMITS = {"min_altitude": 0.0, "max_altitude": 120.0}
 DEFAULT_TIMING = {"dt": 0.05, "start": "rest", "end": "rest"}
 
+# Magnitudes a shot's numbers may have: far beyond any real shot, small enough that no product, square
+# or sum of them in the QP or the checks overflows or loses the metres (a plan of 1e300 m is all NaN).
+MAX_COORDINATE_M = 100_000.0  # positions, targets, fences, scene objects and altitudes: 100 km
+MAX_TIME_S = 100_000.0  # keyframe times and holds (the planner's stage cap at timing.dt 1 s)
+MAX_WEIGHT = 1e6  # weights.position, orientation, smoothness and time; smoothness at least 1/MAX_WEIGHT
+MAX_KEYFRAME_WEIGHT = 100.0
+MAX_MAGNITUDE = 1e9  # any other number (vehicle limits, headings in degrees)
+_COORD = {"mag": MAX_COORDINATE_M, "unit": " m"}
+
 
 @dataclass(frozen=True)
 class Origin:
@@ -226,6 +235,40 @@ def _is_convex(poly: np.ndarray) -> bool:
     return bool(np.all(cross > -1e-9 * np.max(np.abs(cross))))
 
 
+def _self_crossing(poly: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]] | None:
+    """Two non-adjacent edges that meet, as vertex index pairs, if a polygon that turns one way at every
+    vertex winds round more than once (a pentagram, an octagon gone round twice); else None."""
+    edge = np.roll(poly, -1, axis=0) - poly
+    nxt = np.roll(edge, -1, axis=0)
+    turning = np.arctan2(edge[:, 0] * nxt[:, 1] - edge[:, 1] * nxt[:, 0], np.einsum("ij,ij->i", edge, nxt))
+    if abs(float(np.sum(turning)) - 2 * math.pi) < math.pi:
+        return None
+    k = len(poly)
+    a, b = poly, np.roll(poly, -1, axis=0)
+
+    def side(p, q, r):  # sign of the turn p -> q -> r, for every row
+        u, v = q - p, r - p
+        return np.sign(u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0])
+
+    for i in range(k):  # a polygon wound twice has every edge crossed: this ends at the first few
+        others = np.array([j for j in range(k) if j != i and (j + 1) % k != i and (i + 1) % k != j])
+        p, q = a[i], b[i]
+        r, s = a[others], b[others]
+        d1, d2 = side(p, q, r), side(p, q, s)
+        d3, d4 = side(r, s, p[None]), side(r, s, q[None])
+        meets = (d1 * d2 <= 0) & (d3 * d4 <= 0)
+        collinear = (d1 == 0) & (d2 == 0)
+        # Collinear edges meet only where their extents overlap (on the line's longer axis).
+        ax = int(np.argmax(np.abs(q - p)))
+        lo, hi = min(p[ax], q[ax]), max(p[ax], q[ax])
+        overlap = (np.maximum(r[:, ax], s[:, ax]) >= lo) & (np.minimum(r[:, ax], s[:, ax]) <= hi)
+        hit = np.flatnonzero(meets & (~collinear | overlap))
+        if len(hit):
+            j = int(others[hit[0]])
+            return (i, (i + 1) % k), (j, (j + 1) % k)
+    return None
+
+
 # --------------------------------------------------------------------------------------------------
 # Validation
 
@@ -265,7 +308,7 @@ def _found(value) -> str:
     if isinstance(value, float) and not math.isfinite(value):
         return f"{value}"
     if isinstance(value, (int, float)):
-        return f"{value!r}"
+        return num_text(value)
     if isinstance(value, str):
         text = value if len(value) <= 60 else value[:57] + "..."
         return f"the text {text!r}"
@@ -274,6 +317,12 @@ def _found(value) -> str:
     if isinstance(value, dict):
         return "a mapping"
     return type(value).__name__
+
+
+def num_text(value: float) -> str:
+    """A number as the file gave it, unless that takes more than 20 characters (a 300-digit integer)."""
+    text = repr(value)
+    return text if len(text) <= 20 else f"{float(value):.6g}"
 
 
 def _is_num(v) -> bool:
@@ -285,6 +334,8 @@ class _Checker:
         self.p = problems
 
     def mapping(self, path, value, allowed: set[str] | list[str], required: tuple = ()) -> dict | None:
+        """The mapping without its optional keys that are null: `key: ~` is the key left out, for
+        every key (a required one is reported as found nothing)."""
         if not isinstance(value, dict):
             self.p.add(path, f"expected a mapping, found {_found(value)}")
             return None
@@ -296,9 +347,11 @@ class _Checker:
         for key in required:
             if key not in value:
                 self.p.add(path, f"expected the key '{key}', found none")
-        return value
+        return {k: v for k, v in value.items() if v is not None or k in required}
 
-    def number(self, path, value, *, lo=None, hi=None, lo_open=False, integer=False, what="a number"):
+    def number(self, path, value, *, lo=None, hi=None, lo_open=False, integer=False, what="a number",
+               mag=MAX_MAGNITUDE, unit=""):
+        """A finite number within [lo, hi] (lo excluded if lo_open) and within +-mag (in `unit`)."""
         if not _is_num(value) or (integer and not isinstance(value, int)):
             self.p.add(path, f"expected {what}, found {_found(value)}")
             return None
@@ -306,19 +359,23 @@ class _Checker:
             self.p.add(path, f"expected a finite number, found {value}")
             return None
         if lo is not None and (value < lo or (lo_open and value <= lo)):
-            self.p.add(path, f"expected a number {'>' if lo_open else '>='} {lo:g}, found {value!r}")
+            self.p.add(path, f"expected a number {'>' if lo_open else '>='} {lo:g}, found {_found(value)}")
             return None
         if hi is not None and value > hi:
-            self.p.add(path, f"expected a number <= {hi:g}, found {value!r}")
+            self.p.add(path, f"expected a number <= {hi:g}, found {_found(value)}")
+            return None
+        if abs(value) > mag:
+            span = f"at most {mag:g}" if lo is not None and lo >= 0 else f"between {-mag:g} and {mag:g}"
+            self.p.add(path, f"expected a number {span}{unit}, found {_found(value)}")
             return None
         return float(value)
 
-    def vector(self, path, value, n: int, what: str):
+    def vector(self, path, value, n: int, what: str, mag=MAX_MAGNITUDE, unit=""):
         if not isinstance(value, list) or len(value) != n:
             found = f"a list of {len(value)} numbers" if isinstance(value, list) else _found(value)
             self.p.add(path, f"expected {what} ({n} numbers), found {found}")
             return None
-        out = [self.number(tuple(path) + (i,), v) for i, v in enumerate(value)]
+        out = [self.number(tuple(path) + (i,), v, mag=mag, unit=unit) for i, v in enumerate(value)]
         return None if any(v is None for v in out) else np.array(out, dtype=float)
 
     def choice(self, path, value, options: tuple[str, ...]):
@@ -362,7 +419,7 @@ def _vehicle(ch: _Checker, value) -> vehicle_mod.Vehicle | None:
     if m is None:
         return None
     base_name = m.get("base", "default")
-    if base_name not in profiles:
+    if not isinstance(base_name, str) or base_name not in profiles:
         ch.p.add(path + ("base",), f"expected a profile name ({', '.join(profiles)}), found {_found(base_name)}")
         return None
     base = profiles[base_name]
@@ -406,11 +463,11 @@ def _limits(ch: _Checker, value) -> Limits | None:
     m = ch.mapping(path, value, {"min_altitude", "max_altitude", "fence", "max_distance"})
     if m is None:
         return None
-    lo = ch.number(path + ("min_altitude",), m.get("min_altitude", 0.0))
-    hi = ch.number(path + ("max_altitude",), m.get("max_altitude", 120.0))
+    lo = ch.number(path + ("min_altitude",), m.get("min_altitude", 0.0), **_COORD)
+    hi = ch.number(path + ("max_altitude",), m.get("max_altitude", 120.0), **_COORD)
     dist = None
     if "max_distance" in m:
-        dist = ch.number(path + ("max_distance",), m["max_distance"], lo=0, lo_open=True)
+        dist = ch.number(path + ("max_distance",), m["max_distance"], lo=0, lo_open=True, **_COORD)
         if dist is None:
             return None
     fence = None
@@ -419,14 +476,14 @@ def _limits(ch: _Checker, value) -> Limits | None:
         if not isinstance(raw, list) or len(raw) < 3:
             ch.p.add(path + ("fence",), f"expected a polygon of at least 3 [east, north] points, found {_found(raw)}")
             return None
-        pts = [ch.vector(path + ("fence", i), p, 2, "an [east, north] point") for i, p in enumerate(raw)]
+        pts = [ch.vector(path + ("fence", i), p, 2, "an [east, north] point", **_COORD) for i, p in enumerate(raw)]
         if any(p is None for p in pts):
             return None
         fence = np.array(pts)
         # A ring closed by repeating its first point (as GeoJSON and KML write polygons), or a point
         # given twice, is the same polygon: drop the repeats rather than make zero-length edges.
         keep = np.linalg.norm(fence - np.roll(fence, 1, axis=0), axis=1) > 1e-9
-        fence = fence[keep]
+        fence, index = fence[keep], np.flatnonzero(keep)
         if len(fence) < 3:
             ch.p.add(path + ("fence",), f"expected at least 3 distinct [east, north] points, found {len(fence)}")
             return None
@@ -435,9 +492,15 @@ def _limits(ch: _Checker, value) -> Limits | None:
             ch.p.add(path + ("fence",), "expected a polygon with an area, found a degenerate one")
             return None
         if area < 0:
-            fence = fence[::-1].copy()
+            fence, index = fence[::-1].copy(), index[::-1]
         if not _is_convex(fence):
             ch.p.add(path + ("fence",), "expected a convex polygon, found a non-convex one")
+            return None
+        crossing = _self_crossing(fence)
+        if crossing is not None:
+            (a, b), (c, d) = (index[list(e)] for e in crossing)
+            ch.p.add(path + ("fence",), f"expected a simple convex polygon, found one that crosses itself: the "
+                     f"edge fence[{a}]-fence[{b}] meets fence[{c}]-fence[{d}] (a star, or a ring wound twice)")
             return None
     if lo is None or hi is None:
         return None
@@ -478,6 +541,8 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     for path, first_line, (line, col) in marks.duplicates:
         problems.lines.append(f"{marks.file}:{line}:{col}: {problems.path_str(path)}: duplicate key "
                               f"(first at line {first_line})")
+    for path, chars in marks.oversized:
+        problems.add(path, f"expected a number of usual size, found an integer of {chars} digits")
     problems.raise_if_any()
     ch = _Checker(problems)
     if data is None:
@@ -501,7 +566,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         if o is not None:
             lat = ch.number(("origin", "lat"), o.get("lat"), lo=-90, hi=90) if "lat" in o else None
             lon = ch.number(("origin", "lon"), o.get("lon"), lo=-180, hi=180) if "lon" in o else None
-            alt = ch.number(("origin", "alt"), o.get("alt", 0.0))
+            alt = ch.number(("origin", "alt"), o.get("alt", 0.0), **_COORD)
             if None not in (lat, lon, alt):
                 origin = Origin(lat, lon, alt)
 
@@ -526,8 +591,9 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         if w is not None:
             for key in DEFAULT_WEIGHTS:
                 if key in w:
-                    strict = key in ("smoothness", "time")
-                    v = ch.number(("weights", key), w[key], lo=0, lo_open=strict)
+                    # No smoothness at all would leave the QP without curvature between keyframes.
+                    lo = 1 / MAX_WEIGHT if key == "smoothness" else 0
+                    v = ch.number(("weights", key), w[key], lo=lo, lo_open=key == "time", mag=MAX_WEIGHT)
                     if v is not None:
                         wvals[key] = v
     weights = Weights(**wvals)
@@ -585,32 +651,32 @@ def _scene(ch: _Checker, value) -> list[SceneObject]:
         m = ch.mapping(path, obj, {"name", "box", "point", "ground"})
         if m is None:
             continue
-        kinds = [k for k in ("box", "point", "ground") if k in m]
+        kinds = [k for k in ("box", "point", "ground") if k in obj]  # `ground: ~` is a ground of default size
         if len(kinds) != 1:
             ch.p.add(path, f"expected exactly one of box, point, ground, found {len(kinds)}")
             continue
         kind = kinds[0]
         name = ch.text(path + ("name",), m["name"]) if "name" in m else f"{kind}{i + 1}"
         if kind == "box":
-            b = ch.mapping(path + ("box",), m["box"], {"center", "size"}, required=("center", "size"))
+            b = ch.mapping(path + ("box",), obj["box"], {"center", "size"}, required=("center", "size"))
             if b is None or "center" not in b or "size" not in b:
                 continue
-            c = ch.vector(path + ("box", "center"), b["center"], 3, "[east, north, up]")
-            s = ch.vector(path + ("box", "size"), b["size"], 3, "[x, y, z] sizes")
+            c = ch.vector(path + ("box", "center"), b["center"], 3, "[east, north, up]", **_COORD)
+            s = ch.vector(path + ("box", "size"), b["size"], 3, "[x, y, z] sizes", **_COORD)
             if s is not None and np.any(s <= 0):
                 ch.p.add(path + ("box", "size"), f"expected positive sizes, found {s.tolist()}")
                 continue
             if c is not None and s is not None:
                 out.append(SceneObject("box", name, c, s))
         elif kind == "point":
-            c = ch.vector(path + ("point",), m["point"], 3, "[east, north, up]")
+            c = ch.vector(path + ("point",), obj["point"], 3, "[east, north, up]", **_COORD)
             if c is not None:
                 out.append(SceneObject("point", name, c))
         else:
-            g = ch.mapping(path + ("ground",), m["ground"] if m["ground"] is not None else {}, {"size"})
+            g = ch.mapping(path + ("ground",), m.get("ground", {}), {"size"})
             if g is None:
                 continue
-            s = ch.number(path + ("ground", "size"), g.get("size", 200.0), lo=0, lo_open=True)
+            s = ch.number(path + ("ground", "size"), g.get("size", 200.0), lo=0, lo_open=True, **_COORD)
             if s is not None:
                 out.append(SceneObject("ground", name, np.zeros(3), np.array([s])))
     return out
@@ -622,23 +688,26 @@ def _keyframe(ch: _Checker, i: int, raw) -> Keyframe | None:
     if m is None or "position" not in m:
         return None
     n_before = len(ch.p.lines)
-    pos = ch.vector(path + ("position",), m["position"], 3, "[east, north, up] in metres")
+    pos = ch.vector(path + ("position",), m["position"], 3, "[east, north, up] in metres", **_COORD)
     heading = pitch = look_at = None
     if "look_at" in m:
         if "heading" in m or "pitch" in m:
             ch.p.add(path + ("look_at",), "expected either look_at or heading/pitch, found both")
-        look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres")
+        look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres", **_COORD)
     else:
         if "heading" not in m:
             ch.p.add(path, "expected heading (with pitch) or look_at, found neither")
         else:
             heading = ch.number(path + ("heading",), m["heading"])
         pitch = ch.number(path + ("pitch",), m.get("pitch", 0.0), lo=-90, hi=90)
-    time = ch.number(path + ("time",), m["time"], lo=0) if "time" in m else None
+    time = ch.number(path + ("time",), m["time"], lo=0, mag=MAX_TIME_S, unit=" s") if "time" in m else None
     turn = ch.choice(path + ("turn",), m["turn"], ("cw", "ccw")) if "turn" in m else None
-    hold = ch.number(path + ("hold",), m.get("hold", 0.0), lo=0)
-    weight = ch.number(path + ("weight",), m.get("weight", 1.0), lo=0)
+    hold = ch.number(path + ("hold",), m.get("hold", 0.0), lo=0, mag=MAX_TIME_S, unit=" s")
+    weight = ch.number(path + ("weight",), m.get("weight", 1.0), lo=0, mag=MAX_KEYFRAME_WEIGHT)
     name = ch.text(path + ("name",), m["name"]) if "name" in m else f"k{i + 1}"
+    if look_at is not None and pos is not None and np.array_equal(look_at, pos):
+        ch.p.add(path + ("look_at",), "expected a point other than the keyframe's position, found the position "
+                 "itself (no direction to look in)")
     if len(ch.p.lines) > n_before:
         return None
     k = Keyframe(index=i, name=name, position=pos,
@@ -752,11 +821,9 @@ def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = N
     file = str(path)
     if text is None:
         from wyfiwyg_cli.fileio import read_input
+        from wyfiwyg_cli.textread import decode_utf8
 
-        try:
-            text = read_input(path, "a shot file").decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise InputError(f"{file}:1:1: expected UTF-8 text, found undecodable bytes ({exc.reason})") from None
+        text = decode_utf8(read_input(path, "a shot file"), file)
     if not text.strip():
         raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
     data, marks = load_yaml(text, file)

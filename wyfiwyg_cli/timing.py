@@ -37,8 +37,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wyfiwyg_cli.errors import InfeasibleError, InputError, SolverError
-from wyfiwyg_cli.planner import PlanResult, Solved, plan_shot, precheck, solve_checked, trajectory_from_solution
-from wyfiwyg_cli.qp import Target, build_qp, stage_count
+from wyfiwyg_cli.plannable import precheck, stage_count
+from wyfiwyg_cli.planner import PlanResult, Solved, plan_shot, solve_checked, trajectory_from_solution
+from wyfiwyg_cli.qp import Target, build_qp
 from wyfiwyg_cli.shot import Shot
 
 TIME_DECIMALS = 3  # written times are rounded to milliseconds; the "after" plan uses the rounded times

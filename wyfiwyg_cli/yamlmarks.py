@@ -25,6 +25,7 @@ class Marks:
     values: dict = field(default_factory=dict)  # path -> (line, col) of the value, 1-based
     keys: dict = field(default_factory=dict)  # path -> (line, col) of the mapping key
     duplicates: list = field(default_factory=list)  # (path, first line, (line, col) of the repeat)
+    oversized: list = field(default_factory=list)  # (path, characters) of integers too long to read
 
     def where(self, path: Path, key: bool = False) -> str:
         table = self.keys if key else self.values
@@ -51,6 +52,10 @@ _Loader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
     list("-+0123456789"),
 )
+
+
+_INT_TAG = "tag:yaml.org,2002:int"
+_MAX_INT_CHARS = 100
 
 
 def load_yaml(text: str, file: str) -> tuple[object, Marks]:
@@ -109,4 +114,9 @@ def _walk(node, path: Path, marks: Marks, file: str, seen_nodes: set) -> None:
     elif isinstance(node, yaml.SequenceNode):
         for i, child in enumerate(node.value):
             _walk(child, path + (i,), marks, file, seen_nodes)
+    elif node.tag == _INT_TAG and len(node.value) > _MAX_INT_CHARS:
+        # Python refuses to convert an integer of thousands of digits, and no shot needs one of a hundred:
+        # read as 0, reported by the validator like a duplicate key.
+        marks.oversized.append((path, len(node.value)))
+        node.value = "0"
 

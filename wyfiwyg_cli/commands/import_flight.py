@@ -48,6 +48,7 @@ def command(
     from wyfiwyg_cli import geo
     from wyfiwyg_cli.errors import InputError
     from wyfiwyg_cli.fileio import write_atomic
+    from wyfiwyg_cli.plannable import precheck
     from wyfiwyg_cli.recordings import load_recording
     from wyfiwyg_cli.recordings.to_shot import ImportOptions, check_options, recording_to_shot
     from wyfiwyg_cli.shot import load_shot
@@ -65,7 +66,7 @@ def command(
 
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
     shot = recording_to_shot(rec, opts, output=str(target))
-    load_shot(target, text=shot.text)  # the contract: what is written is a valid shot
+    precheck(load_shot(target, text=shot.text))  # the contract: what is written is a shot plan takes
     for note in rec.notes:
         err(f"note: {log}: {note}")
     err(f"note: {log}: camera angles from {rec.angle_source}")

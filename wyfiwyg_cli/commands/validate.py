@@ -12,15 +12,19 @@ def command(
 ):
     """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
     from wyfiwyg_cli.errors import WyfiwygError, worst_exit_code
+    from wyfiwyg_cli.plannable import precheck
     from wyfiwyg_cli.shot import load_shot
 
     codes, results = [], []
     for path in shots:
         try:
             shot = load_shot(path)
-        except WyfiwygError as exc:
-            codes.append(report_error(exc))
-            results.append({"file": path, "valid": False, "exit_code": exc.exit_code, "problems": exc.lines()})
+            precheck(shot)  # what plan refuses before solving, so that a valid shot is one plan takes
+        except Exception as exc:  # noqa: BLE001 - one bad file never stops the others
+            code = report_error(exc)
+            codes.append(code)
+            lines = exc.lines() if isinstance(exc, WyfiwygError) else [f"internal error: {type(exc).__name__}: {exc}"]
+            results.append({"file": path, "valid": False, "exit_code": code, "problems": lines})
             continue
         codes.append(0)
         times = [round(t, 3) for t in shot.times]

@@ -9,7 +9,7 @@ import numpy as np
 from wyfiwyg_cli import geo
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.recordings.track import Recording, Track
-from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.shot import MAX_COORDINATE_M, Origin
 
 # A jump faster than this between two samples is a GPS glitch: no camera drone flies at 60 m/s.
 MAX_PLAUSIBLE_SPEED = 60.0  # m/s
@@ -66,6 +66,12 @@ def prepare(
         keep &= np.isfinite(t)
     if not keep.all():
         notes.append(f"dropped {int((~keep).sum())} samples with missing or non-finite values")
+    # A shot's positions stay within MAX_COORDINATE_M of its origin: farther is a damaged sample.
+    far = keep & ~np.all(np.abs(np.where(keep[:, None], position, 0.0)) <= MAX_COORDINATE_M, axis=1)
+    if far.any():
+        notes.append(f"dropped {int(far.sum())} samples farther than {MAX_COORDINATE_M / 1000:g} km from the "
+                     "origin (a shot's positions stay within it)")
+        keep &= ~far
     t, position, heading, pitch = t[keep], position[keep], heading[keep], pitch[keep]
     holds = holds[keep] if holds is not None else None
     log_zero = 0.0

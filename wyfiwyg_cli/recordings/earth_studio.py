@@ -7,8 +7,6 @@ degrees with R_cam->ECEF = Rx(x) Ry(y) Rz(z) and camera axes +X right, +Y image-
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from wyfiwyg_cli.errors import InputError
@@ -16,6 +14,7 @@ from wyfiwyg_cli.recordings.angles import camera_heading
 from wyfiwyg_cli.recordings.textfile import read_text
 from wyfiwyg_cli.recordings.track import Track
 from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.textread import load_json
 
 SPHERE_RADIUS = 6371010.0  # m
 # The Local export mode is undocumented; a radius this far from R + altitude means it was used.
@@ -52,13 +51,7 @@ def camera_angles(
 
 
 def read(path: str, default_pitch: float) -> Track:
-    text = read_text(path)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            f"{path}:{exc.lineno}:{exc.colno}: invalid JSON ({exc.msg}; is the file truncated?)"
-        ) from None
+    data = load_json(read_text(path), path, hint="; is the file truncated?")
     frames = data.get("cameraFrames") if isinstance(data, dict) else None
     if not isinstance(frames, list) or not frames:
         raise InputError(f"{path}: cameraFrames: expected a list of camera frames, found none")

@@ -17,12 +17,13 @@ from wyfiwyg_cli.errors import InputError
 
 
 def read_text(path: str) -> str:
+    from wyfiwyg_cli.textread import decode_utf8
+
     try:
-        return Path(path).read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{path}:1:1: expected UTF-8 text, found undecodable bytes ({exc.reason})") from None
+        data = Path(path).read_bytes()
     except OSError as exc:
         raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    return decode_utf8(data, path)
 
 
 def read_table(

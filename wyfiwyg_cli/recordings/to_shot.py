@@ -15,8 +15,9 @@ import numpy as np
 
 from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.plannable import MAX_STAGES
 from wyfiwyg_cli.recordings.track import Recording
-from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing
+from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing
 from wyfiwyg_cli.vehicle import PROFILES
 
 # Regulatory ceiling in most countries (EU open category, US Part 107), the shot format's default.
@@ -36,6 +37,7 @@ REST_SPEED = 0.5  # m/s: slower than this over the first/last second, the shot s
 MAX_KEYFRAMES = 36000
 # Keyframe times are written to the millisecond; keep them this much farther apart than the minimum gap.
 TIME_ROUNDING = 1e-3
+MAX_DT = 1.0  # the shot format's largest timing.dt
 
 
 @dataclass
@@ -67,10 +69,27 @@ def check_options(opts: ImportOptions) -> None:
         )
 
 
-def keyframe_times(rec: Recording, interval: float, adaptive: bool) -> np.ndarray:
+def plan_dt(rec: Recording) -> float:
+    """The shot's timing.dt: the default, or coarser for a recording longer than the planner's stage cap
+    at the default (5000 s), so that the shot written is one `plan` takes."""
+    dt = DEFAULT_TIMING["dt"]
+    duration = float(rec.t[-1]) if rec.timed else 0.0
+    if duration / dt <= MAX_STAGES:
+        return dt
+    dt = math.ceil(duration / MAX_STAGES * 1000) / 1000
+    if dt > MAX_DT:
+        raise InputError(
+            f"{rec.file}: the recording lasts {duration:.6g} s: more than the planner's {MAX_STAGES} stages "
+            f"even at timing.dt {MAX_DT:g} s; import a part of it with --start/--end"
+        )
+    return dt
+
+
+def keyframe_times(rec: Recording, interval: float, adaptive: bool, dt: float = DEFAULT_TIMING["dt"]) -> np.ndarray:
     """Recording times of the keyframes: a fixed grid, or the samples where the motion bends most
     with as many keyframes as the grid would have; gap edges and both ends always."""
-    gap = Timing().min_gap + TIME_ROUNDING
+    gap = Timing(dt=dt).min_gap + TIME_ROUNDING
+    interval = max(interval, gap)
     end = float(rec.t[-1])
     if end / interval > MAX_KEYFRAMES:
         raise InputError(
@@ -177,9 +196,16 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
     check_options(opts)
     vehicle = PROFILES[opts.vehicle]
     warnings: list[str] = []
-    gap = Timing().min_gap + TIME_ROUNDING
+    dt = plan_dt(rec)
+    gap = Timing(dt=dt).min_gap + TIME_ROUNDING
+    if dt != DEFAULT_TIMING["dt"]:
+        warnings.append(
+            f"timing.dt is {dt:g} s, not {DEFAULT_TIMING['dt']:g} s: the recording's {rec.t[-1]:.0f} s would "
+            f"take more than the planner's {MAX_STAGES} stages"
+            + (f"; keyframes at least {gap:.3g} s apart" if gap > opts.interval else "")
+        )
     if rec.timed:
-        times = keyframe_times(rec, opts.interval, opts.adaptive)
+        times = keyframe_times(rec, opts.interval, opts.adaptive, dt)
         times = _split_full_turns(times, rec.interpolate(times)[1], gap)
         pos, heading, pitch = rec.interpolate(times)
         holds = np.zeros(len(times))
@@ -214,7 +240,7 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
         "max_altitude": max_alt,
         "max_distance": float(math.ceil((horiz.max() + DISTANCE_MARGIN) / math.cos(math.pi / POLYGON_SIDES))),
     }
-    timing = {}
+    timing = {} if dt == DEFAULT_TIMING["dt"] else {"dt": dt}
     if rec.timed:
         speed = np.linalg.norm(np.diff(pos[:, :2], axis=0), axis=1) / np.diff(times)
         if speed.max() > vehicle.max_horizontal_speed:
