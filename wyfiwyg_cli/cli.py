@@ -47,6 +47,12 @@ def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
 ):
     STATE["debug"] = debug
+    if not debug:
+        import warnings
+
+        # A library's warning (numpy's overflow, a deprecation) prints a source line that tells the user
+        # nothing: what matters reaches them as our own message; --debug shows them all.
+        warnings.simplefilter("ignore")
 
 
 for _name, _module in COMMANDS.items():

@@ -4,9 +4,10 @@ Python raises KeyboardInterrupt in the main thread only between bytecodes, so a 
 QP factorisation, a solve) would hold it back, and OSQP replaces the SIGINT handler while it solves,
 then reports "interrupted" as a status that a fallback solver could take for a failure. So native work
 runs in a worker thread (`in_worker`) while the main thread holds the signals back and takes them
-itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints go to
-stderr, never into stdout that belongs to --json. SIGTERM is turned into `Terminated` (a
-KeyboardInterrupt) so that the same clean-up runs: temporary files removed, the vehicle told to hold.
+itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints are
+captured (`native_output`): never in stdout, which belongs to --json, nor raw on stderr. SIGTERM is
+turned into `Terminated` (a KeyboardInterrupt) so that the same clean-up runs: temporary files removed,
+the vehicle told to hold.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import contextlib
 import os
 import signal
 import sys
+import tempfile
 import threading
 
 WAIT_STEP_S = 0.1
@@ -137,19 +139,36 @@ def in_worker(fn, *args, **kwargs):
 
 
 @contextlib.contextmanager
-def native_stdout_to_stderr():
-    """What C code prints with printf goes to stderr while the block runs: stdout carries only our
-    own output (a table, or JSON)."""
+def native_output():
+    """What C code prints (printf, or to stderr) while the block runs goes to neither stdout, which carries
+    only our own output (a table, or JSON), nor stderr, which carries only our messages: it is handed
+    over as text, in the list yielded, for the caller to turn into its own message."""
+    printed: list[str] = []
     try:
-        out_fd, err_fd = sys.__stdout__.fileno(), sys.__stderr__.fileno()
+        fds = (sys.__stdout__.fileno(), sys.__stderr__.fileno())
     except (AttributeError, OSError, ValueError):  # no real descriptors (an embedding, a test runner)
-        yield
+        yield printed
         return
-    sys.stdout.flush()
-    saved = os.dup(out_fd)
-    try:
-        os.dup2(err_fd, out_fd)
-        yield
-    finally:
-        os.dup2(saved, out_fd)
-        os.close(saved)
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    saved = [os.dup(fd) for fd in fds]
+    with tempfile.TemporaryFile() as sink:
+        try:
+            for fd in fds:
+                os.dup2(sink.fileno(), fd)
+            yield printed
+        finally:
+            _flush_c_streams()  # a pipe's printf output waits in the C library's buffer
+            for fd, old in zip(fds, saved, strict=True):
+                os.dup2(old, fd)
+                os.close(old)
+            sink.seek(0)
+            printed.append(sink.read(1 << 16).decode("utf-8", errors="replace"))
+
+
+def _flush_c_streams() -> None:
+    import ctypes
+
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)

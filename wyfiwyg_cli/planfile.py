@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+import codecs
 import dataclasses
-import json
 import math
 from pathlib import Path
 
@@ -50,10 +50,11 @@ def plan_to_dict(result: PlanResult) -> dict:
 
 
 def is_plan_file(path: str | Path) -> bool:
-    """A file whose JSON has "format": "wyfiwyg-plan" is a plan; anything else is read as a shot."""
+    """A file whose JSON has "format": "wyfiwyg-plan" is a plan (a byte order mark before it or not);
+    anything else is read as a shot."""
     try:
         with open(path, "rb") as fh:
-            head = fh.read(4096).lstrip()
+            head = fh.read(4096).removeprefix(codecs.BOM_UTF8).lstrip()
     except OSError:
         return False
     if not head.startswith(b"{"):
@@ -61,20 +62,27 @@ def is_plan_file(path: str | Path) -> bool:
     if f'"format": "{FORMAT}"'.encode() in head:
         return True
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError):
+        data = _read_json(path)
+    except InputError:
         return False
     return isinstance(data, dict) and data.get("format") == FORMAT
 
 
+def _read_json(path: str | Path) -> object:
+    from wyfiwyg_cli.textread import decode_utf8, load_json
+
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    return load_json(decode_utf8(data, str(path)), str(path), hint="; not a readable plan file")
+
+
 def load_plan(path: str | Path) -> PlanResult:
     file = str(path)
-    try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{file}: no such file") from None
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise InputError(f"{file}: not a readable plan file: {exc}") from None
+    data = _read_json(path)
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise InputError(f"{file}: format: expected \"{FORMAT}\", found {data.get('format')!r}")
     if data.get("version") != 1:

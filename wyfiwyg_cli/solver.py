@@ -80,10 +80,7 @@ class Solver:
         P, q, A, l, u = self._scaled(qp)
         self.prob = osqp.OSQP()
         # osqp writes updates into the arrays passed to setup: the scaled ones are private copies.
-        try:
-            _native(self.prob.setup, P, q, A, l, u, **self.settings)
-        except Exception as exc:  # osqp raises its own bare exception types with an error code
-            raise SolverError(f"the QP solver (osqp) could not be set up: {exc!r}") from None
+        _native("osqp could not be set up", self.prob.setup, P, q, A, l, u, **self.settings)
         self.pattern = sparsity_pattern(qp)
         self.setup_time = time.perf_counter() - t0
 
@@ -126,7 +123,7 @@ class Solver:
                         raw={"polish": int(res.info.status_polish), "trusted": self._trusted(res)})
 
     def _solve(self):
-        res = _native(self.prob.solve, raise_error=False)
+        res = _native("osqp", self.prob.solve, raise_error=False)
         if "interrupted" in str(res.info.status).lower():  # OSQP caught the Ctrl-C meant for us
             raise KeyboardInterrupt
         return res
@@ -147,12 +144,32 @@ class Solver:
         self.prob.update(q=q, l=l, u=u, Px=P.data, Ax=A.data)
 
 
-def _native(fn, *args, **kwargs):
-    """A solver call: interruptible at once, its prints kept out of stdout (wyfiwyg_cli.interrupt)."""
-    from wyfiwyg_cli.interrupt import in_worker, native_stdout_to_stderr
+def _native(what: str, fn, *args, **kwargs):
+    """A solver call: interruptible at once, its prints kept off our stdout and stderr
+    (wyfiwyg_cli.interrupt). An exception it raises becomes a SolverError "the QP solver (`what`)"
+    with what the solver printed; otherwise its prints are shown only with --debug."""
+    from wyfiwyg_cli.commands._common import STATE, err
+    from wyfiwyg_cli.interrupt import in_worker, native_output
 
-    with native_stdout_to_stderr():
-        return in_worker(fn, *args, **kwargs)
+    try:
+        with native_output() as printed:
+            return in_worker(fn, *args, **kwargs)
+    except Exception as exc:  # the solvers raise their own bare exception types with an error code
+        raise SolverError(f"the QP solver ({what}): {_solver_said(printed) or repr(exc)}") from None
+    finally:
+        if STATE["debug"] and printed and printed[0].strip():
+            err(printed[0].rstrip())
+
+
+def _solver_said(printed: list[str]) -> str:
+    """The solver's printed lines in one (ERROR prefixes and repeats dropped), at most 300 characters."""
+    lines = []
+    for line in (printed[0] if printed else "").splitlines():
+        line = line.strip().removeprefix("ERROR in ").strip()
+        if line and line not in lines:
+            lines.append(line)
+    text = " ".join(lines)
+    return text if len(text) <= 300 else text[:297] + "..."
 
 
 def sparsity_pattern(qp) -> tuple:
@@ -190,14 +207,15 @@ class PiqpSolver:
         for key, value in opts.items():
             setattr(self.solver.settings, key, value)
         ineq = ~self.eq
-        _native(self.solver.setup, full_p, q, A[self.eq].tocsc(), l[self.eq], A[ineq].tocsc(), l[ineq], u[ineq])
+        _native("piqp could not be set up", self.solver.setup, full_p, q, A[self.eq].tocsc(), l[self.eq],
+                A[ineq].tocsc(), l[ineq], u[ineq])
         self.setup_time = time.perf_counter() - t0
 
     def solve(self, warm: Solution | None = None) -> Solution:
         import piqp
 
         t0 = time.perf_counter()
-        status = _native(self.solver.solve)
+        status = _native("piqp", self.solver.solve)
         elapsed = time.perf_counter() - t0
         res = self.solver.result
         if status != piqp.PIQP_SOLVED:
