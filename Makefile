@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test lint bench sitl-test clean
+.PHONY: setup demo test adversarial lint bench sitl-test clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,10 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m ruff check wyfiwyg_cli tests bench
 	$(BIN)/python -m pytest
+
+# Hostile input with many more hypothesis examples than `make test` draws (minutes; nightly).
+adversarial: $(STAMP)
+	WYFIWYG_ADVERSARIAL_PROFILE=nightly $(BIN)/python -m pytest tests/test_adversarial.py -p no:randomly
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff check wyfiwyg_cli tests bench

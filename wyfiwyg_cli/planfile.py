@@ -12,7 +12,7 @@ import numpy as np
 from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.planner import PlanResult
-from wyfiwyg_cli.shot import Origin, parse_shot
+from wyfiwyg_cli.shot import Origin, found_text, parse_shot
 from wyfiwyg_cli.trajectory import Trajectory
 from wyfiwyg_cli.yamlmarks import Marks
 
@@ -83,10 +83,12 @@ def _read_json(path: str | Path) -> object:
 def load_plan(path: str | Path) -> PlanResult:
     file = str(path)
     data = _read_json(path)
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise InputError(f"{file}: format: expected \"{FORMAT}\", found {data.get('format')!r}")
+    if not isinstance(data, dict):
+        raise InputError(f"{file}: expected a plan file's mapping, found {found_text(data)}")
+    if data.get("format") != FORMAT:
+        raise InputError(f"{file}: format: expected \"{FORMAT}\", found {found_text(data.get('format'))}")
     if data.get("version") != 1:
-        raise InputError(f"{file}: version: expected 1, found {data.get('version')!r}")
+        raise InputError(f"{file}: version: expected 1, found {found_text(data.get('version'))}")
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
         shot.file = data["summary"].get("file", file)

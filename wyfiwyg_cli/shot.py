@@ -300,7 +300,7 @@ class Problems:
             raise InputError(self.lines[0], problems=list(self.lines))
 
 
-def _found(value) -> str:
+def found_text(value) -> str:
     if value is None:
         return "nothing"
     if isinstance(value, bool):
@@ -322,7 +322,9 @@ def _found(value) -> str:
 def num_text(value: float) -> str:
     """A number as the file gave it, unless that takes more than 20 characters (a 300-digit integer)."""
     text = repr(value)
-    return text if len(text) <= 20 else f"{float(value):.6g}"
+    if len(text) <= 20:
+        return text
+    return f"{float(value):.6g}" if abs(value) < 1e300 else f"an integer of {len(text.lstrip('-'))} digits"
 
 
 def _is_num(v) -> bool:
@@ -337,7 +339,7 @@ class _Checker:
         """The mapping without its optional keys that are null: `key: ~` is the key left out, for
         every key (a required one is reported as found nothing)."""
         if not isinstance(value, dict):
-            self.p.add(path, f"expected a mapping, found {_found(value)}")
+            self.p.add(path, f"expected a mapping, found {found_text(value)}")
             return None
         for key in value:
             if not isinstance(key, str) or key not in allowed:
@@ -353,26 +355,26 @@ class _Checker:
                mag=MAX_MAGNITUDE, unit=""):
         """A finite number within [lo, hi] (lo excluded if lo_open) and within +-mag (in `unit`)."""
         if not _is_num(value) or (integer and not isinstance(value, int)):
-            self.p.add(path, f"expected {what}, found {_found(value)}")
+            self.p.add(path, f"expected {what}, found {found_text(value)}")
             return None
-        if not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):  # (an int may be too large for a float)
             self.p.add(path, f"expected a finite number, found {value}")
             return None
         if lo is not None and (value < lo or (lo_open and value <= lo)):
-            self.p.add(path, f"expected a number {'>' if lo_open else '>='} {lo:g}, found {_found(value)}")
+            self.p.add(path, f"expected a number {'>' if lo_open else '>='} {lo:g}, found {found_text(value)}")
             return None
         if hi is not None and value > hi:
-            self.p.add(path, f"expected a number <= {hi:g}, found {_found(value)}")
+            self.p.add(path, f"expected a number <= {hi:g}, found {found_text(value)}")
             return None
         if abs(value) > mag:
             span = f"at most {mag:g}" if lo is not None and lo >= 0 else f"between {-mag:g} and {mag:g}"
-            self.p.add(path, f"expected a number {span}{unit}, found {_found(value)}")
+            self.p.add(path, f"expected a number {span}{unit}, found {found_text(value)}")
             return None
         return float(value)
 
     def vector(self, path, value, n: int, what: str, mag=MAX_MAGNITUDE, unit=""):
         if not isinstance(value, list) or len(value) != n:
-            found = f"a list of {len(value)} numbers" if isinstance(value, list) else _found(value)
+            found = f"a list of {len(value)} numbers" if isinstance(value, list) else found_text(value)
             self.p.add(path, f"expected {what} ({n} numbers), found {found}")
             return None
         out = [self.number(tuple(path) + (i,), v, mag=mag, unit=unit) for i, v in enumerate(value)]
@@ -380,13 +382,13 @@ class _Checker:
 
     def choice(self, path, value, options: tuple[str, ...]):
         if value not in options:
-            self.p.add(path, f"expected one of {', '.join(options)}, found {_found(value)}")
+            self.p.add(path, f"expected one of {', '.join(options)}, found {found_text(value)}")
             return None
         return value
 
     def text(self, path, value):
         if not isinstance(value, (str, int, float)) or isinstance(value, bool):
-            self.p.add(path, f"expected a text, found {_found(value)}")
+            self.p.add(path, f"expected a text, found {found_text(value)}")
             return None
         return str(value)
 
@@ -420,7 +422,7 @@ def _vehicle(ch: _Checker, value) -> vehicle_mod.Vehicle | None:
         return None
     base_name = m.get("base", "default")
     if not isinstance(base_name, str) or base_name not in profiles:
-        ch.p.add(path + ("base",), f"expected a profile name ({', '.join(profiles)}), found {_found(base_name)}")
+        ch.p.add(path + ("base",), f"expected a profile name ({', '.join(profiles)}), found {found_text(base_name)}")
         return None
     base = profiles[base_name]
     over = {}
@@ -474,7 +476,8 @@ def _limits(ch: _Checker, value) -> Limits | None:
     if "fence" in m:
         raw = m["fence"]
         if not isinstance(raw, list) or len(raw) < 3:
-            ch.p.add(path + ("fence",), f"expected a polygon of at least 3 [east, north] points, found {_found(raw)}")
+            ch.p.add(path + ("fence",),
+                     f"expected a polygon of at least 3 [east, north] points, found {found_text(raw)}")
             return None
         pts = [ch.vector(path + ("fence", i), p, 2, "an [east, north] point", **_COORD) for i, p in enumerate(raw)]
         if any(p is None for p in pts):
@@ -553,7 +556,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         problems.raise_if_any()
     version = top.get("version", 1)
     if version != 1 or isinstance(version, bool):
-        problems.add(("version",), f"expected the integer 1 (the version this tool reads), found {_found(version)}")
+        problems.add(("version",), f"expected the integer 1 (the version this tool reads), found {found_text(version)}")
 
     file = marks.file
     name = Path(file).stem if file not in ("-", "<string>") else "shot"
@@ -615,7 +618,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     raw_kfs = top.get("keyframes")
     if "keyframes" in top:
         if not isinstance(raw_kfs, list) or len(raw_kfs) < 2:
-            found = f"a list of {len(raw_kfs)}" if isinstance(raw_kfs, list) else _found(raw_kfs)
+            found = f"a list of {len(raw_kfs)}" if isinstance(raw_kfs, list) else found_text(raw_kfs)
             problems.add(("keyframes",), f"expected a list of at least 2 keyframes, found {found}")
         else:
             for i, raw in enumerate(raw_kfs):
@@ -643,7 +646,7 @@ def _scene(ch: _Checker, value) -> list[SceneObject]:
     if value is None:
         return []
     if not isinstance(value, list):
-        ch.p.add(("scene",), f"expected a list of objects, found {_found(value)}")
+        ch.p.add(("scene",), f"expected a list of objects, found {found_text(value)}")
         return []
     out = []
     for i, obj in enumerate(value):

@@ -61,8 +61,8 @@ def read(path: str, default_pitch: float) -> Track:
     try:
         pos = np.array([[f["position"][k] for k in "xyz"] for f in frames], float)
         rot = np.array([[f["rotation"][k] for k in "xyz"] for f in frames], float)
-    except (KeyError, TypeError, ValueError) as exc:
-        bad = next(i for i, f in enumerate(frames) if not _frame_ok(f))
+    except (KeyError, TypeError, ValueError, OverflowError) as exc:
+        bad = next((i for i, f in enumerate(frames) if not _frame_ok(f)), 0)
         raise InputError(
             f"{path}: cameraFrames[{bad}]: expected position {{x, y, z}} and rotation {{x, y, z}} "
             f"numbers, found {type(exc).__name__}"
@@ -110,6 +110,8 @@ def read(path: str, default_pitch: float) -> Track:
 
 def _frame_ok(f) -> bool:
     try:
-        return all(isinstance(f[p][k], (int, float)) for p in ("position", "rotation") for k in "xyz")
+        # An integer beyond a float's range (10**400) is no coordinate either.
+        return all(isinstance(v := f[p][k], (int, float)) and abs(v) < 1e300 for p in ("position", "rotation")
+                   for k in "xyz")
     except (KeyError, TypeError):
         return False
