@@ -120,6 +120,8 @@ CASES = [
     Case("position 1e300 in a fence",
          {"t.yaml": shot("limits: {fence: [[-1e300, -1e300], [1e300, -1e300], [0, 1e300]]}\n")},
          ["validate", "t.yaml"], 2, ("limits.fence[0][0]",)),
+    Case("a key of 1000 characters is not printed", {"t.yaml": shot("x" * 1000 + ": 1\n")}, ["validate", "t.yaml"], 2,
+         ("unknown key '" + "x" * 57 + "...' (known keys",)),
     Case("300-digit integer is not printed", {"t.yaml": shot(k2="heading: 90, hold: " + "9" * 90)},
          ["validate", "t.yaml"], 2, ("found 1e+90",)),
     # Values of the wrong kind where a name is expected.
@@ -140,6 +142,9 @@ CASES = [
          ("--ready-timeout",)),
     Case("connect timeout negative", {"s.yaml": SHOT}, ["fly", "s.yaml", "--dry-run", "--ready-timeout", "-1"], 2,
          ("--ready-timeout",)),
+    Case("import --start nan", {"r.csv": csv([(0, 0, 0, 10, 0, 0), (1, 1, 0, 10, 0, 0)])},
+         ["import-flight", "r.csv", "--start", "nan", "-o", "r.yaml"], 2, ("--start: expected seconds",),
+         outputs=("r.yaml",)),
     # One bad file in a batch never stops the others.
     Case("validate batch", {"a.yaml": SHOT, "i.yaml": shot(k2=f"heading: 90, time: {BIG_INT}"), "b.yaml": SHOT},
          ["validate", "a.yaml", "i.yaml", "b.yaml"], 2, ("2 of 3 shots valid",), ("a.yaml: ok", "b.yaml: ok")),
@@ -241,17 +246,15 @@ def _run(code: str, tmp: Path) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], cwd=tmp, capture_output=True, text=True, timeout=HANG_S)
 
 
-def test_what_native_code_prints_never_reaches_stdout_or_stderr(tmp_path):
-    """printf from C (as OSQP's setup errors are printed) is captured, through a pipe's C buffer too."""
-    proc = _run("import ctypes, sys\n"
+def test_what_native_code_prints_never_reaches_stdout(tmp_path):
+    """printf from C (as OSQP prints its setup errors) is captured, through a pipe's C buffer too."""
+    proc = _run("import ctypes\n"
                 "from wyfiwyg_cli.interrupt import native_output\n"
-                "libc = ctypes.CDLL(None)\n"
                 "with native_output() as printed:\n"
-                "    libc.printf(b'ERROR in LDL_factor: non-convex\\n')\n"
-                "    libc.fprintf(ctypes.c_void_p.in_dll(libc, 'stderr'), b'to stderr\\n')\n"
+                "    ctypes.CDLL(None).printf(b'ERROR in LDL_factor: non-convex\\n')\n"
                 "print('ours', repr(printed[0]))\n", tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == "ours 'ERROR in LDL_factor: non-convex\\nto stderr\\n'\n"
+    assert proc.stdout == "ours 'ERROR in LDL_factor: non-convex\\n'\n"
     assert proc.stderr == ""
 
 
@@ -287,6 +290,8 @@ TOP_PATHS = ["version", "name", "origin", "vehicle", "limits", "timing", "weight
              ("limits", "min_altitude"), ("timing", "dt"), ("timing", "start"), ("weights", "position"),
              ("weights", "smoothness"), ("camera", "hfov"), ("scene", 0)]
 KEYFRAME_KEYS = ["position", "heading", "pitch", "look_at", "time", "turn", "hold", "weight", "name"]
+shot_places = st.one_of(st.sampled_from(TOP_PATHS),
+                        st.tuples(st.just("keyframes"), st.integers(0, 1), st.sampled_from(KEYFRAME_KEYS)))
 
 
 def _base_shot() -> dict:
@@ -313,9 +318,7 @@ def _dump(doc) -> str:
 
 @pytest.mark.timeout(HANG_S * 4)
 @PROFILE
-@given(where=st.one_of(st.sampled_from(TOP_PATHS),
-                       st.tuples(st.just("keyframes"), st.integers(0, 1), st.sampled_from(KEYFRAME_KEYS))),
-       value=hostile_values)
+@given(where=shot_places, value=hostile_values)
 def test_hostile_shot_values(tmp_path_factory, where, value):
     tmp = tmp_path_factory.mktemp("hostile")
     (tmp / "s.yaml").write_text(_dump(_put(_base_shot(), where, value)))
@@ -379,9 +382,7 @@ def _plan_dict() -> dict:
 
 @pytest.mark.timeout(HANG_S * 4)
 @PROFILE
-@given(where=st.one_of(st.sampled_from(TOP_PATHS),
-                       st.tuples(st.just("keyframes"), st.integers(0, 1), st.sampled_from(KEYFRAME_KEYS))),
-       value=hostile_values)
+@given(where=shot_places, value=hostile_values)
 def test_hostile_values_in_a_plan_files_shot(tmp_path_factory, where, value):
     tmp = tmp_path_factory.mktemp("plan")
     doc = copy.deepcopy(_plan_dict())
@@ -393,3 +394,26 @@ def test_hostile_values_in_a_plan_files_shot(tmp_path_factory, where, value):
     check(result, [])
     if result.exit_code != 0:
         assert out.read_bytes() == SENTINEL
+
+
+csv_cells = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr), huge_ints.map(str),
+                      st.sampled_from(["", "x", "1e999", "-1e308", "nan", "1_000", "0x10", " ", '"1"', "1,2"]),
+                      st.text(max_size=8))
+
+
+@pytest.mark.timeout(HANG_S * 4)
+@PROFILE
+@given(row=st.integers(0, 3), column=st.integers(0, 5), cell=csv_cells)
+def test_hostile_csv_cells(tmp_path_factory, row, column, cell):
+    tmp = tmp_path_factory.mktemp("csv")
+    rows = [[i * 2, i * 3, 0, 10, 10 * i, -5] for i in range(4)]
+    rows[row][column] = cell
+    (tmp / "r.csv").write_text(csv([tuple(r) for r in rows]))
+    out = tmp / "r.yaml"
+    out.write_bytes(SENTINEL)
+    result = run_cli("import-flight", tmp / "r.csv", "--format", "csv", "-o", out, "--json")
+    check(result, ["--json"])
+    if result.exit_code != 0:
+        assert out.read_bytes() == SENTINEL
+    else:
+        check(run_cli("validate", out), [], 0)

@@ -5,7 +5,7 @@ QP factorisation, a solve) would hold it back, and OSQP replaces the SIGINT hand
 then reports "interrupted" as a status that a fallback solver could take for a failure. So native work
 runs in a worker thread (`in_worker`) while the main thread holds the signals back and takes them
 itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints are
-captured (`native_output`): never in stdout, which belongs to --json, nor raw on stderr. SIGTERM is
+captured (`native_output`): never in stdout, which belongs to --json. SIGTERM is
 turned into `Terminated` (a KeyboardInterrupt) so that the same clean-up runs: temporary files removed,
 the vehicle told to hold.
 """
@@ -140,29 +140,27 @@ def in_worker(fn, *args, **kwargs):
 
 @contextlib.contextmanager
 def native_output():
-    """What C code prints (printf, or to stderr) while the block runs goes to neither stdout, which carries
-    only our own output (a table, or JSON), nor stderr, which carries only our messages: it is handed
-    over as text, in the list yielded, for the caller to turn into its own message."""
+    """What C code prints with printf (OSQP's and PIQP's messages) while the block runs is kept out of
+    stdout, which carries only our own output (a table, or JSON), and handed over as text in the list
+    yielded, for the caller to turn into its own message. (stderr is left alone: a progress bar may be
+    drawing on it from another thread.)"""
     printed: list[str] = []
     try:
-        fds = (sys.__stdout__.fileno(), sys.__stderr__.fileno())
+        out_fd = sys.__stdout__.fileno()
     except (AttributeError, OSError, ValueError):  # no real descriptors (an embedding, a test runner)
         yield printed
         return
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(Exception):
-            stream.flush()
-    saved = [os.dup(fd) for fd in fds]
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+    saved = os.dup(out_fd)
     with tempfile.TemporaryFile() as sink:
         try:
-            for fd in fds:
-                os.dup2(sink.fileno(), fd)
+            os.dup2(sink.fileno(), out_fd)
             yield printed
         finally:
             _flush_c_streams()  # a pipe's printf output waits in the C library's buffer
-            for fd, old in zip(fds, saved, strict=True):
-                os.dup2(old, fd)
-                os.close(old)
+            os.dup2(saved, out_fd)
+            os.close(saved)
             sink.seek(0)
             printed.append(sink.read(1 << 16).decode("utf-8", errors="replace"))
 

@@ -287,9 +287,9 @@ class Problems:
             if isinstance(p, int):
                 out += f"[{p}]"
                 if i == 1 and path[0] == "keyframes":
-                    out += f" ({self.names.get(p, f'k{p + 1}')})"
+                    out += f" ({_short(self.names.get(p, f'k{p + 1}'))})"
             else:
-                out += f".{p}" if out else str(p)
+                out += f".{_short(p)}" if out else _short(p)
         return out or "(top level)"
 
     def add(self, path, message: str, key: bool = False) -> None:
@@ -310,13 +310,18 @@ def found_text(value) -> str:
     if isinstance(value, (int, float)):
         return num_text(value)
     if isinstance(value, str):
-        text = value if len(value) <= 60 else value[:57] + "..."
-        return f"the text {text!r}"
+        return f"the text {_short(value)!r}"
     if isinstance(value, list):
         return f"a list of {len(value)}"
     if isinstance(value, dict):
         return "a mapping"
     return type(value).__name__
+
+
+def _short(text, n: int = 60) -> str:
+    """A key, name or text from a file, cut to `n` characters for a message."""
+    text = str(text)
+    return text if len(text) <= n else text[: n - 3] + "..."
 
 
 def num_text(value: float) -> str:
@@ -345,7 +350,7 @@ class _Checker:
             if not isinstance(key, str) or key not in allowed:
                 near = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
                 hint = f" (did you mean '{near[0]}'?)" if near else f" (known keys: {', '.join(sorted(allowed))})"
-                self.p.add(tuple(path) + (key,), f"unknown key '{key}'{hint}", key=True)
+                self.p.add(tuple(path) + (key,), f"unknown key '{_short(key)}'{hint}", key=True)
         for key in required:
             if key not in value:
                 self.p.add(path, f"expected the key '{key}', found none")

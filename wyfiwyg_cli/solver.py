@@ -145,9 +145,9 @@ class Solver:
 
 
 def _native(what: str, fn, *args, **kwargs):
-    """A solver call: interruptible at once, its prints kept off our stdout and stderr
-    (wyfiwyg_cli.interrupt). An exception it raises becomes a SolverError "the QP solver (`what`)"
-    with what the solver printed; otherwise its prints are shown only with --debug."""
+    """A solver call: interruptible at once, its prints kept off our stdout (wyfiwyg_cli.interrupt).
+    An exception it raises becomes a SolverError "the QP solver (`what`)" with what the solver
+    printed; otherwise its prints are shown only with --debug."""
     from wyfiwyg_cli.commands._common import STATE, err
     from wyfiwyg_cli.interrupt import in_worker, native_output
 

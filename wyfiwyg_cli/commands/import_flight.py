@@ -43,6 +43,7 @@ def command(
 ):
     """Turn a recorded camera flight ("virtual flight") into a shot: keyframes sampled from the log,
     times kept, limits that contain it; the cleaning of the log is reported."""
+    import math
     from pathlib import Path
 
     from wyfiwyg_cli import geo
@@ -55,6 +56,9 @@ def command(
 
     opts = ImportOptions(interval=interval, adaptive=adaptive, tight=tight, vehicle=vehicle, name=name)
     check_options(opts)
+    for option, value in (("--start", start), ("--end", end)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{option}: expected seconds >= 0 from the log's first sample, found {value:g}")
     if start is not None and end is not None and end <= start:
         raise InputError(f"--end: expected a time after --start ({start:g} s), found {end:g}")
     if not -90.0 <= pitch <= 90.0:
