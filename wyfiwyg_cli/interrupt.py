@@ -4,9 +4,10 @@ Python raises KeyboardInterrupt in the main thread only between bytecodes, so a 
 QP factorisation, a solve) would hold it back, and OSQP replaces the SIGINT handler while it solves,
 then reports "interrupted" as a status that a fallback solver could take for a failure. So native work
 runs in a worker thread (`in_worker`) while the main thread holds the signals back and takes them
-itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints go to
-stderr, never into stdout that belongs to --json. SIGTERM is turned into `Terminated` (a
-KeyboardInterrupt) so that the same clean-up runs: temporary files removed, the vehicle told to hold.
+itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints are
+captured (`native_output`): never in stdout, which belongs to --json. SIGTERM is
+turned into `Terminated` (a KeyboardInterrupt) so that the same clean-up runs: temporary files removed,
+the vehicle told to hold.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import contextlib
 import os
 import signal
 import sys
+import tempfile
 import threading
 
 WAIT_STEP_S = 0.1
@@ -137,19 +139,34 @@ def in_worker(fn, *args, **kwargs):
 
 
 @contextlib.contextmanager
-def native_stdout_to_stderr():
-    """What C code prints with printf goes to stderr while the block runs: stdout carries only our
-    own output (a table, or JSON)."""
+def native_output():
+    """What C code prints with printf (OSQP's and PIQP's messages) while the block runs is kept out of
+    stdout, which carries only our own output (a table, or JSON), and handed over as text in the list
+    yielded, for the caller to turn into its own message. (stderr is left alone: a progress bar may be
+    drawing on it from another thread.)"""
+    printed: list[str] = []
     try:
-        out_fd, err_fd = sys.__stdout__.fileno(), sys.__stderr__.fileno()
+        out_fd = sys.__stdout__.fileno()
     except (AttributeError, OSError, ValueError):  # no real descriptors (an embedding, a test runner)
-        yield
+        yield printed
         return
-    sys.stdout.flush()
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
     saved = os.dup(out_fd)
-    try:
-        os.dup2(err_fd, out_fd)
-        yield
-    finally:
-        os.dup2(saved, out_fd)
-        os.close(saved)
+    with tempfile.TemporaryFile() as sink:
+        try:
+            os.dup2(sink.fileno(), out_fd)
+            yield printed
+        finally:
+            _flush_c_streams()  # a pipe's printf output waits in the C library's buffer
+            os.dup2(saved, out_fd)
+            os.close(saved)
+            sink.seek(0)
+            printed.append(sink.read(1 << 16).decode("utf-8", errors="replace"))
+
+
+def _flush_c_streams() -> None:
+    import ctypes
+
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)

@@ -43,17 +43,22 @@ def command(
 ):
     """Turn a recorded camera flight ("virtual flight") into a shot: keyframes sampled from the log,
     times kept, limits that contain it; the cleaning of the log is reported."""
+    import math
     from pathlib import Path
 
     from wyfiwyg_cli import geo
     from wyfiwyg_cli.errors import InputError
     from wyfiwyg_cli.fileio import write_atomic
+    from wyfiwyg_cli.plannable import precheck
     from wyfiwyg_cli.recordings import load_recording
     from wyfiwyg_cli.recordings.to_shot import ImportOptions, check_options, recording_to_shot
     from wyfiwyg_cli.shot import load_shot
 
     opts = ImportOptions(interval=interval, adaptive=adaptive, tight=tight, vehicle=vehicle, name=name)
     check_options(opts)
+    for option, value in (("--start", start), ("--end", end)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{option}: expected seconds >= 0 from the log's first sample, found {value:g}")
     if start is not None and end is not None and end <= start:
         raise InputError(f"--end: expected a time after --start ({start:g} s), found {end:g}")
     if not -90.0 <= pitch <= 90.0:
@@ -65,7 +70,7 @@ def command(
 
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
     shot = recording_to_shot(rec, opts, output=str(target))
-    load_shot(target, text=shot.text)  # the contract: what is written is a valid shot
+    precheck(load_shot(target, text=shot.text))  # the contract: what is written is a shot plan takes
     for text in rec.notes:
         note(log, text)
     note(log, f"camera angles from {rec.angle_source}")
