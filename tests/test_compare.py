@@ -14,7 +14,7 @@ from tests import recording_files as rf
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.fileio import write_json_atomic
 from wyfiwyg_cli.planfile import plan_to_dict
-from wyfiwyg_cli.planner import PlanResult
+from wyfiwyg_cli.planner import plan_shot
 from wyfiwyg_cli.recordings import load_recording
 from wyfiwyg_cli.recordings.deviation import (
     ARRIVAL_RADIUS,
@@ -62,8 +62,12 @@ def line_plan(tmp_path) -> tuple[str, Trajectory]:
         keyframe_times=shot.times,
         keyframe_names=["k1", "k2"],
     )
+    # The planner's plan of this shot is the line itself (no jerk, no keyframe error): the plan file
+    # is its own, and verifies.
+    planned = plan_shot(shot)
+    assert np.abs(planned.trajectory.position - traj.position).max() < 1e-3
     path = tmp_path / "line.plan.json"
-    write_json_atomic(path, plan_to_dict(PlanResult(shot, traj, {"file": "line.yaml", "warnings": []})))
+    write_json_atomic(path, plan_to_dict(planned))
     return str(path), traj
 
 

@@ -48,7 +48,7 @@ def run_job(job: PlanJob) -> dict:
     """Plan one shot and write its plan file; never raises (the result says what happened)."""
     from wyfiwyg_cli.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.fileio import write_json_atomic
-    from wyfiwyg_cli.planfile import plan_to_dict
+    from wyfiwyg_cli.planfile import checked_plan_dict
     from wyfiwyg_cli.planner import missed_keyframes, plan_shot
     from wyfiwyg_cli.shot import load_shot
 
@@ -63,7 +63,7 @@ def run_job(job: PlanJob) -> dict:
         else:
             result = plan_shot(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
         result.summary["file"] = job.shot
-        write_json_atomic(job.out, plan_to_dict(result))
+        write_json_atomic(job.out, checked_plan_dict(result))
         summary = dict(result.summary)
         summary["output"] = job.out
         if job.strict:

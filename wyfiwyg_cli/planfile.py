@@ -13,7 +13,6 @@ from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.planner import PlanResult
 from wyfiwyg_cli.shot import Origin, parse_shot
-from wyfiwyg_cli.trajectory import Trajectory
 from wyfiwyg_cli.yamlmarks import Marks
 
 FORMAT = "wyfiwyg-plan"
@@ -68,6 +67,7 @@ def is_plan_file(path: str | Path) -> bool:
 
 
 def load_plan(path: str | Path) -> PlanResult:
+    """A plan file, verified (plan_check) before anything may fly or be exported from it."""
     file = str(path)
     try:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
@@ -76,43 +76,72 @@ def load_plan(path: str | Path) -> PlanResult:
     except (ValueError, UnicodeDecodeError) as exc:
         raise InputError(f"{file}: not a readable plan file: {exc}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise InputError(f"{file}: format: expected \"{FORMAT}\", found {data.get('format')!r}")
+        found = data.get("format") if isinstance(data, dict) else data
+        raise InputError(f"{file}: format: expected \"{FORMAT}\", found {found!r:.60}")
     if data.get("version") != 1:
         raise InputError(f"{file}: version: expected 1, found {data.get('version')!r}")
+    return _read_plan(data, file)
+
+
+def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResult:
+    from wyfiwyg_cli.plan_check import PlanDamage, verify
+
+    for key in ("shot", "vehicle", "summary", "samples"):
+        if key not in data:
+            raise InputError(f"{file}: plan file lacks the key '{key}'")
+    summary = data["summary"]
+    if not isinstance(summary, dict):
+        raise InputError(f"{file}: summary: expected a mapping, found {type(summary).__name__}")
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
-        shot.file = data["summary"].get("file", file)
-        shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
-        _check_samples(data["samples"], file)
-        traj = Trajectory.from_samples(data["samples"], shot.vehicle.mass, shot.vehicle.yaw_inertia,
-                                       shot.times, [k.name for k in shot.keyframes])
-    except KeyError as exc:
-        raise InputError(f"{file}: plan file lacks the key {exc}") from None
-    except (ValueError, TypeError, AttributeError, IndexError) as exc:
-        raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     except InputError as exc:
         raise InputError(f"{file}: the plan's shot is invalid: {exc.message}") from None
-    return PlanResult(shot=shot, trajectory=traj, summary=data["summary"], warnings=data["summary"].get("warnings", []))
-
-
-def _check_samples(samples, file: str) -> None:
-    """Columns of equal length (two stages at least) of finite numbers, increasing times."""
-    if not isinstance(samples, dict):
-        raise InputError(f"{file}: samples: expected a mapping of columns, found {type(samples).__name__}")
-    lengths = {k: len(v) if isinstance(v, list) else -1 for k, v in samples.items()}
-    n = lengths.get("t", -1)
-    bad = [k for k, m in lengths.items() if m != n]
-    if n < 2 or bad:
-        raise InputError(f"{file}: samples: expected columns of one length (at least 2 entries), found "
-                         + ", ".join(f"{k}: {m if m >= 0 else 'not a list'}" for k, m in lengths.items()
-                                     if k in bad or k == "t"))
+    shot.file = summary.get("file", file)
     try:
-        t = np.asarray(samples["t"], dtype=float)
-        finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in samples.values())
-    except (TypeError, ValueError):
-        finite = False
-    if not finite or np.any(np.diff(t) <= 0):
-        raise InputError(f"{file}: samples: expected finite numbers and increasing times")
+        _check_vehicle(data["vehicle"], shot.vehicle)
+        shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
+        traj, notes = verify(data, shot, file, replan=replan, qp=qp)
+    except PlanDamage as exc:
+        raise PlanDamage(f"{file}: {exc.message}", exc.out_of_range) from None
+    return PlanResult(shot=shot, trajectory=traj, summary=summary, warnings=summary.get("warnings", []),
+                      notes=notes)
+
+
+def _check_vehicle(block, vehicle) -> None:
+    """The plan's `vehicle` mapping is its shot's vehicle (which is what every limit is read from)."""
+    from wyfiwyg_cli.plan_check import PlanDamage
+
+    if not isinstance(block, dict) or not isinstance(block.get("name", ""), str):
+        raise PlanDamage(f"vehicle: expected a mapping with a name, found {block!r:.60}")
+    for key, value in vehicle.to_file_dict().items():
+        found = block.get(key)
+        try:
+            same = np.allclose(np.asarray(found, dtype=float), value, rtol=1e-9, atol=0)
+        except (TypeError, ValueError):
+            same = False
+        if not same or isinstance(found, bool) or np.shape(found) != np.shape(value):
+            raise PlanDamage(f"vehicle.{key}: {found!r:.60}, but the plan's shot has {value!r}")
+
+
+def checked_plan_dict(result: PlanResult) -> dict:
+    """The plan file of a fresh plan, verified as it will be read back (without re-planning; a value
+    that is not finite here is a null there): values out of range come from the shot (exit 2), any
+    other failure is the planner's (exit 1)."""
+    from wyfiwyg_cli.errors import SolverError
+    from wyfiwyg_cli.plan_check import PlanDamage
+
+    data = plan_to_dict(result)
+    file = result.shot.file
+    try:
+        _read_plan(data, file, replan=False, qp=result.qp)
+    except InputError as exc:
+        detail = exc.message.removeprefix(f"{file}: ")
+        if isinstance(exc, PlanDamage) and exc.out_of_range:
+            raise InputError(f"{file}: its plan holds values out of range (from the shot's keyframes, limits "
+                             f"or vehicle): {detail}") from None
+        raise SolverError(f"{file}: its plan fails its own verification (a planner fault, not the "
+                          f"input's): {detail}") from None
+    return data
 
 
 def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_m: float = 0.5,
@@ -129,6 +158,7 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
         result = load_plan(path)
     else:
         result = plan_shot(load_shot(path, vehicle=vehicle), tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
+        checked_plan_dict(result)
     if origin is not None and result.shot.origin is None:
         result.shot.origin = origin
     return result

@@ -28,6 +28,7 @@ class PlanResult:
     warnings: list[str] = field(default_factory=list)
     qp: QP | None = None
     solution: Solution | None = None
+    notes: list[str] = field(default_factory=list)  # what loading a plan file did not check, and why
 
 
 def precheck(shot: Shot) -> None:
@@ -78,14 +79,20 @@ def _stacked(traj: Trajectory) -> np.ndarray:
     return np.concatenate([x.ravel(), u.ravel()])
 
 
-def check_bounds(qp: QP, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
-    """Raise SolverError if the simulated trajectory breaks a bound by more than 1e-3 of its range.
-    Returns each row's slack to its nearer bound as a fraction of the range (<= 0 means touching)."""
+def bound_excess(qp: QP, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Each constraint row's distance past its nearer bound as a fraction of the row's range (<= 0
+    means within), and that range."""
     ax = qp.A @ _stacked(traj)
     finite_range = np.where(np.isfinite(qp.u - qp.l), qp.u - qp.l, 0.0)
     mag = np.maximum.reduce([finite_range, np.where(np.isfinite(qp.u), np.abs(qp.u), 0),
                              np.where(np.isfinite(qp.l), np.abs(qp.l), 0), np.ones_like(qp.u)])
-    over = np.maximum(ax - qp.u, qp.l - ax) / mag
+    return np.maximum(ax - qp.u, qp.l - ax) / mag, mag
+
+
+def check_bounds(qp: QP, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Raise SolverError if the simulated trajectory breaks a bound by more than 1e-3 of its range.
+    Returns each row's slack to its nearer bound as a fraction of the range (<= 0 means touching)."""
+    over, mag = bound_excess(qp, traj)
     bad = over > BOUND_TOLERANCE
     if np.any(bad):
         worst = int(np.argmax(over))

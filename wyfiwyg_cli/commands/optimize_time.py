@@ -51,7 +51,7 @@ def command(
     from wyfiwyg_cli.batch import output_paths
     from wyfiwyg_cli.errors import InputError
     from wyfiwyg_cli.fileio import file_stem, write_atomic, write_json_atomic
-    from wyfiwyg_cli.planfile import plan_to_dict
+    from wyfiwyg_cli.planfile import checked_plan_dict
     from wyfiwyg_cli.retime_yaml import with_times
     from wyfiwyg_cli.shot import load_shot
     from wyfiwyg_cli.timing import optimize_times
@@ -70,9 +70,10 @@ def command(
     result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
                             max_iter=max_iter, rtol=rtol)
     text = Path(shot).read_text(encoding="utf-8")
-    write_atomic(shot_out, with_times(text, result.shot.times, file=shot))
     result.after.summary["file"] = shot_out
-    write_json_atomic(plan_out, plan_to_dict(result.after))
+    plan = checked_plan_dict(result.after)
+    write_atomic(shot_out, with_times(text, result.shot.times, file=shot))
+    write_json_atomic(plan_out, plan)
     err(f"wrote {shot_out}")
     err(f"wrote {plan_out}")
     for w in result.after.warnings:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.export import litchi
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
@@ -92,6 +94,29 @@ def get_format(name: str) -> Format:
         raise InputError(f"--format: expected one of {', '.join(FORMATS)}, found {name!r}") from None
 
 
+def require_finite(traj: Trajectory, plan: WaypointPlan | None, origin, name: str) -> None:
+    """The one check of every format before it is rendered: no position, angle or speed that is not a
+    number reaches a file (JSON would say null, text nan), nor, with an origin, a latitude or longitude."""
+    from wyfiwyg_cli.geo import enu_to_geodetic
+
+    sets = [("trajectory", traj.t, np.column_stack([traj.position, traj.velocity, traj.heading, traj.pitch]))]
+    if plan is not None:
+        wps = plan.waypoints
+        sets.append(("waypoint", np.array([w.t for w in wps]),
+                     np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s] for w in wps])))
+    with np.errstate(all="ignore"):
+        for what, t, values in list(sets):
+            if origin is not None and np.all(np.isfinite(values[:, :3])):
+                lat, lon, alt = enu_to_geodetic(values[:, :3], origin)
+                sets.append((f"{what}'s latitude, longitude and altitude", t, np.column_stack([lat, lon, alt])))
+    for what, t, values in sets:
+        bad = ~np.all(np.isfinite(values), axis=1)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise InputError(f"{name}: the {what} at t = {t[i]:.2f} s is not finite "
+                             f"({', '.join(f'{v:g}' for v in values[i])}): nothing written")
+
+
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,
                       options: ExportOptions | None = None) -> Export:
     """Render `traj` in `fmt` (origin may be None only for non-geographic formats)."""
@@ -115,6 +140,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         tuned = tune(plan, traj, opts.vehicle_params, raise_limits=False)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
+    require_finite(traj, plan, origin if fmt.geographic else None, name)
     if mavlink:
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video)
     if fmt.name == "qgc-plan":
