@@ -5,15 +5,15 @@ cut, another program's rewrite). The checks run in this order, each naming the f
 index and time) and column it finds wrong, all vectorised:
 
 1. shape: the columns of Trajectory.to_samples, of one length, of numbers (no null, text or bool);
-2. magnitude: every value finite; positions within POSITION_BOUND_M of the origin, angles within
+2. time grid: t[i] = i dt on the stages that the shot's duration and timing.dt give;
+3. magnitude: every value finite; positions within POSITION_BOUND_M of the origin, angles within
    ANGLE_BOUND_DEG, speeds, accelerations, forces and rates within RANGE_FACTOR times the vehicle's
    limits (so that nothing below overflows, and a wild value is named as such);
-3. time grid: t[i] = i dt on the stages that the shot's duration and timing.dt give;
 4. dynamics: every row follows from the one before through the model's exact ZOH step
    (model.discretise) with that row's inputs, within DYNAMICS_TOLERANCE (SI units and radians; the
    file's 9 decimals leave about 1e-9);
-5. derived columns: a = F / m + g, heading = body heading + gimbal yaw, pitch = gimbal pitch, the
-   last row's inputs repeat the row before (to_samples pads them), within DYNAMICS_TOLERANCE;
+5. derived columns: the last row's inputs repeat the row before (to_samples pads them); a = F / m + g,
+   heading = body heading + gimbal yaw, pitch = gimbal pitch, within DYNAMICS_TOLERANCE;
 6. limits: every constraint row of the shot's QP (vehicle speeds, forces, torque, rates and gimbal
    ranges; altitude band, fence, max distance; rest and holds) within planner.BOUND_TOLERANCE of its
    range, as the planner checks its own solutions;
@@ -135,16 +135,11 @@ def _first(bad: np.ndarray) -> int | None:
 
 
 def check_magnitudes(s: _Samples, vehicle) -> None:
-    """Check 2 (t first, so that the other messages can say when)."""
-    for col in ("t", *(c for c in UNITS if c != "t")):
+    """Check 3 (after the time grid, so that the messages can say when)."""
+    for col in UNITS:
         i = _first(~np.isfinite(s.cols[col]))
         if i is not None:
             raise PlanDamage(f"{s.where(col, i)}: {s.cols[col][i]} is not a finite number", out_of_range=True)
-    t = s.cols["t"]
-    i = _first(np.diff(t) <= 0)
-    if i is not None:
-        raise PlanDamage(f"samples.t[{i + 1}]: {t[i + 1]:g} s, expected a time after {t[i]:g} s")
-    s.t = t
     v = vehicle
     speed = max(v.max_horizontal_speed, v.max_ascent_speed, v.max_descent_speed)
     force = max(v.max_horizontal_force, v.max_thrust)
@@ -174,15 +169,20 @@ def check_magnitudes(s: _Samples, vehicle) -> None:
 
 
 def check_time_grid(s: _Samples, stages: int, dt: float, shot) -> None:
-    """Check 3."""
-    rows = len(s.t)
+    """Check 2 (before the magnitudes, so that their messages can say when)."""
+    t = s.cols["t"]
+    i = _first(~np.isfinite(t))
+    if i is not None:
+        raise PlanDamage(f"samples.t[{i}]: {t[i]} is not a finite number", out_of_range=True)
+    rows = len(t)
     if rows != stages + 1:
         raise PlanDamage(f"samples: {rows} rows, but the shot's {shot.duration:g} s at timing.dt "
                          f"{shot.timing.dt:g} s make {stages} stages, {stages + 1} rows")
     expected = np.arange(rows) * dt
-    i = _first(np.abs(s.t - expected) > DYNAMICS_TOLERANCE)
+    i = _first(~(np.abs(t - expected) <= DYNAMICS_TOLERANCE))
     if i is not None:
-        raise PlanDamage(f"samples.t[{i}]: {s.t[i]:.9g} s, expected {i} x {dt:g} = {expected[i]:.9g} s")
+        raise PlanDamage(f"samples.t[{i}]: {t[i]:.9g} s, expected {i} x {dt:g} = {expected[i]:.9g} s")
+    s.t = t
 
 
 def _states(s: _Samples) -> tuple[np.ndarray, np.ndarray]:
@@ -192,8 +192,10 @@ def _states(s: _Samples) -> tuple[np.ndarray, np.ndarray]:
 
 
 def check_dynamics(s: _Samples, dt: float, vehicle) -> None:
-    """Check 4: the residual of x[i+1] = A x[i] + B u[i] + c per step and state; a state that is off
-    shows in the steps on both sides of it, an input in its own step only."""
+    """Check 4: the residual r[i] = x[i+1] - (A x[i] + B u[i] + c) of every step. At the first step
+    that is off, the value blamed is the single one whose correction best explains the residuals: a
+    state of the row after (which also moves the step after it), an input of the stage, or a state of
+    row 0 (which has no step before it)."""
     a, b, c = model.discretise(dt, vehicle.mass, vehicle.yaw_inertia)
     x, u = _states(s)
     r = x[1:] - x[:-1] @ a.T - u[:-1] @ b.T - c
@@ -202,37 +204,62 @@ def check_dynamics(s: _Samples, dt: float, vehicle) -> None:
         return
     steps = len(r)
     i = int(np.flatnonzero(bad.any(axis=1))[0])
-    flagged = np.flatnonzero(bad[i])
-    paired = [k for k in flagged if i + 1 < steps and bad[i + 1, k]]
-    k = max(paired or flagged, key=lambda j: abs(r[i, j]))
-    col = STATE_COLUMNS[k]
-    driver = _DRIVER[col]
-    padded_input = driver in INPUT_COLUMNS and s.cols[driver][-1] == s.cols[driver][-2]
-    if paired or (i == steps - 1 and (padded_input or driver not in INPUT_COLUMNS)):
-        row, expected = i + 1, x[i + 1, k] - r[i, k]
-    elif i == 0 and driver not in INPUT_COLUMNS:
-        row, expected = 0, x[0, k] + r[i, k]
+    after = r[i + 1] if i + 1 < steps else np.zeros(model.NX)
+    # (column, row, its value, the residuals' change per unit of correction)
+    last = i + 1 == steps  # the row after has no step after it
+    candidates = [(STATE_COLUMNS[k], i + 1, x[i + 1, k],
+                   np.concatenate([np.eye(model.NX)[k], np.zeros(model.NX) if last else -a[:, k]]))
+                  for k in range(model.NX)]
+    candidates += [(INPUT_COLUMNS[k], i, u[i, k], np.concatenate([-b[:, k], np.zeros(model.NX)]))
+                   for k in range(model.NU) if np.any(b[:, k])]
+    if i == 0:
+        candidates += [(STATE_COLUMNS[k], 0, x[0, k], np.concatenate([-a[:, k], np.zeros(model.NX)]))
+                       for k in range(model.NX)]
+    both = np.concatenate([r[i], after])
+
+    def leftover(cand):
+        d = cand[3]
+        fix = -(d @ both) / (d @ d)
+        return float(np.linalg.norm(both + d * fix)), fix
+
+    # Where two values explain the step equally (a gimbal angle of the last row and the stage's rate),
+    # the one that also disagrees with its derived column or padding is the one changed.
+    col, row, value, _ = cand = min(candidates, key=lambda cand: (round(leftover(cand)[0] / DYNAMICS_TOLERANCE),
+                                                                 not _suspect(s, vehicle, cand[0], cand[1])))
+    expected = value + leftover(cand)[1]
+    if col in INPUT_COLUMNS:
+        source = f"the stage from row {row} to row {row + 1} takes"
     else:
-        # The driver's coefficient in this state's step: dt for a velocity, B for an input.
-        if driver in INPUT_COLUMNS:
-            coef = b[k, INPUT_COLUMNS.index(driver)]
-            value = u[i, INPUT_COLUMNS.index(driver)]
-        else:
-            coef = a[k, STATE_COLUMNS.index(driver)]
-            value = x[i, STATE_COLUMNS.index(driver)]
-        expected = value + r[i, k] / coef
-        raise PlanDamage(f"{s.where(driver, i)}: {s.value(driver, i)}, but {col} goes from "
-                         f"{s.value(col, i)} to {s.value(col, i + 1)} over the stage, which takes "
-                         f"{_to_file(driver, expected):.6g} {UNITS[driver]} (the model's dynamics, "
-                         f"tolerance {DYNAMICS_TOLERANCE:g} in SI units)")
-    step = f"row {row - 1} with its inputs" if row > 0 else "row 1 back through its inputs"
-    extra = ""
-    if driver not in INPUT_COLUMNS:
-        extra = f" (the {driver} column says {s.value(driver, row - 1 if row > 0 else 0)})"
-    off = _to_file(col, x[row, k] - expected)
-    raise PlanDamage(f"{s.where(col, row)}: {s.value(col, row)}, but {step} put it at "
-                     f"{_to_file(col, expected):.6g} {UNITS[col]}{extra}: off by {off:.6g} {UNITS[col]} "
-                     f"(the model's dynamics)")
+        near = [str(j) for j in (row - 1, row + 1) if 0 <= j < len(s.t)]
+        source = f"rows {' and '.join(near)} put it at" if len(near) > 1 else f"row {near[0]} puts it at"
+    raise PlanDamage(f"{s.where(col, row)}: {s.value(col, row)}, but {source} {_to_file(col, expected):.6g} "
+                     f"{UNITS[col]}{_velocity_note(s, col, row)}: off by {_to_file(col, value - expected):.6g} "
+                     f"{UNITS[col]} (the model's dynamics, tolerance {DYNAMICS_TOLERANCE:g} in SI units)")
+
+
+def _suspect(s: _Samples, vehicle, col: str, row: int) -> bool:
+    """Whether a value disagrees with what is derived from it or pads it (check 5, at one row)."""
+    c = s.cols
+    if col in INPUT_COLUMNS and row == len(s.t) - 2:
+        return c[col][row] != c[col][row + 1]
+    derived = {"body_heading": ("heading", c["body_heading"][row] + c["gimbal_yaw"][row]),
+               "gimbal_yaw": ("heading", c["body_heading"][row] + c["gimbal_yaw"][row]),
+               "gimbal_pitch": ("pitch", c["gimbal_pitch"][row])}
+    if col.startswith("force_"):
+        axis = col.removeprefix("force_")
+        derived[col] = (f"a_{axis}", c[col][row] / vehicle.mass + model.GRAVITY[("east", "north", "up").index(axis)])
+    if col not in derived:
+        return False
+    other, value = derived[col]
+    return not abs(_to_si(other, c[other][row] - value)) <= DYNAMICS_TOLERANCE
+
+
+def _velocity_note(s: _Samples, col: str, row: int) -> str:
+    driver = _DRIVER[col] if col in STATE_COLUMNS else None
+    if driver is None or driver in INPUT_COLUMNS:
+        return ""
+    before = max(row - 1, 0)
+    return f" (the {driver} column says {s.value(driver, before)} at row {before})"
 
 
 def check_derived(s: _Samples, vehicle) -> None:
@@ -242,16 +269,16 @@ def check_derived(s: _Samples, vehicle) -> None:
            for ax, g in zip(("east", "north", "up"), model.GRAVITY, strict=True)]
     rel += [("heading", cols["body_heading"] + cols["gimbal_yaw"], "body_heading + gimbal_yaw"),
             ("pitch", cols["gimbal_pitch"], "gimbal_pitch")]
+    for col in INPUT_COLUMNS:  # the accelerations' last row then follows from the relation below
+        if cols[col][-1] != cols[col][-2]:
+            last = len(cols[col]) - 1
+            raise PlanDamage(f"{s.where(col, last)}: {s.value(col, last)}, but the last row repeats the "
+                             f"stage before it, {s.value(col, last - 1)}")
     for col, expected, what in rel:
         i = _first(~(np.abs(_to_si(col, cols[col] - expected)) <= DYNAMICS_TOLERANCE))
         if i is not None:
             raise PlanDamage(f"{s.where(col, i)}: {s.value(col, i)}, but {what} is {expected[i]:.6g} "
                              f"{UNITS[col]}")
-    for col in (*INPUT_COLUMNS, "a_east", "a_north", "a_up"):
-        if cols[col][-1] != cols[col][-2]:
-            last = len(cols[col]) - 1
-            raise PlanDamage(f"{s.where(col, last)}: {s.value(col, last)}, but the last row repeats the "
-                             f"stage before it, {s.value(col, last - 1)}")
 
 
 def check_limits(s: _Samples, qp, traj) -> None:
@@ -351,10 +378,10 @@ def verify(data: dict, shot, file: str, replan: bool = True, qp=None):
 
     vehicle = shot.vehicle
     s = read_columns(data["samples"])
-    check_magnitudes(s, vehicle)
     stages = stage_count(shot.duration, shot.timing.dt)
     dt = shot.duration / stages
     check_time_grid(s, stages, dt, shot)
+    check_magnitudes(s, vehicle)
     check_dynamics(s, dt, vehicle)
     check_derived(s, vehicle)
     traj = Trajectory.from_samples(s.cols, vehicle.mass, vehicle.yaw_inertia, shot.times,

@@ -111,6 +111,8 @@ def command(
             f"{plan}: expected a plan or shot as PLAN, found a flight log ({FORMATS[log_format]}): "
             "the arguments are PLAN LOG"
         ) from None
+    for note in result.notes:
+        err(f"note: {plan}: {note}")
     shot_origin = result.shot.origin
     if shot_origin is None:
         track = read_track(log, fmt, pitch)

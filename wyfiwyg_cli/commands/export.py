@@ -69,6 +69,8 @@ def command(
     shot = result.shot
     for warning in result.warnings:
         err(f"warning: {warning}")
+    for note in result.notes:
+        err(f"note: {source}: {note}")
     if fmt.geographic:
         require_origin(shot.origin, f"{source}: --format {fmt.name}")
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)

@@ -84,6 +84,8 @@ def command(
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     require_origin(result.shot.origin, f"{source}: fly")
+    for note in result.notes:
+        err(f"note: {source}: {note}")
 
     if dry_run:
         if firmware == "auto":

@@ -41,9 +41,11 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
             codes.append(report_error(exc))
     if codes:
         raise typer.Exit(worst_exit_code(codes))
-    for r in results:
+    for path, r in zip(inputs, results, strict=True):
         for w in r.warnings:
             err(f"warning: {r.shot.name}: {w}")
+        for note in r.notes:
+            err(f"note: {path}: {note}")
     return results
 
 
@@ -107,6 +109,7 @@ def command(
 
 
 def _per_input(path: str, result, files: dict, fmt: str, dpi: float, wrote) -> None:
+    from wyfiwyg_cli.export.formats import require_finite_trajectory
     from wyfiwyg_cli.export.kml import kml_document
     from wyfiwyg_cli.fileio import write_atomic
     from wyfiwyg_cli.preview import contact, plots
@@ -115,6 +118,7 @@ def _per_input(path: str, result, files: dict, fmt: str, dpi: float, wrote) -> N
     if result.shot.origin is None:
         err(f"note: {path}: no origin, so no Google Earth tour (add `origin:` to the shot or pass --origin)")
         return
+    require_finite_trajectory(result.trajectory, result.shot.origin, result.shot.name)
     kml = kml_document(result.trajectory, result.shot.origin, result.shot.name, tour=True)
     wrote("kml", write_atomic(files["kml"], kml), path)
 

@@ -94,27 +94,28 @@ def get_format(name: str) -> Format:
         raise InputError(f"--format: expected one of {', '.join(FORMATS)}, found {name!r}") from None
 
 
-def require_finite(traj: Trajectory, plan: WaypointPlan | None, origin, name: str) -> None:
-    """The one check of every format before it is rendered: no position, angle or speed that is not a
-    number reaches a file (JSON would say null, text nan), nor, with an origin, a latitude or longitude."""
+def require_finite(name: str, what: str, t, values: np.ndarray, origin=None) -> None:
+    """The one check of every format: no position, angle or speed that is not a number reaches a file
+    (JSON would say null, text nan), nor, with an origin, a latitude or longitude. `values` (k, m)
+    per time, positions (ENU) in the first three columns."""
     from wyfiwyg_cli.geo import enu_to_geodetic
 
-    sets = [("trajectory", traj.t, np.column_stack([traj.position, traj.velocity, traj.heading, traj.pitch]))]
-    if plan is not None:
-        wps = plan.waypoints
-        sets.append(("waypoint", np.array([w.t for w in wps]),
-                     np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s] for w in wps])))
-    with np.errstate(all="ignore"):
-        for what, t, values in list(sets):
-            if origin is not None and np.all(np.isfinite(values[:, :3])):
-                lat, lon, alt = enu_to_geodetic(values[:, :3], origin)
-                sets.append((f"{what}'s latitude, longitude and altitude", t, np.column_stack([lat, lon, alt])))
-    for what, t, values in sets:
-        bad = ~np.all(np.isfinite(values), axis=1)
+    sets = [(what, values)]
+    if origin is not None and np.all(np.isfinite(values[:, :3])):
+        with np.errstate(all="ignore"):
+            sets.append((f"{what}'s latitude, longitude and altitude",
+                         np.column_stack(enu_to_geodetic(values[:, :3], origin))))
+    for label, v in sets:
+        bad = ~np.all(np.isfinite(v), axis=1)
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise InputError(f"{name}: the {what} at t = {t[i]:.2f} s is not finite "
-                             f"({', '.join(f'{v:g}' for v in values[i])}): nothing written")
+            raise InputError(f"{name}: the {label} at t = {t[i]:.2f} s is not finite "
+                             f"({', '.join(f'{x:g}' for x in v[i])}): nothing written")
+
+
+def require_finite_trajectory(traj: Trajectory, origin, name: str) -> None:
+    require_finite(name, "trajectory", traj.t,
+                   np.column_stack([traj.position, traj.velocity, traj.heading, traj.pitch]), origin)
 
 
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,
@@ -125,6 +126,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     opts = options or ExportOptions()
     if fmt.geographic:
         require_origin(origin, f"--format {fmt.name}")
+    require_finite_trajectory(traj, origin if fmt.geographic else None, name)
     plan = None
     cap = _cap(fmt, opts.max_waypoints)
     mavlink = fmt.name in ("qgc-plan", "wpl")
@@ -140,7 +142,10 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         tuned = tune(plan, traj, opts.vehicle_params, raise_limits=False)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
-    require_finite(traj, plan, origin if fmt.geographic else None, name)
+    if plan is not None:
+        require_finite(name, "waypoint", [w.t for w in plan.waypoints],
+                       np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s]
+                                 for w in plan.waypoints]), origin if fmt.geographic else None)
     if mavlink:
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video)
     if fmt.name == "qgc-plan":
