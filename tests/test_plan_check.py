@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests import recording_files as rf
@@ -79,6 +79,15 @@ def test_plans_of_optimize_time_verify(tmp_path):
         assert load_plan(plan).notes == []
         r = run_cli("export", plan, "-f", "csv", "-o", tmp_path / "o.csv")
         assert r.exit_code == 0, r.stderr
+
+
+def test_a_plan_for_another_vehicle_verifies(tmp_path):
+    """--vehicle replaces the shot's profile: the plan carries the profile it was planned for."""
+    (tmp_path / "hop.yaml").write_text(HOP)
+    r = run_cli("plan", tmp_path / "hop.yaml", "--vehicle", "mavic3", "-o", tmp_path / "m.plan.json")
+    assert r.exit_code == 0, r.stderr
+    back = load_plan(tmp_path / "m.plan.json")
+    assert back.shot.vehicle.name == "mavic3" and back.notes == []
 
 
 def test_a_plan_of_an_imported_flight_verifies(tmp_path):
@@ -170,6 +179,8 @@ EDITS = {
     "a text": (lambda d: d["samples"]["up"].__setitem__(4, "12"), r"samples\.up\[4\]: expected a number, found '12'"),
     "a NaN": (lambda d: d["samples"]["up"].__setitem__(7, float("nan")),
               r"samples\.up\[7\] at t = 0\.35 s: nan is not a finite number"),
+    "a huge integer": (lambda d: d["samples"]["east"].__setitem__(9, 10**400),
+                       r"samples\.east\[9\]: an integer of 401 digits is out of range"),
     "a short column": (lambda d: d["samples"].__setitem__("v_up", d["samples"]["v_up"][:-1]),
                        r"samples\.v_up: 100 rows, but samples\.t has 101"),
     "a missing column": (lambda d: d["samples"].pop("gimbal_pitch"), r"samples: lacks the column gimbal_pitch"),
@@ -226,7 +237,7 @@ _EDIT_VALUES = st.one_of(
 )
 
 
-@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=200, deadline=None)
 @given(col=st.sampled_from(sorted(UNITS)), row=st.integers(0, 100), edit=_EDIT_VALUES)
 def test_any_single_edit_beyond_tolerance_is_caught(hop, col, row, edit):
     data, d = hop

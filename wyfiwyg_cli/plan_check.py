@@ -53,14 +53,8 @@ UNITS = {
 STATE_COLUMNS = ("east", "north", "up", "body_heading", "v_east", "v_north", "v_up", "body_yaw_rate",
                  "gimbal_yaw", "gimbal_pitch")
 INPUT_COLUMNS = ("force_east", "force_north", "force_up", "yaw_torque", "gimbal_yaw_rate", "gimbal_pitch_rate")
-# What a state's step depends on besides its own previous value: the column blamed when one step alone
-# is off (a wrong input moves one step; a wrong state moves the steps on both sides of it).
-_DRIVER = {"east": "v_east", "north": "v_north", "up": "v_up", "body_heading": "body_yaw_rate",
-           "v_east": "force_east", "v_north": "force_north", "v_up": "force_up", "body_yaw_rate": "yaw_torque",
-           "gimbal_yaw": "gimbal_yaw_rate", "gimbal_pitch": "gimbal_pitch_rate"}
-# Summary figures that consumers show, recomputed from the samples.
-FIGURES = ("max_position_error_m", "max_heading_error_deg", "max_pitch_error_deg", "mean_jerk_mps3",
-           "mean_angular_jerk_dps3", "max_speed_mps", "max_force_use")
+# The column that is the rate of a position-level state (what a message about a jump quotes).
+_RATE = {"east": "v_east", "north": "v_north", "up": "v_up", "body_heading": "body_yaw_rate"}
 
 
 class PlanDamage(InputError):
@@ -125,13 +119,35 @@ def read_columns(samples) -> _Samples:
             i, bad = next((i, v) for i, v in enumerate(values) if type(v) not in (int, float))
             found = "null" if bad is None else repr(bad)
             raise PlanDamage(f"samples.{col}[{i}]: expected a number, found {found}")
-        cols[col] = np.asarray(values, dtype=float)
+        try:
+            cols[col] = np.asarray(values, dtype=float)
+        except OverflowError:  # an integer of hundreds of digits
+            i = next(i for i, v in enumerate(values) if not _is_number(v))
+            raise PlanDamage(f"samples.{col}[{i}]: an integer of {len(str(values[i]))} digits is out of range",
+                             out_of_range=True) from None
     return _Samples(cols)
 
 
 def _first(bad: np.ndarray) -> int | None:
     hits = np.flatnonzero(bad)
     return int(hits[0]) if len(hits) else None
+
+
+def check_time_grid(s: _Samples, stages: int, dt: float, shot) -> None:
+    """Check 2 (before the magnitudes, so that their messages can say when)."""
+    t = s.cols["t"]
+    i = _first(~np.isfinite(t))
+    if i is not None:
+        raise PlanDamage(f"samples.t[{i}]: {t[i]} is not a finite number", out_of_range=True)
+    rows = len(t)
+    if rows != stages + 1:
+        raise PlanDamage(f"samples: {rows} rows, but the shot's {shot.duration:g} s at timing.dt "
+                         f"{shot.timing.dt:g} s make {stages} stages, {stages + 1} rows")
+    expected = np.arange(rows) * dt
+    i = _first(~(np.abs(t - expected) <= DYNAMICS_TOLERANCE))
+    if i is not None:
+        raise PlanDamage(f"samples.t[{i}]: {t[i]:.9g} s, expected {i} x {dt:g} = {expected[i]:.9g} s")
+    s.t = t
 
 
 def check_magnitudes(s: _Samples, vehicle) -> None:
@@ -166,23 +182,6 @@ def check_magnitudes(s: _Samples, vehicle) -> None:
         if i is not None:
             raise PlanDamage(f"{s.where(col, i)}: {s.value(col, i)} is out of range (a plan holds values "
                              f"{what}, ±{_to_file(col, bound):.6g} {UNITS[col]})", out_of_range=True)
-
-
-def check_time_grid(s: _Samples, stages: int, dt: float, shot) -> None:
-    """Check 2 (before the magnitudes, so that their messages can say when)."""
-    t = s.cols["t"]
-    i = _first(~np.isfinite(t))
-    if i is not None:
-        raise PlanDamage(f"samples.t[{i}]: {t[i]} is not a finite number", out_of_range=True)
-    rows = len(t)
-    if rows != stages + 1:
-        raise PlanDamage(f"samples: {rows} rows, but the shot's {shot.duration:g} s at timing.dt "
-                         f"{shot.timing.dt:g} s make {stages} stages, {stages + 1} rows")
-    expected = np.arange(rows) * dt
-    i = _first(~(np.abs(t - expected) <= DYNAMICS_TOLERANCE))
-    if i is not None:
-        raise PlanDamage(f"samples.t[{i}]: {t[i]:.9g} s, expected {i} x {dt:g} = {expected[i]:.9g} s")
-    s.t = t
 
 
 def _states(s: _Samples) -> tuple[np.ndarray, np.ndarray]:
@@ -255,11 +254,10 @@ def _suspect(s: _Samples, vehicle, col: str, row: int) -> bool:
 
 
 def _velocity_note(s: _Samples, col: str, row: int) -> str:
-    driver = _DRIVER[col] if col in STATE_COLUMNS else None
-    if driver is None or driver in INPUT_COLUMNS:
+    if col not in _RATE:
         return ""
     before = max(row - 1, 0)
-    return f" (the {driver} column says {s.value(driver, before)} at row {before})"
+    return f" (the {_RATE[col]} column says {s.value(_RATE[col], before)} at row {before})"
 
 
 def check_derived(s: _Samples, vehicle) -> None:
@@ -309,7 +307,13 @@ def check_limits(s: _Samples, qp, traj) -> None:
 
 
 def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    """A finite JSON number (a bool is no number; an integer may be too large for a float)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def check_summary(summary: dict, traj, shot) -> None:

@@ -94,15 +94,17 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
         raise InputError(f"{file}: summary: expected a mapping, found {type(summary).__name__}")
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
-    except InputError as exc:
-        raise InputError(f"{file}: the plan's shot is invalid: {exc.message}") from None
-    shot.file = summary.get("file", file)
-    try:
+        shot.file = summary.get("file", file)
         _check_vehicle(data["vehicle"], shot.vehicle)
         shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
         traj, notes = verify(data, shot, file, replan=replan, qp=qp)
     except PlanDamage as exc:
         raise PlanDamage(f"{file}: {exc.message}", exc.out_of_range) from None
+    except InputError as exc:
+        raise InputError(f"{file}: the plan's shot is invalid: {exc.message}") from None
+    except (ValueError, TypeError, AttributeError, IndexError, KeyError, OverflowError) as exc:
+        # What no check above foresaw is still the file's damage, not a crash.
+        raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     return PlanResult(shot=shot, trajectory=traj, summary=summary, warnings=summary.get("warnings", []),
                       notes=notes)
 
@@ -117,7 +119,7 @@ def _check_vehicle(block, vehicle) -> None:
         found = block.get(key)
         try:
             same = np.allclose(np.asarray(found, dtype=float), value, rtol=1e-9, atol=0)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             same = False
         if not same or isinstance(found, bool) or np.shape(found) != np.shape(value):
             raise PlanDamage(f"vehicle.{key}: {found!r:.60}, but the plan's shot has {value!r}")
