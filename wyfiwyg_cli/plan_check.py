@@ -4,6 +4,7 @@ A plan file is this tool's own output, so any value other than the planner's is 
 cut, another program's rewrite). The checks run in this order, each naming the first sample (row
 index and time) and column it finds wrong, all vectorised:
 
+0. the file's `vehicle` mapping is its shot's vehicle, whose limits are checked;
 1. shape: the columns of Trajectory.to_samples, of one length, of numbers (no null, text or bool);
 2. time grid: t[i] = i dt on the stages that the shot's duration and timing.dt give;
 3. magnitude: every value finite; positions within POSITION_BOUND_M of the origin, angles within
@@ -91,6 +92,20 @@ class _Samples:
 
     def value(self, col: str, i: int) -> str:
         return f"{self.cols[col][i]:.6g} {UNITS[col]}"
+
+
+def check_vehicle_block(block, vehicle) -> None:
+    """Check 0: the plan's `vehicle` mapping is its shot's vehicle (whose limits are the ones checked)."""
+    if not isinstance(block, dict) or not isinstance(block.get("name", ""), str):
+        raise PlanDamage(f"vehicle: expected a mapping with a name, found {block!r:.60}")
+    for key, value in vehicle.to_file_dict().items():
+        found = block.get(key)
+        try:
+            same = np.allclose(np.asarray(found, dtype=float), value, rtol=1e-9, atol=0)
+        except (TypeError, ValueError, OverflowError):
+            same = False
+        if not same or isinstance(found, bool) or np.shape(found) != np.shape(value):
+            raise PlanDamage(f"vehicle.{key}: {found!r:.60}, but the plan's shot has {value!r}")
 
 
 def read_columns(samples) -> _Samples:
@@ -381,6 +396,7 @@ def verify(data: dict, shot, file: str, replan: bool = True, qp=None):
     from wyfiwyg_cli.trajectory import Trajectory
 
     vehicle = shot.vehicle
+    check_vehicle_block(data["vehicle"], vehicle)
     s = read_columns(data["samples"])
     stages = stage_count(shot.duration, shot.timing.dt)
     dt = shot.duration / stages

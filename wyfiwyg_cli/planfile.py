@@ -95,9 +95,8 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
         shot.file = summary.get("file", file)
-        _check_vehicle(data["vehicle"], shot.vehicle)
-        shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
         traj, notes = verify(data, shot, file, replan=replan, qp=qp)
+        shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
     except PlanDamage as exc:
         raise PlanDamage(f"{file}: {exc.message}", exc.out_of_range) from None
     except InputError as exc:
@@ -107,22 +106,6 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
         raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     return PlanResult(shot=shot, trajectory=traj, summary=summary, warnings=summary.get("warnings", []),
                       notes=notes)
-
-
-def _check_vehicle(block, vehicle) -> None:
-    """The plan's `vehicle` mapping is its shot's vehicle (which is what every limit is read from)."""
-    from wyfiwyg_cli.plan_check import PlanDamage
-
-    if not isinstance(block, dict) or not isinstance(block.get("name", ""), str):
-        raise PlanDamage(f"vehicle: expected a mapping with a name, found {block!r:.60}")
-    for key, value in vehicle.to_file_dict().items():
-        found = block.get(key)
-        try:
-            same = np.allclose(np.asarray(found, dtype=float), value, rtol=1e-9, atol=0)
-        except (TypeError, ValueError, OverflowError):
-            same = False
-        if not same or isinstance(found, bool) or np.shape(found) != np.shape(value):
-            raise PlanDamage(f"vehicle.{key}: {found!r:.60}, but the plan's shot has {value!r}")
 
 
 def checked_plan_dict(result: PlanResult) -> dict:
