@@ -213,6 +213,16 @@ def test_an_edited_plan_is_exit_2_naming_the_sample(hop, edit):
     assert not (d / "out.plan").exists() and not (d / "preview").exists()
 
 
+def test_an_edited_plan_is_never_sent_to_a_vehicle(hop):
+    from tests.mav_peer import Peer
+
+    path = _edited(hop, EDITS["a position 5 km off"][0])
+    with Peer() as peer:
+        r = run_cli("fly", path, "--connect", peer.url, "--mode", "mission", "--accept-timing")
+    assert r.exit_code == 2 and "samples.east[50] at t = 2.50 s" in r.stderr
+    assert not peer.missions[0] and not peer.setpoints
+
+
 def test_the_unedited_plan_passes_the_same_commands(hop):
     data, d = hop
     path = _write(d, data, "same.plan.json")
