@@ -13,7 +13,6 @@ from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.planner import PlanResult
 from wyfiwyg_cli.shot import Origin, found_text, parse_shot
-from wyfiwyg_cli.trajectory import Trajectory
 from wyfiwyg_cli.yamlmarks import Marks
 
 FORMAT = "wyfiwyg-plan"
@@ -81,6 +80,7 @@ def _read_json(path: str | Path) -> object:
 
 
 def load_plan(path: str | Path) -> PlanResult:
+    """A plan file, verified (plan_check) before anything may fly or be exported from it."""
     file = str(path)
     data = _read_json(path)
     if not isinstance(data, dict):
@@ -89,41 +89,53 @@ def load_plan(path: str | Path) -> PlanResult:
         raise InputError(f"{file}: format: expected \"{FORMAT}\", found {found_text(data.get('format'))}")
     if data.get("version") != 1:
         raise InputError(f"{file}: version: expected 1, found {found_text(data.get('version'))}")
+    return _read_plan(data, file)
+
+
+def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResult:
+    from wyfiwyg_cli.plan_check import PlanDamage, verify
+
+    for key in ("shot", "vehicle", "summary", "samples"):
+        if key not in data:
+            raise InputError(f"{file}: plan file lacks the key '{key}'")
+    summary = data["summary"]
+    if not isinstance(summary, dict):
+        raise InputError(f"{file}: summary: expected a mapping, found {type(summary).__name__}")
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
-        shot.file = data["summary"].get("file", file)
+        shot.file = summary.get("file", file)
+        traj, notes = verify(data, shot, file, replan=replan, qp=qp)
         shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
-        _check_samples(data["samples"], file)
-        traj = Trajectory.from_samples(data["samples"], shot.vehicle.mass, shot.vehicle.yaw_inertia,
-                                       shot.times, [k.name for k in shot.keyframes])
-    except KeyError as exc:
-        raise InputError(f"{file}: plan file lacks the key {exc}") from None
-    except (ValueError, TypeError, AttributeError, IndexError) as exc:
-        raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
+    except PlanDamage as exc:
+        raise PlanDamage(f"{file}: {exc.message}", exc.out_of_range) from None
     except InputError as exc:
         raise InputError(f"{file}: the plan's shot is invalid: {exc.message}") from None
+    except (ValueError, TypeError, AttributeError, IndexError, KeyError, OverflowError) as exc:
+        # What no check above foresaw is still the file's damage, not a crash.
+        raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     # Its warnings were reported when it was planned; the summary keeps them. This run has none.
-    return PlanResult(shot=shot, trajectory=traj, summary=data["summary"])
+    return PlanResult(shot=shot, trajectory=traj, summary=summary, notes=notes)
 
 
-def _check_samples(samples, file: str) -> None:
-    """Columns of equal length (two stages at least) of finite numbers, increasing times."""
-    if not isinstance(samples, dict):
-        raise InputError(f"{file}: samples: expected a mapping of columns, found {type(samples).__name__}")
-    lengths = {k: len(v) if isinstance(v, list) else -1 for k, v in samples.items()}
-    n = lengths.get("t", -1)
-    bad = [k for k, m in lengths.items() if m != n]
-    if n < 2 or bad:
-        raise InputError(f"{file}: samples: expected columns of one length (at least 2 entries), found "
-                         + ", ".join(f"{k}: {m if m >= 0 else 'not a list'}" for k, m in lengths.items()
-                                     if k in bad or k == "t"))
+def checked_plan_dict(result: PlanResult) -> dict:
+    """The plan file of a fresh plan, verified as it will be read back (without re-planning; a value
+    that is not finite here is a null there): values out of range come from the shot (exit 2), any
+    other failure is the planner's (exit 1)."""
+    from wyfiwyg_cli.errors import SolverError
+    from wyfiwyg_cli.plan_check import PlanDamage
+
+    data = plan_to_dict(result)
+    file = result.shot.file
     try:
-        t = np.asarray(samples["t"], dtype=float)
-        finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in samples.values())
-    except (TypeError, ValueError):
-        finite = False
-    if not finite or np.any(np.diff(t) <= 0):
-        raise InputError(f"{file}: samples: expected finite numbers and increasing times")
+        _read_plan(data, file, replan=False, qp=result.qp)
+    except InputError as exc:
+        detail = exc.message.removeprefix(f"{file}: ")
+        if isinstance(exc, PlanDamage) and exc.out_of_range:
+            raise InputError(f"{file}: its plan holds values out of range (from the shot's keyframes, limits "
+                             f"or vehicle): {detail}") from None
+        raise SolverError(f"{file}: its plan fails its own verification (a planner fault, not the "
+                          f"input's): {detail}") from None
+    return data
 
 
 def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_m: float = 0.5,
@@ -151,4 +163,5 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
         require_origin(shot.origin, origin_for)
     if not plan_file:
         result = plan_shot(shot, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
+        checked_plan_dict(result)
     return result

@@ -6,7 +6,16 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json, vehicle_option, warn
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    note,
+    origin_option,
+    out,
+    out_json,
+    vehicle_option,
+    warn,
+)
 
 _FORMATS_HELP = "qgc-plan, wpl, litchi, dji-kmz, kml, csv, geojson"
 
@@ -70,6 +79,8 @@ def command(
     shot = result.shot
     for warning in result.warnings:
         warn(source, warning)
+    for text in result.notes:
+        note(source, text)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options)
     if exported.within_tolerance:

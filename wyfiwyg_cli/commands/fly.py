@@ -13,6 +13,7 @@ from wyfiwyg_cli.commands._common import (
     err,
     handles_errors,
     is_terminal,
+    note,
     origin_option,
     out,
     out_json,
@@ -92,6 +93,8 @@ def command(
         check_url(connect)
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly")
+    for text in result.notes:
+        note(source, text)
 
     if dry_run:
         if firmware == "auto":
