@@ -1,4 +1,5 @@
-"""A simulated vehicle for the tests: pymavlink on loopback UDP in a thread.
+"""A simulated vehicle for the tests: pymavlink on loopback UDP (or a pseudo-terminal, as a serial
+telemetry radio) in a thread.
 
 It sends heartbeats and positions, answers HOME_POSITION / GPS_GLOBAL_ORIGIN requests, params and
 commands, speaks the mission protocol (upload and download, MISSION and FENCE) with injectable
@@ -8,6 +9,8 @@ faults, follows streamed setpoints perfectly, and records everything the GCS sen
 from __future__ import annotations
 
 import math
+import os
+import select
 import socket
 import threading
 import time
@@ -41,6 +44,33 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+class PtyLink(mavutil().mavfile):
+    """The vehicle's end of a serial link: the master side of a pseudo-terminal, whose slave side
+    (`device`) the GCS opens as it would a USB telemetry radio."""
+
+    clients = True  # always someone on the line, as udpin's clients once one has spoken
+
+    def __init__(self):
+        import tty
+
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)  # no echo or line editing before the GCS's pyserial sets raw mode itself
+        self.device = os.ttyname(self._slave)
+        super().__init__(self.master, self.device, source_system=1, source_component=1)
+
+    def recv(self, n=None) -> bytes:
+        if not select.select([self.master], [], [], 0)[0]:
+            return b""
+        return os.read(self.master, n or 4096)
+
+    def write(self, buf) -> None:
+        os.write(self.master, buf)
+
+    def close(self) -> None:
+        os.close(self.master)
+        os.close(self._slave)
+
+
 @dataclass
 class Faults:
     drop_requests: set = field(default_factory=set)  # seqs whose first request is lost
@@ -70,7 +100,7 @@ class Peer:
                  ekf_origin=(47.3977, 8.5456, 488.0), home_local=(0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0),
                  armed: bool = False, params: dict | None = None, heartbeat_period: float = 0.1,
                  send_origin: bool = True, send_home: bool = True, origin_after: float = 0.0,
-                 position_after: float = 0.0):
+                 position_after: float = 0.0, serial: bool = False):
         self.port = free_udp_port()
         self.autopilot = autopilot
         self.faults = faults or Faults()
@@ -100,12 +130,15 @@ class Peer:
         self._asked: dict[int, int] = {}
         self._stop = threading.Event()
         self._lock = threading.Lock()
-        self.conn = mavutil().mavlink_connection(f"udpin:127.0.0.1:{self.port}", source_system=1,
-                                                 source_component=1)
+        self.conn = (PtyLink() if serial else
+                     mavutil().mavlink_connection(f"udpin:127.0.0.1:{self.port}", source_system=1,
+                                                  source_component=1))
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     @property
     def url(self) -> str:
+        if isinstance(self.conn, PtyLink):
+            return f"{self.conn.device}:115200"
         return f"udpout:127.0.0.1:{self.port}"
 
     def __enter__(self) -> Peer:

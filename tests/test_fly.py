@@ -595,3 +595,32 @@ def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(shot_file):
     assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]
     r = run(shot_file, "--dry-run", "--json")
     assert r.exit_code == 0 and "accepted (--accept-timing)" in r.stdout
+
+
+def test_a_mission_flies_over_a_serial_link(shot_file):
+    """A USB telemetry radio: DEVICE:BAUD, pyserial on one end of a pseudo-terminal, the vehicle on the other."""
+    with Peer(serial=True) as peer:
+        r = run(shot_file, "--connect", peer.url, "--json")
+    assert r.exit_code == 0, r.stderr
+    assert json.loads(r.stdout)["verified"] is True and peer.missions[0]
+
+
+@pytest.mark.parametrize("url", ["bogus:foo", "udpin:0.0.0.0:99999", "tcp:host", "/dev/ttyUSB0:fast",
+                                 "/dev/ttyUSB0,0", "serial:"])
+def test_a_malformed_connection_is_exit_2_even_in_a_dry_run(shot_file, url):
+    r = run(shot_file, "--dry-run", "--connect", url)
+    assert r.exit_code == 2 and "--connect" in r.stderr, r.stderr
+
+
+def test_two_baud_rates_are_exit_2(shot_file):
+    r = run(shot_file, "--dry-run", "--connect", "/dev/ttyUSB0:57600", "--baud", "115200")
+    assert r.exit_code == 2 and "two baud rates" in r.stderr
+
+
+@pytest.mark.parametrize("device", ["/dev/ttyNOSUCH0:57600", "regular"])
+def test_a_serial_device_that_cannot_open_is_exit_1(shot_file, tmp_path, device):
+    if device == "regular":  # a regular file is neither replayed as a log nor taken for a device
+        (tmp_path / "log.tlog").write_bytes(b"")
+        device = f"serial:{tmp_path / 'log.tlog'}"
+    r = run(shot_file, "--connect", device, "--ready-timeout", "1")
+    assert r.exit_code == 1 and "serial device" in r.stderr and "internal error" not in r.stderr, r.stderr

@@ -15,11 +15,13 @@ from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origi
 @handles_errors
 def command(
     source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
-    connect: str | None = typer.Option(None, "--connect", help="pymavlink connection: udpin:HOST:PORT, "
-                                       "udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device."),
+    connect: str | None = typer.Option(None, "--connect", help="udpin:HOST:PORT, udpout:HOST:PORT, "
+                                       "tcp:HOST:PORT, tcpin:HOST:PORT, or a serial device with an optional "
+                                       "baud rate: /dev/ttyUSB0, /dev/ttyUSB0:57600, COM3,115200."),
     mode: str = typer.Option("mission", "--mode", help="mission: upload, read back and compare a waypoint "
                              "mission; stream: fly the timed trajectory as setpoints (GUIDED / OFFBOARD)."),
-    baud: int = typer.Option(57600, "--baud", help="Serial baud rate."),
+    baud: int | None = typer.Option(None, "--baud", help="Serial baud rate when --connect names none "
+                                    "(default 57600)."),
     firmware: str = typer.Option("auto", "--firmware", help="auto (from the heartbeat), ardupilot or px4; "
                                  "a dry run with auto assumes ardupilot."),
     end: str = typer.Option("hold", "--end", help="After the last keyframe: hold, rtl or land."),
@@ -75,12 +77,12 @@ def command(
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")
     if firmware not in FIRMWARE_CHOICES:
         raise InputError(f"--firmware: expected auto, ardupilot or px4, found {firmware!r}")
-    if not dry_run:
-        if connect is None:
-            raise InputError("fly needs --connect URL (for example udpin:0.0.0.0:14550), or --dry-run")
+    if connect is None and not dry_run:
+        raise InputError("fly needs --connect URL (for example udpin:0.0.0.0:14550), or --dry-run")
+    if connect is not None:
         from wyfiwyg_cli.mavlink.link import check_url
 
-        check_url(connect)
+        check_url(connect, baud)  # a dry run too: the string it checks is the one that will fly
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     require_origin(result.shot.origin, f"{source}: fly")

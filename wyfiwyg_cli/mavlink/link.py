@@ -19,6 +19,8 @@ _FIRMWARES = {3: "ardupilot", 12: "px4"}  # MAV_AUTOPILOT
 _NOT_A_VEHICLE = (6, 18, 26, 27)  # MAV_TYPE GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB: not the autopilot
 _TCP_RECONNECT_DELAY = 0.25  # s between pymavlink's attempts to open a tcp: link
 _PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
+_SERIAL_PREFIXES = ("/dev/", "COM", "serial:")
+DEFAULT_BAUD = 57600  # SiK telemetry radios' default
 
 
 def mavutil():
@@ -30,20 +32,39 @@ def mavutil():
     return mu
 
 
-def check_url(url: str) -> str:
-    """Reject strings pymavlink would misread as a log file to replay or guess at as a device."""
+def serial_address(url: str) -> tuple[str, int | None] | None:
+    """(device, baud or None) of a serial connection string: DEVICE, DEVICE:BAUD or DEVICE,BAUD (as
+    MAVProxy's --master takes it), optionally behind serial:; None for a network address."""
     text = url.strip()
-    if text.startswith(("/dev/", "COM", "serial:")):
+    if not text.startswith(_SERIAL_PREFIXES):
+        return None
+    device, sep, baud = text.removeprefix("serial:").replace(",", ":").partition(":")
+    if not device or device == "/dev/" or (sep and not (baud.isdigit() and int(baud) > 0)):
+        raise InputError(f"--connect: expected a serial device as DEVICE, DEVICE:BAUD or DEVICE,BAUD "
+                         f"(/dev/ttyUSB0:57600, COM3), found {url!r}")
+    return device, int(baud) if sep else None
+
+
+def check_url(url: str, baud: int | None = None) -> str:
+    """Reject strings pymavlink would misread as a log file to replay or guess at as a device, without
+    opening anything (a dry run checks them too)."""
+    text = url.strip()
+    if baud is not None and baud <= 0:
+        raise InputError(f"--baud: expected a positive baud rate, found {baud}")
+    serial = serial_address(text)
+    if serial is not None:
+        if baud is not None and serial[1] is not None and baud != serial[1]:
+            raise InputError(f"--connect {url} and --baud {baud}: two baud rates, give one")
         return text
     if text.startswith(_PREFIXES):
         scheme, rest = text.split(":", 1)
         host, _, port = rest.rpartition(":")
-        if not (host and port.isdigit()):
-            raise InputError(f"--connect: expected HOST:PORT after {scheme}:, found {url!r}")
+        if not (host and port.isdigit() and 0 < int(port) < 65536):
+            raise InputError(f"--connect: expected HOST:PORT (port 1 to 65535) after {scheme}:, found {url!r}")
         return text
     raise InputError(
         f"--connect: expected udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial "
-        f"device (/dev/ttyACM0, COM3) with --baud, found {url!r}"
+        f"device (/dev/ttyUSB0, /dev/ttyUSB0:57600, COM3), found {url!r}"
     )
 
 
@@ -176,19 +197,26 @@ def result_words(result: int) -> str:
     return f"{entry.name} ({entry.description.rstrip('.').lower()})"
 
 
-def connect(url: str, baud: int = 57600, timeout: float = 10.0, source_system: int = 255,
+def connect(url: str, baud: int | None = None, timeout: float = 10.0, source_system: int = 255,
             source_component: int = 190) -> Link:
-    """Open `url` and wait (bounded) for an autopilot's heartbeat; the link then talks to it."""
+    """Open `url` and wait (bounded) for an autopilot's heartbeat; the link then talks to it. A serial
+    device's baud rate comes from the string, else `baud`, else DEFAULT_BAUD."""
     mu = mavutil()
-    url = check_url(url)
-    device = url.removeprefix("serial:")
+    url = check_url(url, baud)
+    serial = serial_address(url)
     # pymavlink's tcp: retries print to stdout, which belongs to --json; and they should end with our timeout.
     retries = max(1, math.ceil(timeout / _TCP_RECONNECT_DELAY))
     try:
         with contextlib.redirect_stdout(sys.stderr):
-            conn = mu.mavlink_connection(device, baud=baud, source_system=source_system,
-                                         source_component=source_component, autoreconnect=False,
-                                         retries=retries, reconnect_delay=_TCP_RECONNECT_DELAY)
+            if serial is not None:
+                conn = _open_serial(mu, serial[0], serial[1] or baud or DEFAULT_BAUD, source_system,
+                                    source_component)
+            else:
+                conn = mu.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                             autoreconnect=False, retries=retries,
+                                             reconnect_delay=_TCP_RECONNECT_DELAY)
+    except LinkError:
+        raise
     except Exception as exc:  # noqa: BLE001 - pymavlink raises bare OSError/SerialException/...
         raise LinkError(f"{url}: cannot open the connection: {exc}") from exc
     link = Link(conn)
@@ -212,3 +240,20 @@ def connect(url: str, baud: int = 57600, timeout: float = 10.0, source_system: i
         raise
     conn.close()
     raise LinkError(f"{url}: no vehicle heartbeat within {timeout:g} s (is the vehicle on that address?)")
+
+
+def _open_serial(mu, device: str, baud: int, source_system: int, source_component: int):
+    """pymavlink's serial link, opened as one: mavlink_connection would replay a regular file as a log
+    and take DEVICE:BAUD for a UDP address."""
+    import stat
+
+    if not device.startswith("COM"):
+        try:
+            mode = os.stat(device).st_mode
+        except OSError as exc:
+            raise LinkError(f"{device}: cannot open the serial device: {exc.strerror or exc} "
+                            "(is the telemetry radio plugged in?)") from None
+        if not stat.S_ISCHR(mode):
+            raise LinkError(f"{device}: not a serial device (a character device such as /dev/ttyUSB0)")
+    return mu.mavserial(device, baud=baud, source_system=source_system, source_component=source_component,
+                        autoreconnect=False)
