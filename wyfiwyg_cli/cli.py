@@ -56,9 +56,18 @@ for _name, _module in COMMANDS.items():
 
 def main() -> None:
     """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
+    import sys
+
+    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, stdout_closed
     from wyfiwyg_cli.interrupt import leave
 
+    code = 0
     try:
         app()
     except SystemExit as exc:
-        leave(exc.code if isinstance(exc.code, int) else 1)
+        code = exc.code if isinstance(exc.code, int) else 1
+    try:
+        sys.stdout.flush()  # here, not in Python's finalisation, which reports a closed pipe as ignored
+    except BrokenPipeError as exc:
+        code = STDOUT_CLOSED if stdout_closed(exc) else code
+    leave(code)

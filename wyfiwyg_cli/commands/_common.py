@@ -48,8 +48,36 @@ def is_terminal(stream=None) -> bool:
         return False
 
 
+STDOUT_CLOSED = 141  # 128 + SIGPIPE: what a Unix tool killed by writing to a closed pipe exits with
+
+
+def stdout_closed(exc: BaseException) -> bool:
+    """Whether `exc` is stdout's reader having gone (`wyfiwyg profiles | head -1`), a normal end, and not
+    a link's socket closed: then stdout is pointed at /dev/null, so that nothing written or flushed
+    later (Python's own flush at exit) fails again."""
+    if not isinstance(exc, BrokenPipeError):
+        return False
+    import os
+    import select
+
+    try:
+        fd = sys.stdout.fileno()
+        poller = select.poll()
+        poller.register(fd, select.POLLOUT)
+        if not any(events & select.POLLERR for _, events in poller.poll(0)):  # a pipe without a reader
+            return False
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    except (AttributeError, OSError, ValueError):  # no real descriptor (a test runner's stream)
+        return False
+    return True
+
+
 def report_error(exc: BaseException) -> int:
     """Print an error the way the CLI contract says and return its exit code."""
+    if stdout_closed(exc):
+        return STDOUT_CLOSED
     if isinstance(exc, WyfiwygError):
         for line in exc.lines():
             err(f"error: {line}" if not line.startswith(("error", "warning")) else line)
