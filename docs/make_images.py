@@ -1,7 +1,7 @@
 """Regenerate the README's pictures: `python docs/make_images.py` from the repository root.
 
 docs/images/reveal.sheet.png is the shot sheet of shots/reveal.yaml and docs/images/reveal.contact.png
-its keyframe contact sheet, as `wyfiwyg preview shots/reveal.yaml -o docs/images --dpi 80` draws them.
+its keyframe contact sheet, as `wyfiwyg preview shots/reveal.yaml --out-dir docs/images --dpi 80` draws them.
 """
 
 from __future__ import annotations

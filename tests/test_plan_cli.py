@@ -5,7 +5,6 @@ writes, several shots, the --json summary and the plan file, and plan files read
 from __future__ import annotations
 
 import json
-import os
 
 import numpy as np
 import pytest
@@ -232,7 +231,7 @@ def test_exit_0_writes_the_default_plan_file(cwd):
     result = run_cli("plan", REVEAL)
     assert result.exit_code == 0, result.stderr
     assert (cwd / "reveal.plan.json").is_file()
-    assert result.stderr.splitlines()[-1] == "wrote " + os.path.join(str(cwd), "reveal.plan.json")
+    assert result.stderr.splitlines()[-1] == "wrote reveal.plan.json"  # as the user gave it: relative
     header = result.stdout.splitlines()[0].split()
     assert header[0] == "shot" and "stages" in header
     assert "church reveal" in result.stdout
@@ -260,11 +259,11 @@ def test_exit_1_on_solver_failure_leaves_the_old_plan(cwd, monkeypatch):
     assert sorted(p.name for p in cwd.iterdir()) == ["out.plan.json"]  # no temporary file left
 
 
-def test_exit_1_when_the_output_cannot_be_written(cwd):
+def test_exit_2_when_the_out_dir_is_a_file(cwd):
     (cwd / "taken").write_text("a file, not a folder\n")
     result = run_cli("plan", COAST, "--out-dir", "taken")
-    assert result.exit_code == 1
-    assert result.stderr.splitlines() == ["error: taken/uneven_coast.plan.json: cannot write: File exists"]
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == ["error: --out-dir taken: exists and is not a folder"]
     assert (cwd / "taken").read_text() == "a file, not a folder\n"
 
 
@@ -286,7 +285,7 @@ def test_exit_3_with_strict_when_a_keyframe_is_missed(cwd):
     strict = run_cli("plan", name, "--strict")
     assert strict.exit_code == 3
     assert ("error: fast.yaml: --strict: keyframes[0] (k1), keyframes[1] (far) missed beyond the tolerance "
-            f"(0.5 m, 3 deg); plan written to {cwd / 'fast.plan.json'}") in strict.stderr.splitlines()
+            "(0.5 m, 3 deg); plan written to fast.plan.json") in strict.stderr.splitlines()
     assert (cwd / "fast.plan.json").is_file()
     # a looser tolerance makes the same plan pass
     assert run_cli("plan", name, "--strict", "--tolerance-m", "30").exit_code == 0
@@ -322,8 +321,8 @@ def test_colliding_outputs_are_exit_2_before_solving(cwd, monkeypatch):
     result = run_cli("plan", "a/shot.yaml", "b/shot.yaml", "--out-dir", "out", "--jobs", "1")
     assert result.exit_code == 2
     assert result.stderr.splitlines() == [
-        "error: b/shot.yaml and a/shot.yaml would both be written to out/shot.plan.json: plan them into "
-        "different --out-dir folders or rename one"]
+        "error: the plan of a/shot.yaml and the plan of b/shot.yaml would both be written to out/shot.plan.json: "
+        "plan them into different --out-dir folders or rename one"]
     assert calls == [] and not (cwd / "out").exists()
 
 

@@ -38,7 +38,7 @@ def hop(tmp_path_factory):
 
 
 def test_preview_writes_and_lists_sheet_contact_sheet_and_tour(hop, tmp_path):
-    r = run(hop, "-o", tmp_path, "--dpi", "40", "--json")
+    r = run(hop, "--out-dir", tmp_path, "--dpi", "40", "--json")
     assert r.exit_code == 0, r.stderr
     files = json.loads(r.stdout)["files"]
     kinds = {f["kind"]: f["path"] for f in files}
@@ -57,7 +57,7 @@ def test_several_inputs_overlay_on_one_sheet(hop, tmp_path):
     planned = CliRunner().invoke(app, ["plan", str(hop), "-o", str(plan)])
     assert planned.exit_code == 0, planned.stderr
     slow = write_shot(tmp_path / "slow.yaml", name="slow hop", t=10, origin="")
-    r = run(plan, slow, "-o", tmp_path / "out", "--dpi", "30", "--json")
+    r = run(plan, slow, "--out-dir", tmp_path / "out", "--dpi", "30", "--json")
     assert r.exit_code == 0, r.stderr
     files = json.loads(r.stdout)["files"]
     sheets = [f["path"] for f in files if f["kind"] == "sheet"]
@@ -71,7 +71,7 @@ def test_several_inputs_overlay_on_one_sheet(hop, tmp_path):
 def test_video_is_written_with_its_frames(hop, tmp_path):
     import imageio_ffmpeg
 
-    r = run(hop, "-o", tmp_path, "--dpi", "30", "--video", "--fps", "5", "--width", "80", "--json")
+    r = run(hop, "--out-dir", tmp_path, "--dpi", "30", "--video", "--fps", "5", "--width", "80", "--json")
     assert r.exit_code == 0, r.stderr
     videos = [f["path"] for f in json.loads(r.stdout)["files"] if f["kind"] == "video"]
     assert videos == [str(tmp_path / "hop.mp4")]
@@ -92,7 +92,7 @@ def test_bad_input_is_exit_2_with_nothing_written(hop, tmp_path, args, message):
     other.parent.mkdir()
     write_shot(other)
     out = tmp_path / "out"
-    r = run(*[a.format(hop=hop, other=other) for a in args], "-o", out)
+    r = run(*[a.format(hop=hop, other=other) for a in args], "--out-dir", out)
     assert r.exit_code == 2
     assert message in r.stderr and "Traceback" not in r.stderr
     assert not out.exists()

@@ -292,13 +292,14 @@ def test_export_json_is_the_only_stdout_and_names_deviation(shot_file, tmp_path)
     assert len(nav) == summary["waypoints"] and str(target) in r.stderr
 
 
-def test_export_into_a_directory_is_an_io_error_without_traceback(shot_file, tmp_path):
+def test_export_into_a_directory_is_a_usage_error_without_traceback(shot_file, tmp_path):
     r = run_cli("export", shot_file, "--format", "wpl", "-o", tmp_path)
-    assert r.exit_code == 1 and f"{tmp_path}: cannot write" in r.stderr
+    assert r.exit_code == 2 and f"{tmp_path}: is a directory" in r.stderr
 
 
 def test_export_that_cannot_write_does_not_report_written(shot_file, tmp_path):
-    r = run_cli("export", shot_file, "--format", "wpl", "-o", tmp_path, "--json")
+    (tmp_path / "a-file").write_text("")
+    r = run_cli("export", shot_file, "--format", "wpl", "-o", tmp_path / "a-file" / "x.wpl", "--json")
     assert r.exit_code == 1
     assert r.stdout == "" or json.loads(r.stdout)["written"] is False
 

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.fileio import file_stem
+from wyfiwyg_cli.fileio import check_out_dir, check_outputs, file_stem
 
 
 @dataclass(frozen=True)
@@ -27,20 +26,12 @@ def output_paths(shots: list[str], out: str | None, out_dir: str | None, suffix:
         raise InputError("-o/--out and --out-dir: give one or the other")
     if out and len(shots) > 1:
         raise InputError(f"-o/--out names one file but {len(shots)} shots were given: use --out-dir DIR")
-    if out:
-        paths = [out]
-    else:
-        base = Path(out_dir) if out_dir else Path.cwd()
-        paths = [str(base / (file_stem(s) + suffix)) for s in shots]
-    seen: dict[str, str] = {}
-    for shot, p in zip(shots, paths, strict=True):
-        key = os.path.realpath(p)
-        if key in seen:
-            raise InputError(f"{shot} and {seen[key]} would both be written to {p}: plan them into different "
-                             "--out-dir folders or rename one")
-        if os.path.realpath(shot) == key:
-            raise InputError(f"{shot}: the output {p} would overwrite the input")
-        seen[key] = shot
+    if out_dir:
+        check_out_dir(out_dir)
+    # Relative to the working directory when the user's paths are: reported as they were given.
+    paths = [out] if out else [str(Path(out_dir or "") / (file_stem(s) + suffix)) for s in shots]
+    check_outputs([(f"the plan of {s}", p) for s, p in zip(shots, paths, strict=True)], shots,
+                  hint="plan them into different --out-dir folders or rename one")
     return paths
 
 

@@ -51,28 +51,29 @@ def plan_to_dict(result: PlanResult) -> dict:
 
 def is_plan_file(path: str | Path) -> bool:
     """A file whose JSON has "format": "wyfiwyg-plan" is a plan; anything else is read as a shot."""
+    from wyfiwyg_cli.fileio import MAX_PLAN_BYTES, read_input
+
     try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096).lstrip()
-    except OSError:
+        head = read_input(path, "a plan file", limit=4096).lstrip()
+    except InputError:  # the shot reader says why
         return False
     if not head.startswith(b"{"):
         return False
     if f'"format": "{FORMAT}"'.encode() in head:
         return True
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError):
+        data = json.loads(read_input(path, "a plan file", cap=MAX_PLAN_BYTES).decode("utf-8"))
+    except (InputError, ValueError, UnicodeDecodeError):
         return False
     return isinstance(data, dict) and data.get("format") == FORMAT
 
 
 def load_plan(path: str | Path) -> PlanResult:
+    from wyfiwyg_cli.fileio import MAX_PLAN_BYTES, read_input
+
     file = str(path)
     try:
-        data = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(f"{file}: no such file") from None
+        data = json.loads(read_input(path, "a plan file", cap=MAX_PLAN_BYTES).decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:
         raise InputError(f"{file}: not a readable plan file: {exc}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:

@@ -10,7 +10,7 @@ import typer
 
 from wyfiwyg_cli.errors import WyfiwygError
 
-STATE = {"debug": False}
+STATE = {"debug": False, "stdout_taken": False}
 
 
 def origin_option(help_text: str = "LAT,LON,ALT (deg, deg, m AMSL) when the shot has no origin."):
@@ -29,15 +29,33 @@ def err(message: str = "") -> None:
     typer.echo(message, err=True)
 
 
+def wrote(path) -> None:
+    """The path of a file written, as the user gave it (or as made from what they gave)."""
+    if str(path) != "-":
+        err(f"wrote {path}")
+
+
+def take_stdout(output, as_json: bool) -> None:
+    """`-o -`: the file written is stdout, so the results (a table) go to stderr, and --json, which
+    would share stdout with the file, is a usage error."""
+    if str(output) != "-":
+        return
+    if as_json:
+        from wyfiwyg_cli.errors import InputError
+
+        raise InputError("-o - and --json: both would be written to stdout; give -o a file name")
+    STATE["stdout_taken"] = True
+
+
 def out(message: str = "") -> None:
-    """Results go to stdout."""
-    typer.echo(message)
+    """Results go to stdout (to stderr when the file written is stdout)."""
+    typer.echo(message, err=STATE["stdout_taken"])
 
 
 def out_json(obj) -> None:
     from wyfiwyg_cli.fileio import dumps_strict_json
 
-    typer.echo(dumps_strict_json(obj, indent=2))
+    out(dumps_strict_json(obj, indent=2))
 
 
 def is_terminal(stream=None) -> bool:
@@ -103,6 +121,7 @@ def handles_errors(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        STATE["stdout_taken"] = False
         try:
             code = fn(*args, **kwargs)
         except typer.Exit:

@@ -6,7 +6,16 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    origin_option,
+    out,
+    out_json,
+    take_stdout,
+    vehicle_option,
+    wrote,
+)
 
 _FORMATS_HELP = "qgc-plan, wpl, litchi, dji-kmz, kml, csv, geojson"
 
@@ -23,8 +32,8 @@ def _default_output(source: Path, suffix: str, fmt: str) -> Path:
 def command(
     source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
     format_name: str = typer.Option(..., "--format", "-f", help=f"Output format: {_FORMATS_HELP}."),
-    output: Path | None = typer.Option(None, "-o", "--output", help="File to write (default: <stem> + "
-                                       "the format's suffix)."),
+    output: Path | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
+                                       "default: <stem> + the format's suffix)."),
     firmware: str = typer.Option("ardupilot", "--firmware", help="MAVLink formats: ardupilot or px4."),
     tolerance_m: float = typer.Option(1.0, "--tolerance-m", help="Largest distance, m, of the waypoint "
                                       "engine's flight from the plan."),
@@ -47,10 +56,10 @@ def command(
     CSV or GeoJSON. Waypoint missions are chosen so that the flight a waypoint engine makes from them
     stays within --tolerance-m / --tolerance-deg of the plan; the largest deviation is reported, and a
     tolerance the format's limits cannot meet is exit 3 with nothing written."""
-    from wyfiwyg_cli.errors import InputError, ResultError
+    from wyfiwyg_cli.errors import ResultError
     from wyfiwyg_cli.export.formats import ExportOptions, export_trajectory, get_format
     from wyfiwyg_cli.export.mavlink_items import check_options
-    from wyfiwyg_cli.fileio import write_atomic
+    from wyfiwyg_cli.fileio import check_outputs, write_atomic
     from wyfiwyg_cli.geo import parse_origin_option, require_origin
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
@@ -61,9 +70,9 @@ def command(
         from wyfiwyg_cli.export.param_file import read_param_file
 
         vehicle_params = read_param_file(params)
+    take_stdout(output, json_out)
     path = output or _default_output(source, fmt.suffix, fmt.name)
-    if path.resolve() == source.resolve():
-        raise InputError(f"{path}: the output would overwrite the input; choose another -o")
+    check_outputs([(f"the {fmt.name} file", str(path))], [source] + ([params] if params else []))
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     shot = result.shot
@@ -94,7 +103,7 @@ def command(
             f"{tolerance_deg:g} deg; "
             "raise --tolerance-m/--tolerance-deg or --max-waypoints, or choose a format without a cap"
         )
-    err(f"wrote {path}")
+    wrote(path)
     return 0
 
 

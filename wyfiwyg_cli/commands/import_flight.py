@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json, take_stdout, wrote
 
 
 @handles_errors
@@ -13,7 +13,8 @@ def command(
         "Litchi CSV or plain CSV (t,east,north,up,heading,pitch).",
         metavar="LOG",
     ),
-    output: str = typer.Option(None, "-o", "--out", help="Shot file to write. Default <stem>.yaml."),
+    output: str = typer.Option(None, "-o", "--out", help="Shot file to write (- for stdout). Default "
+                                "<stem>.yaml."),
     fmt: str = typer.Option(
         None,
         "--format",
@@ -47,7 +48,7 @@ def command(
 
     from wyfiwyg_cli import geo
     from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.fileio import write_atomic
+    from wyfiwyg_cli.fileio import check_outputs, write_atomic
     from wyfiwyg_cli.recordings import load_recording
     from wyfiwyg_cli.recordings.to_shot import ImportOptions, check_options, recording_to_shot
     from wyfiwyg_cli.shot import load_shot
@@ -59,9 +60,9 @@ def command(
     if not -90.0 <= pitch <= 90.0:
         raise InputError(f"--pitch: expected degrees in [-90, 90], found {pitch:g}")
     frame = geo.parse_origin_option(origin) if origin is not None else None
+    take_stdout(output, as_json)
     target = Path(output) if output else Path(Path(log).stem + ".yaml")
-    if target.exists() and Path(log).exists() and target.resolve() == Path(log).resolve():
-        raise InputError(f"{target}: the output would overwrite the log; choose another -o")
+    check_outputs([("the shot", str(target))], [log])
 
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
     shot = recording_to_shot(rec, opts, output=str(target))
@@ -71,8 +72,7 @@ def command(
     err(f"note: {log}: camera angles from {rec.angle_source}")
     for w in shot.warnings:
         err(f"warning: {log}: {w}")
-    write_atomic(target, shot.text)
-    err(f"wrote {target}")
+    wrote(write_atomic(target, shot.text))
     s = shot.summary
     if as_json:
         out_json(s)

@@ -4,7 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json
+from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json, take_stdout, wrote
 
 # label, summary key, unit, format, whether a relative change means something
 COMPARE = [
@@ -37,7 +37,8 @@ def command(
     keep_duration: bool = typer.Option(False, "--keep-duration", help="Keep the last keyframe's time fixed."),
     time_weight: float = typer.Option(None, "--time-weight",
                                       help="Cost per second of duration, > 0 (default: the shot's weights.time)."),
-    output: str = typer.Option(None, "-o", "--out", help="Re-timed shot file (default <stem>.retimed.yaml)."),
+    output: str = typer.Option(None, "-o", "--out", help="Re-timed shot file (- for stdout; default "
+                                "<stem>.retimed.yaml); its plan goes beside it as <its stem>.plan.json."),
     as_json: bool = typer.Option(False, "--json", help="Print {before, after, iterations, time_s, stop_reason, …}."),
     gradient: str = typer.Option("envelope", "--gradient",
                                  help="envelope (one solve per step) or fd (the paper's finite differences)."),
@@ -48,9 +49,8 @@ def command(
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
     from pathlib import Path
 
-    from wyfiwyg_cli.batch import output_paths
     from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.fileio import file_stem, write_atomic, write_json_atomic
+    from wyfiwyg_cli.fileio import check_outputs, file_stem, read_input, write_atomic, write_json_atomic
     from wyfiwyg_cli.planfile import plan_to_dict
     from wyfiwyg_cli.retime_yaml import with_times
     from wyfiwyg_cli.shot import load_shot
@@ -63,18 +63,19 @@ def command(
                          f"found {time_weight:g}")
     if gradient not in ("envelope", "fd"):
         raise InputError(f"--gradient: expected envelope or fd, found {gradient!r}")
-    shot_out = output or output_paths([shot], None, None, suffix=".retimed.yaml")[0]
-    plan_out = str(Path(shot_out).parent / (file_stem(shot_out) + ".plan.json"))
-    output_paths([shot], shot_out, None)  # the re-timed shot must not overwrite its input
+    take_stdout(output, as_json)
+    default_out = file_stem(shot) + ".retimed.yaml"
+    shot_out = output or default_out
+    beside = default_out if shot_out == "-" else shot_out
+    plan_out = str(Path(beside).parent / (file_stem(beside) + ".plan.json"))
+    check_outputs([("the re-timed shot", shot_out), ("its plan", plan_out)], [shot])
     original = load_shot(shot)
     result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
                             max_iter=max_iter, rtol=rtol)
-    text = Path(shot).read_text(encoding="utf-8")
-    write_atomic(shot_out, with_times(text, result.shot.times, file=shot))
+    text = read_input(shot, "a shot file").decode("utf-8")
+    wrote(write_atomic(shot_out, with_times(text, result.shot.times, file=shot)))
     result.after.summary["file"] = shot_out
-    write_json_atomic(plan_out, plan_to_dict(result.after))
-    err(f"wrote {shot_out}")
-    err(f"wrote {plan_out}")
+    wrote(write_json_atomic(plan_out, plan_to_dict(result.after)))
     for w in result.after.warnings:
         err(f"warning: {shot_out}: {w}")
     if as_json:

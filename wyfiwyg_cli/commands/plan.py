@@ -4,7 +4,16 @@ import os
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    is_terminal,
+    out,
+    out_json,
+    take_stdout,
+    vehicle_option,
+    wrote,
+)
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
@@ -30,7 +39,8 @@ def format_table(summaries: list[dict]) -> str:
 @handles_errors
 def command(
     shots: list[str] = typer.Argument(..., help="Shot files to plan.", metavar="SHOT..."),
-    output: str = typer.Option(None, "-o", "--out", help="Plan file (one shot only). Default <stem>.plan.json."),
+    output: str = typer.Option(None, "-o", "--out", help="Plan file (one shot only; - for stdout). "
+                              "Default <stem>.plan.json."),
     out_dir: str = typer.Option(None, "--out-dir", help="Folder for the plan files of several shots."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON (a list for several shots)."),
     jobs: int = typer.Option(0, "--jobs", "-j", help="Parallel processes (default: one per core).", min=0),
@@ -50,6 +60,7 @@ def command(
         from wyfiwyg_cli.vehicle import profile
 
         profile(vehicle)  # a wrong name is exit 2 before anything is solved
+    take_stdout(output, as_json)
     paths = output_paths(shots, output, out_dir)
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle)
                 for s, p in zip(shots, paths, strict=True)]
@@ -70,7 +81,7 @@ def command(
             listing.append(r["summary"])
             for w in r["summary"]["warnings"]:
                 err(f"warning: {r['summary']['file']}: {w}")
-            err(f"wrote {r['summary']['output']}")
+            wrote(r["summary"]["output"])
         if not r["ok"]:
             for line in r["error"]:
                 err(line if line.startswith("error") else f"error: {line}")

@@ -1,4 +1,4 @@
-"""`wyfiwyg preview SHOT|PLAN… [-o DIR] [--video] [--format png|svg|pdf]`: pictures of a shot before it
+"""`wyfiwyg preview SHOT|PLAN… [--out-dir DIR] [--video] [--format png|svg|pdf]`: pictures of a shot before it
 is flown. Heavy libraries are imported by the preview modules, when the command runs."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 
 from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out_json, report_error
-from wyfiwyg_cli.fileio import file_stem
+from wyfiwyg_cli.fileio import check_out_dir, check_outputs, file_stem
 
 
 def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | None) -> dict:
@@ -24,7 +24,11 @@ def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | No
         seen[stem] = path
     per_input = [{"contact": out_dir / f"{s}.contact.{fmt}", "kml": out_dir / f"{s}.tour.kml",
                   "video": out_dir / s if video_fmt else None} for s in stems]
-    return {"sheet": out_dir / f"{'+'.join(stems)}.sheet.{fmt}", "inputs": per_input}
+    sheet = out_dir / f"{'+'.join(stems)}.sheet.{fmt}"
+    videos = [f["video"].with_suffix(f".{ext}") for f in per_input if f["video"] for ext in ("mp4", "gif")]
+    check_outputs([(str(p), str(p)) for p in [sheet, *videos] + [f[k] for f in per_input for k in ("contact", "kml")]],
+                  inputs)
+    return {"sheet": sheet, "inputs": per_input}
 
 
 def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: float) -> list:
@@ -51,7 +55,7 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
 def command(
     inputs: list[str] = typer.Argument(..., help="Shots (YAML) or plan files (*.plan.json); several are "
                                        "overlaid on one sheet.", metavar="SHOT|PLAN..."),
-    out_dir: Path = typer.Option(Path("."), "-o", "--out-dir", help="Folder for the files written."),
+    out_dir: Path = typer.Option(Path("."), "--out-dir", help="Folder for the files written (made if missing)."),
     fmt: str = typer.Option("png", "--format", "-f", help="Figure format: png, svg or pdf."),
     video: bool = typer.Option(False, "--video", help="Also render the whole shot as the camera sees it."),
     fps: float = typer.Option(15.0, "--fps", help="Video frame rate.", min=1.0, max=120.0),
@@ -83,6 +87,7 @@ def command(
     if video_fmt not in video_mod.FORMATS:
         raise InputError(f"--video-format: expected one of {', '.join(video_mod.FORMATS)}, "
                          f"found {video_fmt!r}")
+    check_out_dir(out_dir)
     names = output_names(inputs, out_dir, fmt, video_fmt if video else None)
     origin_opt = parse_origin_option(origin) if origin is not None else None
     results = _load_all(inputs, origin_opt, tolerance_m, tolerance_deg)

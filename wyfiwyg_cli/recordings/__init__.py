@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.recordings.track import Recording, Track
@@ -61,8 +60,10 @@ def read_track(path: str, fmt: str | None = None, pitch_deg: float = 0.0) -> Tra
         fmt = detect_format(path)
     elif fmt not in FORMATS:
         raise InputError(f"--format: expected one of {', '.join(FORMATS)}, found {fmt!r}")
-    elif not Path(path).is_file():
-        raise InputError(f"{path}: no such file")
+    else:
+        from wyfiwyg_cli.fileio import check_input
+
+        check_input(path, "a flight log")
     pitch = math.radians(pitch_deg)
     readers = {
         "ulog": ulog.read,
