@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wyfiwyg_cli import metrics, model
+from wyfiwyg_cli import budget, metrics, model
 from wyfiwyg_cli.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.qp import QP, build_qp, stage_count
 from wyfiwyg_cli.shot import Shot
@@ -38,6 +38,7 @@ def precheck(shot: Shot) -> None:
             f"{shot.file}: keyframes: the shot lasts {shot.duration:.0f} s, {stages} stages at timing.dt "
             f"{shot.timing.dt:g} s: expected at most {MAX_STAGES} stages (check the keyframe positions and "
             "times, raise timing.dt, or split the shot)")
+    budget.check(budget.shot_estimate(shot))
     veh = shot.vehicle
     hover = veh.mass * model.G
     needs_hover = shot.timing.start == "rest" or shot.timing.end == "rest" or any(k.hold > 0 for k in shot.keyframes)

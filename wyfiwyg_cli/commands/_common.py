@@ -8,6 +8,7 @@ import traceback
 
 import typer
 
+from wyfiwyg_cli import budget
 from wyfiwyg_cli.errors import WyfiwygError
 
 STATE = {"debug": False, "stdout_taken": False}
@@ -22,6 +23,20 @@ def vehicle_option():
     """The --vehicle option: plan a shot for another profile than the one its file names."""
     return typer.Option(None, "--vehicle", help="Plan for this vehicle profile instead of the shot's own "
                         "(`wyfiwyg profiles` lists them).")
+
+
+def _force_large(value: bool) -> bool:
+    budget.configure(force=value, notify=err)
+    return value
+
+
+def force_large_option():
+    """--force-large, of every command that plans or renders: run what the estimate refuses (set as the
+    options are parsed, so that each command's estimates see it, with their warnings on stderr)."""
+    return typer.Option(False, "--force-large", callback=_force_large,
+                        help="Plan or render even when the estimated time or memory is too large (more than "
+                        f"{budget.duration(budget.REFUSE_S)} or {budget.gigabytes(budget.REFUSE_BYTES)}, or half "
+                        "the available memory).")
 
 
 def err(message: str = "") -> None:

@@ -4,7 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, origin_option, out, out_json
+from wyfiwyg_cli.commands._common import err, force_large_option, handles_errors, origin_option, out, out_json
 from wyfiwyg_cli.errors import InputError
 
 # Comparisons per second: more than a log's finest rate only costs memory (a 1 h plan: 3.6 M samples).
@@ -83,6 +83,7 @@ def command(
     rate: float = typer.Option(10.0, "--rate", help="Comparisons per second of plan time.", min=0.1),
     plot_path: str = typer.Option(None, "--plot", help="Write the error over time to this PNG or SVG file."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """How far a flown log strayed from its plan (a table, --json, a --plot): position and camera
     angles at equal shot time (rms, max, when, where); the distance to the planned path in space,

@@ -8,6 +8,7 @@ import typer
 
 from wyfiwyg_cli.commands._common import (
     err,
+    force_large_option,
     handles_errors,
     origin_option,
     out,
@@ -51,6 +52,7 @@ def command(
                                        "the vehicle that will fly the mission, for the predicted flight "
                                        "(default: ArduCopter's default parameters)."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """Export a plan as a mission (QGC .plan, WPL, Litchi CSV, DJI KMZ), a KML camera tour, a trajectory
     CSV or GeoJSON. Waypoint missions are chosen so that the flight a waypoint engine makes from them

@@ -9,7 +9,16 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out, out_json, vehicle_option
+from wyfiwyg_cli.commands._common import (
+    err,
+    force_large_option,
+    handles_errors,
+    is_terminal,
+    origin_option,
+    out,
+    out_json,
+    vehicle_option,
+)
 
 
 @handles_errors
@@ -58,6 +67,7 @@ def command(
                                              "parameters fly changes are kept until restored (default: "
                                              "$XDG_STATE_HOME/wyfiwyg/fly-params.json)."),
     json_out: bool = typer.Option(False, "--json", help="Print checks and results as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
     fence, endurance with approach and end action, firmware speed limits; failures are exit 3). Then

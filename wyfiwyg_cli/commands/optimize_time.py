@@ -4,7 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, out, out_json, take_stdout, wrote
+from wyfiwyg_cli.commands._common import err, force_large_option, handles_errors, out, out_json, take_stdout, wrote
 
 # label, summary key, unit, format, whether a relative change means something
 COMPARE = [
@@ -45,6 +45,7 @@ def command(
     max_iter: int = typer.Option(60, "--max-iter", help="Iteration cap of the descent.", min=1),
     rtol: float = typer.Option(1e-5, "--rtol", help="Stop when the relative improvement falls below this.",
                                min=0),
+    force_large: bool = force_large_option(),
 ):
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
     from pathlib import Path

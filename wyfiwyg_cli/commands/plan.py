@@ -1,11 +1,13 @@
 from __future__ import annotations
 
+import contextlib
 import os
 
 import typer
 
 from wyfiwyg_cli.commands._common import (
     err,
+    force_large_option,
     handles_errors,
     is_terminal,
     out,
@@ -36,6 +38,24 @@ def format_table(summaries: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _workers(shots: list[str], wanted: int, vehicle: str | None) -> int:
+    """Parallel jobs within the cores asked for and the memory there is (the note says when fewer)."""
+    if wanted <= 1 or len(shots) <= 1:
+        return wanted
+    from wyfiwyg_cli.budget import parallel_jobs, shot_estimate
+    from wyfiwyg_cli.errors import WyfiwygError
+    from wyfiwyg_cli.shot import load_shot
+
+    estimates = []
+    for s in shots:
+        with contextlib.suppress(WyfiwygError):  # its worker reports it
+            estimates.append(shot_estimate(load_shot(s, vehicle=vehicle)))
+    workers, note = parallel_jobs(estimates, wanted)
+    if note:
+        err(note)
+    return workers
+
+
 @handles_errors
 def command(
     shots: list[str] = typer.Argument(..., help="Shot files to plan.", metavar="SHOT..."),
@@ -51,6 +71,7 @@ def command(
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
                                         min=0),
     vehicle: str | None = vehicle_option(),
+    force_large: bool = force_large_option(),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
     from wyfiwyg_cli.batch import PlanJob, output_paths, run_jobs
@@ -64,7 +85,7 @@ def command(
     paths = output_paths(shots, output, out_dir)
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle)
                 for s, p in zip(shots, paths, strict=True)]
-    workers = jobs or (os.cpu_count() or 1)
+    workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle)
     if len(job_list) > 1 and is_terminal() and not as_json:
         from rich.progress import Progress
 

@@ -7,7 +7,15 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, is_terminal, origin_option, out_json, report_error
+from wyfiwyg_cli.commands._common import (
+    err,
+    force_large_option,
+    handles_errors,
+    is_terminal,
+    origin_option,
+    out_json,
+    report_error,
+)
 from wyfiwyg_cli.fileio import check_out_dir, check_outputs, file_stem
 
 
@@ -72,6 +80,7 @@ def command(
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Missed-keyframe tolerance, deg.",
                                         min=0),
     as_json: bool = typer.Option(False, "--json", help="Print the files written as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """Pictures of a shot before it is flown: a shot sheet (map coloured by speed, altitude, progress
     curves, speeds, angles and force use against their limits), a keyframe contact sheet (the frame
@@ -91,6 +100,11 @@ def command(
     names = output_names(inputs, out_dir, fmt, video_fmt if video else None)
     origin_opt = parse_origin_option(origin) if origin is not None else None
     results = _load_all(inputs, origin_opt, tolerance_m, tolerance_deg)
+    if video:
+        from wyfiwyg_cli.budget import check
+
+        for r in results:  # every video's, before the first file is written
+            check(video_mod.cost(r, fps, width, video_fmt))
 
     written: list[dict] = []
 

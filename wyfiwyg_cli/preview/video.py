@@ -4,6 +4,7 @@ keeps its palette frames in memory, as Pillow writes it in one call."""
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import tempfile
@@ -31,6 +32,14 @@ class VideoResult:
 
 def frame_count(traj, fps: float) -> int:
     return len(traj.sample(fps).t)
+
+
+def cost(result, fps: float, width: int, fmt: str):
+    """The budget's estimate of rendering `result` (before any frame is)."""
+    from wyfiwyg_cli.budget import render_estimate
+
+    count = int(result.trajectory.duration * fps) + 1
+    return render_estimate(result.shot.name, count, width, round(width / result.shot.camera.aspect), fmt == "gif")
 
 
 def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]:
@@ -101,6 +110,12 @@ def _encode_mp4(frame_iter: Iterator[np.ndarray], fps: float) -> bytes:
             writer.close()
         except (OSError, RuntimeError) as exc:
             raise _EncoderMissing(f"ffmpeg failed: {exc}") from exc
+        except BaseException as exc:
+            # An interrupt: told of it, imageio-ffmpeg kills ffmpeg (closing would wait for it to encode
+            # every frame sent), which must not write on into the temporary folder as it is removed.
+            with contextlib.suppress(BaseException):
+                writer.throw(exc)
+            raise
         try:
             with open(path, "rb") as fh:
                 return fh.read()
