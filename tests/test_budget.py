@@ -43,6 +43,7 @@ def test_the_bench_sizes_stay_allowed_without_a_word():
 
 def test_a_huge_shot_is_refused_before_solving(cwd, monkeypatch):
     import wyfiwyg_cli.planner as planner
+    import wyfiwyg_cli.timing  # noqa: F401 - imported before the patch, which it would keep
 
     calls = []
     monkeypatch.setattr(planner, "solve_checked", lambda *a, **k: calls.append(a))
