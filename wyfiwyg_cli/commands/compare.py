@@ -101,6 +101,10 @@ def command(
 
     if not (math.isfinite(rate) and rate <= MAX_RATE):
         raise InputError(f"--rate: expected comparisons per second in [0.1, {MAX_RATE:g}], found {rate:g}")
+    if plot_path:
+        from wyfiwyg_cli.fileio import check_outputs
+
+        check_outputs([("--plot", plot_path)], [plan, log])
     frame = geo.parse_origin_option(origin) if origin is not None else None
     try:
         result = load_shot_or_plan(plan, origin=frame)

@@ -93,6 +93,10 @@ def command(
         from wyfiwyg_cli.mavlink.link import check_url
 
         check_url(connect, baud)  # a dry run too: the string it checks is the one that will fly
+    if tlog is not None:
+        from wyfiwyg_cli.fileio import check_outputs
+
+        check_outputs([("--tlog", str(tlog))], [source])  # before the vehicle is spoken to
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle)
     require_origin(result.shot.origin, f"{source}: fly")
