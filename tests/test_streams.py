@@ -25,7 +25,7 @@ def cwd(tmp_path, monkeypatch):
     return tmp_path
 
 
-@pytest.mark.parametrize("args", [["profiles"], ["fly", "shots/reveal.yaml", "--dry-run"]])
+@pytest.mark.parametrize("args", [["profiles"], ["fly", "shots/reveal.yaml", "--dry-run"], ["plan", "--help"]])
 def test_a_closed_stdout_pipe_ends_quietly_with_141(args):
     read_end, write_end = os.pipe()
     os.close(read_end)  # the reader is gone before the first line: every write to stdout fails

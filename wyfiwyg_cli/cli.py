@@ -54,6 +54,19 @@ for _name, _module in COMMANDS.items():
     app.command(_name, help=_mod.command.__doc__)(_mod.command)
 
 
+def _typer_handled(exc: SystemExit, code: int) -> int:
+    """The exit code of what typer handled itself, outside the commands' one mapping: an interrupt
+    while it parses (a silent 130, SIGTERM too) and a closed stdout while it prints help (exit 1)."""
+    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, report_error
+
+    ctx = exc.__context__
+    if isinstance(ctx, typer.Exit) and isinstance(ctx.__cause__, KeyboardInterrupt):
+        return report_error(ctx.__cause__)
+    if isinstance(ctx, BrokenPipeError):  # only help goes to stdout then (rich points it at /dev/null)
+        return STDOUT_CLOSED
+    return code
+
+
 def main() -> None:
     """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
     import sys
@@ -65,7 +78,7 @@ def main() -> None:
     try:
         app()
     except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
+        code = _typer_handled(exc, exc.code if isinstance(exc.code, int) else 1)
     try:
         sys.stdout.flush()  # here, not in Python's finalisation, which reports a closed pipe as ignored
     except BrokenPipeError as exc:
