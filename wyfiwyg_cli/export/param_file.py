@@ -16,9 +16,7 @@ MAX_BYTES = 4 << 20
 def read_param_file(path) -> dict[str, float]:
     from wyfiwyg_cli.fileio import read_input
 
-    data = read_input(path, "an ArduPilot parameter file", limit=MAX_BYTES + 1)
-    if len(data) > MAX_BYTES:
-        raise InputError(f"{path}: larger than {MAX_BYTES >> 20} MiB: not a parameter file")
+    data = read_input(path, "an ArduPilot parameter file", cap=MAX_BYTES)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
