@@ -1,7 +1,7 @@
 """Regenerate the README's pictures: `make images` (or `python docs/make_images.py` from the repository root).
 
 docs/images/reveal.sheet.png is the shot sheet of shots/reveal.yaml and docs/images/reveal.contact.png
-its keyframe contact sheet, as `wyfiwyg preview shots/reveal.yaml -o docs/images --dpi 80` draws them.
+its keyframe contact sheet, as `wyfiwyg preview shots/reveal.yaml --out-dir docs/images --dpi 80` draws them.
 docs/images/reveal.figures.json records the figures they show (the sheet's title, the jerk peak of each
 segment), so that a test can tell, without comparing pixels, when a change of the planner has made the
 pictures stale.

@@ -130,11 +130,33 @@ for _name, (_module, _summary) in COMMANDS.items():
         _mod.command)
 
 
+def _typer_handled(exc: SystemExit, code: int) -> int:
+    """The exit code of what typer handled itself, outside the commands' one mapping: an interrupt
+    while it parses (a silent 130, SIGTERM too) and a closed stdout while it prints help (exit 1)."""
+    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, report_error
+
+    ctx = exc.__context__
+    if isinstance(ctx, typer.Exit) and isinstance(ctx.__cause__, KeyboardInterrupt):
+        return report_error(ctx.__cause__)
+    if isinstance(ctx, BrokenPipeError):  # only help goes to stdout then (rich points it at /dev/null)
+        return STDOUT_CLOSED
+    return code
+
+
 def main() -> None:
     """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
+    import sys
+
+    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, stdout_closed
     from wyfiwyg_cli.interrupt import leave
 
+    code = 0
     try:
         app()
     except SystemExit as exc:
-        leave(exc.code if isinstance(exc.code, int) else 1)
+        code = _typer_handled(exc, exc.code if isinstance(exc.code, int) else 1)
+    try:
+        sys.stdout.flush()  # here, not in Python's finalisation, which reports a closed pipe as ignored
+    except BrokenPipeError as exc:
+        code = STDOUT_CLOSED if stdout_closed(exc) else code
+    leave(code)

@@ -51,10 +51,11 @@ def plan_to_dict(result: PlanResult) -> dict:
 def is_plan_file(path: str | Path) -> bool:
     """A file whose JSON has "format": "wyfiwyg-plan" is a plan (a byte order mark before it or not);
     anything else is read as a shot."""
+    from wyfiwyg_cli.fileio import read_input
+
     try:
-        with open(path, "rb") as fh:
-            head = fh.read(4096).removeprefix(codecs.BOM_UTF8).lstrip()
-    except OSError:
+        head = read_input(path, "a plan file", limit=4096).removeprefix(codecs.BOM_UTF8).lstrip()
+    except InputError:  # the shot reader says why
         return False
     if not head.startswith(b"{"):
         return False
@@ -68,14 +69,10 @@ def is_plan_file(path: str | Path) -> bool:
 
 
 def _read_json(path: str | Path) -> object:
+    from wyfiwyg_cli.fileio import MAX_PLAN_BYTES, read_input
     from wyfiwyg_cli.textread import decode_utf8, load_json
 
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except OSError as exc:
-        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    data = read_input(path, "a plan file", cap=MAX_PLAN_BYTES)
     return load_json(decode_utf8(data, str(path)), str(path), hint="; not a readable plan file")
 
 

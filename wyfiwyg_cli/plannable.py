@@ -3,6 +3,7 @@ thrust where the shot must be at rest. One check for `validate` and `plan` (it n
 
 from __future__ import annotations
 
+from wyfiwyg_cli import budget
 from wyfiwyg_cli.errors import InfeasibleError, InputError
 from wyfiwyg_cli.vehicle import G
 
@@ -21,6 +22,7 @@ def precheck(shot) -> None:
             f"{shot.file}: keyframes: the shot lasts {shot.duration:.0f} s, {stages} stages at timing.dt "
             f"{shot.timing.dt:g} s: expected at most {MAX_STAGES} stages (check the keyframe positions and "
             "times, raise timing.dt, or split the shot)")
+    budget.check(budget.shot_estimate(shot))
     veh = shot.vehicle
     hover = veh.mass * G
     needs_hover = shot.timing.start == "rest" or shot.timing.end == "rest" or any(k.hold > 0 for k in shot.keyframes)

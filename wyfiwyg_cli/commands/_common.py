@@ -8,9 +8,10 @@ import traceback
 
 import typer
 
+from wyfiwyg_cli import budget
 from wyfiwyg_cli.errors import WyfiwygError
 
-STATE = {"debug": False}
+STATE = {"debug": False, "stdout_taken": False}
 
 
 def origin_option(help_text: str = "LAT,LON,ALT (deg, deg, m AMSL) when the shot has no origin."):
@@ -22,6 +23,20 @@ def vehicle_option():
     """The --vehicle option: plan a shot for another profile than the one its file names."""
     return typer.Option(None, "--vehicle", help="Plan for this vehicle profile instead of the shot's own "
                         "(`wyfiwyg profiles` lists them).")
+
+
+def _force_large(value: bool) -> bool:
+    budget.configure(force=value, notify=err)
+    return value
+
+
+def force_large_option():
+    """--force-large, of every command that plans or renders: run what the estimate refuses (set as the
+    options are parsed, so that each command's estimates see it, with their warnings on stderr)."""
+    return typer.Option(False, "--force-large", callback=_force_large,
+                        help="Plan or render even when the estimated time or memory is too large (more than "
+                        f"{budget.duration(budget.REFUSE_S)} or {budget.gigabytes(budget.REFUSE_BYTES)}, or half "
+                        "the available memory).")
 
 
 def err(message: str = "") -> None:
@@ -38,15 +53,33 @@ def note(source, message: str) -> None:
     err(f"{source}: note: {message}")
 
 
+def wrote(path) -> None:
+    """The path of a file written, as the user gave it (or as made from what they gave)."""
+    if str(path) != "-":
+        err(f"wrote {path}")
+
+
+def take_stdout(output, as_json: bool) -> None:
+    """`-o -`: the file written is stdout, so the results (a table) go to stderr, and --json, which
+    would share stdout with the file, is a usage error."""
+    if str(output) != "-":
+        return
+    if as_json:
+        from wyfiwyg_cli.errors import InputError
+
+        raise InputError("-o - and --json: both would be written to stdout; give -o a file name")
+    STATE["stdout_taken"] = True
+
+
 def out(message: str = "") -> None:
-    """Results go to stdout."""
-    typer.echo(message)
+    """Results go to stdout (to stderr when the file written is stdout)."""
+    typer.echo(message, err=STATE["stdout_taken"])
 
 
 def out_json(obj) -> None:
     from wyfiwyg_cli.fileio import dumps_strict_json
 
-    typer.echo(dumps_strict_json(obj, indent=2))
+    out(dumps_strict_json(obj, indent=2))
 
 
 def is_terminal(stream=None) -> bool:
@@ -57,8 +90,36 @@ def is_terminal(stream=None) -> bool:
         return False
 
 
+STDOUT_CLOSED = 141  # 128 + SIGPIPE: what a Unix tool killed by writing to a closed pipe exits with
+
+
+def stdout_closed(exc: BaseException) -> bool:
+    """Whether `exc` is stdout's reader having gone (`wyfiwyg profiles | head -1`), a normal end, and not
+    a link's socket closed: then stdout is pointed at /dev/null, so that nothing written or flushed
+    later (Python's own flush at exit) fails again."""
+    if not isinstance(exc, BrokenPipeError):
+        return False
+    import os
+    import select
+
+    try:
+        fd = sys.stdout.fileno()
+        poller = select.poll()
+        poller.register(fd, select.POLLOUT)
+        if not any(events & select.POLLERR for _, events in poller.poll(0)):  # a pipe without a reader
+            return False
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    except (AttributeError, OSError, ValueError):  # no real descriptor (a test runner's stream)
+        return False
+    return True
+
+
 def report_error(exc: BaseException) -> int:
     """Print an error the way the CLI contract says and return its exit code."""
+    if stdout_closed(exc):
+        return STDOUT_CLOSED
     if isinstance(exc, WyfiwygError):
         for line in exc.lines():
             err(f"error: {line}" if not line.startswith(("error", "warning")) else line)
@@ -84,6 +145,7 @@ def handles_errors(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        STATE["stdout_taken"] = False
         try:
             code = fn(*args, **kwargs)
         except typer.Exit:

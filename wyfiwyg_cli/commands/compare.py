@@ -4,7 +4,16 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, origin_option, out, out_json, warn
+from wyfiwyg_cli.commands._common import (
+    err,
+    force_large_option,
+    handles_errors,
+    note,
+    origin_option,
+    out,
+    out_json,
+    warn,
+)
 from wyfiwyg_cli.errors import InputError
 
 # Comparisons per second: more than a log's finest rate only costs memory (a 1 h plan: 3.6 M samples).
@@ -83,6 +92,7 @@ def command(
     rate: float = typer.Option(10.0, "--rate", help="Comparisons per second of plan time.", min=0.1),
     plot_path: str = typer.Option(None, "--plot", help="Write the error over time to this PNG or SVG file."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """How far a flown log strayed from its plan (a table, --json, a --plot): position and camera
     angles at equal shot time (rms, max, when, where); the distance to the planned path in space,
@@ -100,6 +110,10 @@ def command(
 
     if not (math.isfinite(rate) and rate <= MAX_RATE):
         raise InputError(f"--rate: expected comparisons per second in [0.1, {MAX_RATE:g}], found {rate:g}")
+    if plot_path:
+        from wyfiwyg_cli.fileio import check_outputs
+
+        check_outputs([("--plot", plot_path)], [plan, log])
     frame = geo.parse_origin_option(origin) if origin is not None else None
     try:
         result = load_shot_or_plan(plan, origin=frame)

@@ -11,6 +11,7 @@ import typer
 
 from wyfiwyg_cli.commands._common import (
     err,
+    force_large_option,
     handles_errors,
     is_terminal,
     note,
@@ -25,11 +26,13 @@ from wyfiwyg_cli.commands._common import (
 @handles_errors
 def command(
     source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
-    connect: str | None = typer.Option(None, "--connect", help="pymavlink connection: udpin:HOST:PORT, "
-                                       "udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device."),
+    connect: str | None = typer.Option(None, "--connect", help="udpin:HOST:PORT, udpout:HOST:PORT, "
+                                       "tcp:HOST:PORT, tcpin:HOST:PORT, or a serial device with an optional "
+                                       "baud rate: /dev/ttyUSB0, /dev/ttyUSB0:57600, COM3,115200."),
     mode: str = typer.Option("mission", "--mode", help="mission: upload, read back and compare a waypoint "
                              "mission; stream: fly the timed trajectory as setpoints (GUIDED / OFFBOARD)."),
-    baud: int = typer.Option(57600, "--baud", help="Serial baud rate."),
+    baud: int | None = typer.Option(None, "--baud", help="Serial baud rate when --connect names none "
+                                    "(default 57600)."),
     firmware: str = typer.Option("auto", "--firmware", help="auto (from the heartbeat), ardupilot or px4; "
                                  "a dry run with auto assumes ardupilot."),
     end: str = typer.Option("hold", "--end", help="After the last keyframe: hold, rtl or land."),
@@ -66,6 +69,7 @@ def command(
                                              "parameters fly changes are kept until restored (default: "
                                              "$XDG_STATE_HOME/wyfiwyg/fly-params.json)."),
     json_out: bool = typer.Option(False, "--json", help="Print checks and results as JSON."),
+    force_large: bool = force_large_option(),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
     fence, endurance with approach and end action, firmware speed limits; failures are exit 3). Then
@@ -85,12 +89,16 @@ def command(
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")
     if firmware not in FIRMWARE_CHOICES:
         raise InputError(f"--firmware: expected auto, ardupilot or px4, found {firmware!r}")
-    if not dry_run:
-        if connect is None:
-            raise InputError("fly needs --connect URL (for example udpin:0.0.0.0:14550), or --dry-run")
+    if connect is None and not dry_run:
+        raise InputError("fly needs --connect URL (for example udpin:0.0.0.0:14550), or --dry-run")
+    if connect is not None:
         from wyfiwyg_cli.mavlink.link import check_url
 
-        check_url(connect)
+        check_url(connect, baud)  # a dry run too: the string it checks is the one that will fly
+    if tlog is not None:
+        from wyfiwyg_cli.fileio import check_outputs
+
+        check_outputs([("--tlog", str(tlog))], [source])  # before the vehicle is spoken to
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly")
     for text in result.notes:
