@@ -228,13 +228,13 @@ def test_hostile_input(case: Case, tmp_path, monkeypatch):
 
 
 def test_imported_shots_are_plannable(tmp_path, monkeypatch):
-    """The shot import-flight writes from a recording longer than the planner's stage cap at the default
+    """The shot import-flight writes from a recording longer than its stage count (IMPORT_STAGES) at the default
     timing.dt passes validate, which runs plan's pre-checks."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "r.csv").write_text(csv([(i, i % 40, 0, 10, 0, 0) for i in range(0, 7001, 10)]))
     result = run_cli("import-flight", "r.csv", "-o", "r.yaml", "--interval", "50")
     check(result, [], 0)
-    assert "timing.dt is 0.07 s, not 0.05 s" in result.stderr
+    assert "timing.dt is 0.234 s, not 0.05 s" in result.stderr
     check(run_cli("validate", "r.yaml"), [], 0)
 
 

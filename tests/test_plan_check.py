@@ -110,7 +110,7 @@ def test_a_long_plan_is_not_re_planned_and_says_why(hop, monkeypatch):
     assert notes == ["100 stages, more than the 50 re-planned at every load (seconds of solving): not "
                      "re-planned to compare; checked against its dynamics and limits"]
     r = run_cli("export", d / "hop.plan.json", "-f", "csv", "-o", d / "hop.csv")
-    assert r.exit_code == 0 and f"note: {d / 'hop.plan.json'}: 100 stages" in r.stderr
+    assert r.exit_code == 0 and f"{d / 'hop.plan.json'}: note: 100 stages" in r.stderr
 
 
 def test_a_plan_of_another_version_is_checked_but_not_re_planned(hop):
@@ -196,7 +196,7 @@ COMMANDS = {
     "fly-stream": lambda p, d: ["fly", p, "--dry-run", "--mode", "stream"],
     "fly-mission": lambda p, d: ["fly", p, "--dry-run", "--mode", "mission", "--accept-timing"],
     "export": lambda p, d: ["export", p, "-f", "qgc-plan", "-o", d / "out.plan"],
-    "preview": lambda p, d: ["preview", p, "-o", d / "preview"],
+    "preview": lambda p, d: ["preview", p, "--out-dir", d / "preview"],
 }
 
 

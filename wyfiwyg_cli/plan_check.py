@@ -41,6 +41,8 @@ REPLAN_MAX_STAGES = 2000  # the 1800-stage valley shot re-plans in 0.4 to 0.9 s 
 REPLAN_TOLERANCE_M = 0.01
 REPLAN_TOLERANCE_DEG = 0.1
 SUMMARY_TOLERANCE = 1e-6  # relative, and absolute in the figure's unit
+# Jerks are third differences of the file's 9-decimal samples: 1e-9 / dt^3, some 1e-5 at dt 0.05.
+JERK_TOLERANCE = 1e-3
 
 # Columns of a version 1 plan (Trajectory.to_samples) and their units in the file.
 UNITS = {
@@ -343,12 +345,19 @@ def check_summary(summary: dict, traj, shot) -> None:
             raise PlanDamage(f"summary.{key}: expected text, found {summary[key]!r:.60}")
     figures = {"duration_s": traj.duration, "dt_s": traj.dt, "stages": traj.stages,
                **metrics.summary_figures(traj, shot)}
-    for key, computed in figures.items():
-        if key not in summary:
-            raise PlanDamage(f"summary: lacks the key '{key}'")
-        found = summary[key]
-        if not _is_number(found) or not abs(found - computed) <= SUMMARY_TOLERANCE * (1 + abs(computed)):
-            raise PlanDamage(f"summary.{key}: {found!r:.60}, but the samples give {computed:.6g}")
+    # The vehicle's limits the summary quotes are figures too, one level down.
+    flat = {}
+    for key, value in figures.items():
+        flat.update({f"{key}.{sub}": v for sub, v in value.items()} if isinstance(value, dict) else {key: value})
+    for name, computed in flat.items():
+        found = summary
+        for part in name.split("."):
+            found = found.get(part) if isinstance(found, dict) else None
+        if found is None:  # a plan of an older version may lack a figure; nothing reads it from the file
+            continue
+        tolerance = max(SUMMARY_TOLERANCE, JERK_TOLERANCE if "jerk" in name else 0.0)
+        if not _is_number(found) or not abs(found - computed) <= tolerance * (1 + abs(computed)):
+            raise PlanDamage(f"summary.{name}: {found!r:.60}, but the samples give {computed:.6g}")
     times = summary.get("keyframe_times_s")
     if not (isinstance(times, list) and len(times) == len(shot.keyframes)
             and all(map(_is_number, times))

@@ -16,7 +16,8 @@ order but at any pace: a mission that takes four times as long, stopping at each
 matches where it started, where comparing at equal times would slide the plan into the middle of
 the flight. Then least squares at the plan's time step refines it: over the whole plan at equal
 times when the warped pace is the plan's (within ON_TIME: a streamed flight keeps the plan's clock),
-else over the plan's head (its first quarter, at least HEAD_MIN_S) with a pace fitted too.
+else over the plan's head (its first quarter, at least HEAD_MIN_S) with a pace fitted too, and from
+there over the whole plan at equal times again: the best start offset, which equal shot time means.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ ALIGN_RATE = 4.0  # Hz, log samples matched by it: finer than the plan's, so a s
 NEAR_TIE_M, NEAR_TIE_FRACTION = 0.1, 0.1  # per plan sample, and of the best: a match this close is a tie
 ON_TIME = 1.1  # a warped pace within this factor of the plan's: the flight kept the plan's clock
 HEAD_FRACTION, HEAD_MIN_S = 0.25, 5.0  # the part of the plan fitted with a pace
-REFINE_S, PACE_RANGE = 2.0, 2.0  # the refinement's search: s either side of the warped start, pace factor
+REFINE_S, PACE_RANGE = 5.0, 2.0  # the refinement's search: s either side of the warped start, pace factor
 ARRIVAL_RADIUS = 1.0  # m from the plan's final position: arrived
 SETTLE_S = 2.0  # s to stay within it
 MIN_COVERAGE = 0.5  # of the plan's duration: less than this is warned about
@@ -131,7 +132,7 @@ def _refine(traj: Trajectory, rec: Recording, t: np.ndarray, start: float, pace:
     diagonally in offset and pace), then Nelder-Mead from its best point."""
     from scipy.optimize import minimize
 
-    offsets = start + np.linspace(-REFINE_S, REFINE_S, 33)
+    offsets = start + np.linspace(-REFINE_S, REFINE_S, 81)
     paces = [1.0] if pace is None else pace * PACE_RANGE ** np.linspace(-1.0, 1.0, 17)
     grid = np.array([_mean_square(traj, rec, t, offsets, k) for k in paces])
     k, i = np.unravel_index(int(np.argmin(grid)), grid.shape)
@@ -155,7 +156,9 @@ def fit_offset(traj: Trajectory, rec: Recording, match: tuple[float, float] | No
     if 1.0 / ON_TIME <= pace <= ON_TIME:
         return _refine(traj, rec, np.linspace(0.0, duration, max(2, int(duration / traj.dt) + 1)), start, None)
     head = min(duration, max(HEAD_MIN_S, HEAD_FRACTION * duration))
-    return _refine(traj, rec, np.linspace(0.0, head, max(2, int(head / traj.dt) + 1)), start, pace)
+    start = _refine(traj, rec, np.linspace(0.0, head, max(2, int(head / traj.dt) + 1)), start, pace)
+    # Then the best start at the plan's own clock near there, which equal shot time is measured by.
+    return _refine(traj, rec, np.linspace(0.0, duration, max(2, int(duration / traj.dt) + 1)), start, None)
 
 
 def path_distance(traj: Trajectory, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -15,7 +15,6 @@ import numpy as np
 
 from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.plannable import MAX_STAGES
 from wyfiwyg_cli.recordings.track import Recording
 from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing
 from wyfiwyg_cli.vehicle import PROFILES
@@ -38,6 +37,9 @@ MAX_KEYFRAMES = 36000
 # Keyframe times are written to the millisecond; keep them this much farther apart than the minimum gap.
 TIME_ROUNDING = 1e-3
 MAX_DT = 1.0  # the shot format's largest timing.dt
+# Stages of an imported shot at most: the bench's largest plan (seconds, under a GiB), well inside
+# what `plan` takes without --force-large.
+IMPORT_STAGES = 30_000
 
 
 @dataclass
@@ -70,17 +72,17 @@ def check_options(opts: ImportOptions) -> None:
 
 
 def plan_dt(rec: Recording) -> float:
-    """The shot's timing.dt: the default, or coarser for a recording longer than the planner's stage cap
-    at the default (5000 s), so that the shot written is one `plan` takes."""
+    """The shot's timing.dt: the default, or coarser for a recording longer than IMPORT_STAGES stages
+    at the default (1500 s), so that the shot written is one `plan` takes within its budget."""
     dt = DEFAULT_TIMING["dt"]
     duration = float(rec.t[-1]) if rec.timed else 0.0
-    if duration / dt <= MAX_STAGES:
+    if duration / dt <= IMPORT_STAGES:
         return dt
-    dt = math.ceil(duration / MAX_STAGES * 1000) / 1000
+    dt = math.ceil(duration / IMPORT_STAGES * 1000) / 1000
     if dt > MAX_DT:
         raise InputError(
-            f"{rec.file}: the recording lasts {duration:.6g} s: more than the planner's {MAX_STAGES} stages "
-            f"even at timing.dt {MAX_DT:g} s; import a part of it with --start/--end"
+            f"{rec.file}: the recording lasts {duration:.6g} s: more than {IMPORT_STAGES} stages even at "
+            f"timing.dt {MAX_DT:g} s; import a part of it with --start/--end"
         )
     return dt
 
@@ -201,7 +203,7 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
     if dt != DEFAULT_TIMING["dt"]:
         warnings.append(
             f"timing.dt is {dt:g} s, not {DEFAULT_TIMING['dt']:g} s: the recording's {rec.t[-1]:.0f} s would "
-            f"take more than the planner's {MAX_STAGES} stages"
+            f"take more than {IMPORT_STAGES} stages"
             + (f"; keyframes at least {gap:.3g} s apart" if gap > opts.interval else "")
         )
     if rec.timed:
