@@ -57,3 +57,15 @@ def test_near_the_nadir_the_angles_are_left_alone():
     cp = -np.array([math.pi / 2, math.radians(80.0), FADE_END])
     target, pan = servo_targets(np.tile([2.5, 1.0, 0.0], (3, 1)), np.zeros(3), cp, np.zeros(3))
     assert np.allclose(target, cp) and np.allclose(pan, 0.0)
+
+
+def test_the_drag_of_a_sideways_flight_is_a_bank_the_pan_answers():
+    from wyfiwyg_cli.mavlink.legs import Setpoints
+    from wyfiwyg_cli.mavlink.mount import levelled
+
+    n = 3
+    sp = Setpoints(np.arange(n) * 0.1, np.zeros((n, 3)), np.tile([5.0, 0.0, 0.0], (n, 1)), np.zeros((n, 3)),
+                   np.zeros(n), np.full(n, math.radians(-20.0)), np.zeros(n))
+    assert np.allclose(levelled(sp).gimbal_yaw, 0.0)  # unaccelerated, without drag: level
+    # facing north while flying east at 5 m/s against 0.45/s of drag: the thrust leans 13 deg right
+    assert math.degrees(levelled(sp, 0.45).gimbal_yaw[0]) > 4.0

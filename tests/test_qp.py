@@ -64,6 +64,12 @@ keyframes:
   - {position: [8, 0, 14], heading: 0, time: 3}
   - {position: [8, 8, 10], heading: 0, time: 6}
 """, {"horizontal jerk", "vertical jerk"}),
+    "drag": ("""version: 1
+vehicle: {drag: 0.5, max_horizontal_force: 6}
+keyframes:
+  - {position: [0, 0, 10], heading: 0}
+  - {name: far, position: [0, 60, 10], heading: 0, time: 8}
+""", {"horizontal force"}),
     "swing": ("""version: 1
 keyframes:
   - {position: [0, 0, 10], heading: 0}

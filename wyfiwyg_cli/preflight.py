@@ -57,7 +57,7 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
     checks.append(_speeds(flight.setpoints, info))
-    checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}))
+    checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}, shot.vehicle.drag))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
     if prediction is not None:
@@ -167,7 +167,7 @@ def _speeds(sp, info) -> Check:
     return Check(name, PASS if ok else FAIL, ", ".join(parts))
 
 
-def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
+def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0.0) -> Check:
     """The flight against what the vehicle says it can do: tilt, its gimbal and the gimbal's ranges,
     for a stream the jerk GUIDED's shaping allows, and for a mission the acceleration AUTO's waypoint
     engine is limited to. (GUIDED limits only its
@@ -183,7 +183,9 @@ def _capabilities(sp, info, mode: str, params: dict[str, float]) -> Check:
     if not cap:
         return Check(name, SKIPPED, "the vehicle reports none of its limits")
     accel = float(np.max(np.linalg.norm(sp.acceleration[:, :2], axis=1))) if len(sp.t) else 0.0
-    tilt = math.atan2(accel, G)
+    # The tilt holds the drag of the vehicle's own motion too (the profile's drag).
+    lean = sp.acceleration[:, :2] + drag * sp.velocity[:, :2]
+    tilt = math.atan2(float(np.max(np.linalg.norm(lean, axis=1))), G) if len(sp.t) else 0.0
     deg = math.degrees
     parts, bad = [], []
 

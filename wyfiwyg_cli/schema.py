@@ -29,6 +29,7 @@ _VEHICLE_DOC = {
     "camera_hfov": "deg", "camera_aspect": "width / height",
     "max_horizontal_jerk": "m/s^3, bound on the horizontal jerk's magnitude (absent: unbounded)",
     "max_vertical_jerk": "m/s^3, bound on the vertical jerk (absent: unbounded)",
+    "drag": "1/s, linear air drag: the horizontal force bound holds m (a + drag v)",
 }
 
 

@@ -409,6 +409,7 @@ _VEHICLE_BOUNDS = {
     "gimbal_pitch_rate": (0, False), "gimbal_yaw_rate": (0, False), "cruise_speed": (0, True),
     "cruise_yaw_rate": (0, True), "max_flight_time": (0, True), "camera_hfov": (0, True),
     "camera_aspect": (0, True), "max_horizontal_jerk": (0, True), "max_vertical_jerk": (0, True),
+    "drag": (0, False),
 }
 
 

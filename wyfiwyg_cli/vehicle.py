@@ -45,11 +45,19 @@ class Vehicle:
     # plan that changes acceleration faster, by metres where the plan switches between its limits.
     max_horizontal_jerk: float | None = None
     max_vertical_jerk: float | None = None
+    # 1/s: air drag, linear in speed (a rotor's momentum drag is). The thrust then has a horizontal
+    # part m (a + drag v), which the horizontal force bound (the tilt) limits, not m a alone: a vehicle
+    # cruising fast has less tilt left to accelerate, and leans into the wind of its own motion.
+    drag: float = 0.0
     description: str = ""
 
     @property
     def hover_thrust(self) -> float:
         return self.mass * G
+
+    def horizontal_thrust(self, force_h, velocity_h):
+        """The thrust's horizontal part (N) for net horizontal forces `force_h` at velocities `velocity_h`."""
+        return force_h + self.mass * self.drag * velocity_h
 
     def to_file_dict(self) -> dict:
         """The profile in the shot format's units (degrees), as `vehicle:` would spell it."""
@@ -87,6 +95,7 @@ FILE_KEYS: dict[str, tuple[str, object]] = {
     "camera_aspect": ("camera_aspect", None),
     "max_horizontal_jerk": ("max_horizontal_jerk", None),
     "max_vertical_jerk": ("max_vertical_jerk", None),
+    "drag": ("drag", None),
 }
 
 
@@ -165,7 +174,10 @@ PROFILES: dict[str, Vehicle] = {
         _profile(
             "sitl-copter",
             "ArduCopter SITL quadrotor with a servo gimbal, limits of its default parameters",
-            mass=3.0, tilt_deg=math.degrees(math.atan(2.5 / G)), thrust_to_weight=(G + 1.0) / G,
+            # The tilt: four fifths of ANGLE_MAX's 30 deg, the rest left to GUIDED's corrections. The drag
+            # as measured on SITL (PSCE.TAE at steady speed: 1.7 m/s^2 at 4 m/s, 4.4 m/s^2 at 8.8 m/s).
+            mass=3.0, tilt_deg=math.degrees(math.atan(0.8 * math.tan(math.radians(30)))), drag=0.45,
+            thrust_to_weight=(G + 1.0) / G,
             yaw_accel_dps2=270, yaw_inertia=0.05,
             max_horizontal_speed=10.0, max_ascent_speed=2.5, max_descent_speed=1.5,
             max_yaw_rate=math.radians(60), gimbal_pitch_range=(-90.0, 30.0), gimbal_yaw_range=(-30.0, 30.0),

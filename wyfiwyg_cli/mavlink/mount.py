@@ -7,7 +7,8 @@ R_body Rz(pan) Ry(tilt) x, which for a leaning vehicle is not where the plan's a
 steady bank of an orbit (14 deg at 2.5 m/s^2) a camera 20 deg down looks 3-5 deg off in heading.
 `servo_targets` finds the pan and the pitch target that, after that subtraction, put the optical
 axis on the plan's heading and pitch, from the lean the plan's own acceleration asks for (the
-thrust vector with the plan's body heading). ArduPilot still corrects for the lean it measures; only
+thrust vector with the plan's body heading, the drag of the vehicle's own motion included: in an
+orbit that faces its centre the drag is a roll). ArduPilot still corrects for the lean it measures; only
 the geometry of the roll it cannot undo comes from the plan.
 """
 
@@ -69,9 +70,11 @@ def has_roll_servo(read_param) -> bool:
     return any(read_param(f"SERVO{i}_FUNCTION") == ROLL_SERVO for i in range(1, SERVO_OUTPUTS + 1))
 
 
-def levelled(sp):
-    """`sp` (legs.Setpoints) with the gimbal angles a servo mount without a roll servo needs."""
+def levelled(sp, drag: float = 0.0):
+    """`sp` (legs.Setpoints) with the gimbal angles a servo mount without a roll servo needs; the lean
+    holds the vehicle's `drag` (1/s) as well as the plan's acceleration."""
     import dataclasses
 
-    pitch, pan = servo_targets(sp.acceleration, sp.yaw, sp.gimbal_pitch, sp.gimbal_yaw)
+    lean = sp.acceleration + drag * np.column_stack([sp.velocity[:, :2], np.zeros(len(sp.t))])
+    pitch, pan = servo_targets(lean, sp.yaw, sp.gimbal_pitch, sp.gimbal_yaw)
     return dataclasses.replace(sp, gimbal_pitch=pitch, gimbal_yaw=pan)

@@ -240,7 +240,7 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
             start = climbed if climbed is not None else np.array([start[0], start[1], altitude])
     sp = flight_setpoints(vehicle, start, yaw_now, traj, options.rate_hz)
     if info.servo_mount_without_roll:
-        sp = mount.levelled(sp)
+        sp = mount.levelled(sp, vehicle.drag)
     report = stream(link, sp, frame, options, progress, on_tick, mode=STREAM_MODE[link.firmware])
     set_mode(link, END_MODES[link.firmware][options.end])
     return report
