@@ -113,6 +113,20 @@ def test_a_long_plan_is_not_re_planned_and_says_why(hop, monkeypatch):
     assert r.exit_code == 0 and f"{d / 'hop.plan.json'}: note: 100 stages" in r.stderr
 
 
+def test_a_plan_written_before_keys_were_added_verifies(hop):
+    """An earlier version's plan lacks the vehicle keys and summary figures added since (drag, jerk
+    bounds, the speeds per direction): what it lacks is taken at its default, what it has is checked."""
+    data, d = hop
+    data = json.loads(json.dumps(data))
+    data["vehicle"].pop("drag")
+    for key in ("max_horizontal_speed_mps", "speed_limits_mps"):
+        data["summary"].pop(key)
+    assert load_plan(_write(d, data)).trajectory.stages == 100
+    data["vehicle"]["drag"] = 0.3
+    with pytest.raises(PlanDamage, match="vehicle.drag"):
+        load_plan(_write(d, data))
+
+
 def test_a_plan_of_another_version_is_checked_but_not_re_planned(hop):
     def other_version(data):
         data["generator"]["version"] = "0.0.1"

@@ -100,7 +100,12 @@ def check_vehicle_block(block, vehicle) -> None:
     """Check 0: the plan's `vehicle` mapping is its shot's vehicle (whose limits are the ones checked)."""
     if not isinstance(block, dict) or not isinstance(block.get("name", ""), str):
         raise PlanDamage(f"vehicle: expected a mapping with a name, found {block!r:.60}")
+    import dataclasses
+
+    defaults = {f.name: f.default for f in dataclasses.fields(vehicle)}
     for key, value in vehicle.to_file_dict().items():
+        if key not in block and value == defaults.get(key):  # a key newer than the plan, at its default
+            continue
         found = block.get(key)
         try:
             same = np.allclose(np.asarray(found, dtype=float), value, rtol=1e-9, atol=0)

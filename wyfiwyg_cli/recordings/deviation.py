@@ -17,7 +17,8 @@ matches where it started, where comparing at equal times would slide the plan in
 the flight. Then least squares at the plan's time step refines it: over the whole plan at equal
 times when the warped pace is the plan's (within ON_TIME: a streamed flight keeps the plan's clock),
 else over the plan's head (its first quarter, at least HEAD_MIN_S) with a pace fitted too, and from
-there over the whole plan at equal times again: the best start offset, which equal shot time means.
+there, for a flight within NEAR_TIME of the plan's pace, over the whole plan at equal times again: the
+best start offset, which equal shot time means.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ COARSE_RATE = 2.0  # Hz, plan samples matched by the time warping
 ALIGN_RATE = 4.0  # Hz, log samples matched by it: finer than the plan's, so a slower flight is matched
 NEAR_TIE_M, NEAR_TIE_FRACTION = 0.1, 0.1  # per plan sample, and of the best: a match this close is a tie
 ON_TIME = 1.1  # a warped pace within this factor of the plan's: the flight kept the plan's clock
+NEAR_TIME = 1.25  # within this factor, the start is still the best one at the plan's clock
 HEAD_FRACTION, HEAD_MIN_S = 0.25, 5.0  # the part of the plan fitted with a pace
 REFINE_S, PACE_RANGE = 5.0, 2.0  # the refinement's search: s either side of the warped start, pace factor
 ARRIVAL_RADIUS = 1.0  # m from the plan's final position: arrived
@@ -157,7 +159,11 @@ def fit_offset(traj: Trajectory, rec: Recording, match: tuple[float, float] | No
         return _refine(traj, rec, np.linspace(0.0, duration, max(2, int(duration / traj.dt) + 1)), start, None)
     head = min(duration, max(HEAD_MIN_S, HEAD_FRACTION * duration))
     start = _refine(traj, rec, np.linspace(0.0, head, max(2, int(head / traj.dt) + 1)), start, pace)
-    # Then the best start at the plan's own clock near there, which equal shot time is measured by.
+    if not 1.0 / NEAR_TIME <= pace <= NEAR_TIME:
+        return start
+    # Nearly on time (a mission that kept the plan's pace but for its corners): the best start at the
+    # plan's own clock near there, which equal shot time is measured by; the head alone, slow where
+    # the engine accelerates, would put it seconds early.
     return _refine(traj, rec, np.linspace(0.0, duration, max(2, int(duration / traj.dt) + 1)), start, None)
 
 
