@@ -7,8 +7,14 @@ from __future__ import annotations
 def run() -> None:
     import sys
 
-    from wyfiwyg_cli import interrupt
+    try:
+        from wyfiwyg_cli import interrupt
+    except KeyboardInterrupt:  # before our handlers exist: Python's own turned the Ctrl-C into this
+        import os
 
+        sys.stderr.write("interrupted (Ctrl-C)\n")
+        sys.stderr.flush()
+        os._exit(130)
     interrupt.install()
     try:
         from wyfiwyg_cli.cli import main
