@@ -274,12 +274,12 @@ def _self_crossing(poly: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]] 
 
 
 class Problems:
-    """Collects `FILE:LINE:COL: key.path: expected …, found …` lines."""
+    """Collects `FILE:LINE:COL: key.path: expected …, found …` lines, reported in file order."""
 
     def __init__(self, marks: Marks, names: dict[int, str] | None = None):
         self.marks = marks
         self.names = names or {}
-        self.lines: list[str] = []
+        self.found: list[tuple[tuple[int, int], str]] = []
 
     def path_str(self, path) -> str:
         out = ""
@@ -293,11 +293,21 @@ class Problems:
         return out or "(top level)"
 
     def add(self, path, message: str, key: bool = False) -> None:
-        self.lines.append(f"{self.marks.where(path, key=key)}: {self.path_str(path)}: {message}")
+        self.at(self.marks.position(path, key=key), path, message)
+
+    def at(self, position: tuple[int, int], path, message: str) -> None:
+        line, col = position
+        self.found.append((position, f"{self.marks.file}:{line}:{col}: {self.path_str(path)}: {message}"))
+
+    @property
+    def lines(self) -> list[str]:
+        """By line and column; problems at one place in the order they were found."""
+        return [text for _, text in sorted(self.found, key=lambda f: f[0])]
 
     def raise_if_any(self) -> None:
-        if self.lines:
-            raise InputError(self.lines[0], problems=list(self.lines))
+        if self.found:
+            lines = self.lines
+            raise InputError(lines[0], problems=lines)
 
 
 def found_text(value) -> str:
@@ -473,11 +483,11 @@ def _limits(ch: _Checker, value) -> Limits | None:
         return None
     lo = ch.number(path + ("min_altitude",), m.get("min_altitude", 0.0), **_COORD)
     hi = ch.number(path + ("max_altitude",), m.get("max_altitude", 120.0), **_COORD)
+    if lo is not None and hi is not None and lo >= hi:
+        ch.p.add(path, f"limits leave no feasible trajectory: min_altitude {lo:g} >= max_altitude {hi:g}")
     dist = None
     if "max_distance" in m:
         dist = ch.number(path + ("max_distance",), m["max_distance"], lo=0, lo_open=True, **_COORD)
-        if dist is None:
-            return None
     fence = None
     if "fence" in m:
         raw = m["fence"]
@@ -511,10 +521,7 @@ def _limits(ch: _Checker, value) -> Limits | None:
             ch.p.add(path + ("fence",), f"expected a simple convex polygon, found one that crosses itself: the "
                      f"edge fence[{a}]-fence[{b}] meets fence[{c}]-fence[{d}] (a star, or a ring wound twice)")
             return None
-    if lo is None or hi is None:
-        return None
-    if lo >= hi:
-        ch.p.add(path, f"limits leave no feasible trajectory: min_altitude {lo:g} >= max_altitude {hi:g}")
+    if lo is None or hi is None or lo >= hi or (dist is None and "max_distance" in m):
         return None
     return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist)
 
@@ -547,12 +554,12 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             if isinstance(k, dict) and isinstance(k.get("name"), (str, int)) and not isinstance(k.get("name"), bool):
                 names[i] = str(k["name"])
     problems = Problems(marks, names)
-    for path, first_line, (line, col) in marks.duplicates:
-        problems.lines.append(f"{marks.file}:{line}:{col}: {problems.path_str(path)}: duplicate key "
-                              f"(first at line {first_line})")
+    for path, first_line, position in marks.duplicates:
+        problems.at(position, path, f"duplicate key (first at line {first_line})")
     for path, chars in marks.oversized:
         problems.add(path, f"expected a number of usual size, found an integer of {chars} digits")
-    problems.raise_if_any()
+    if marks.oversized:  # read as 0: checking on would talk about a number the file does not have
+        problems.raise_if_any()
     ch = _Checker(problems)
     if data is None:
         problems.add((), "the file is empty: expected a shot mapping")
@@ -586,6 +593,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
 
     timing = Timing()
     if "timing" in top:
+        timing = None
         t = ch.mapping(("timing",), top["timing"], {"dt", "start", "end"})
         if t is not None:
             dt = ch.number(("timing", "dt"), t.get("dt", 0.05), lo=0.005, hi=1.0)
@@ -612,39 +620,39 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         camera = Camera(hfov=veh.camera_hfov, aspect=veh.camera_aspect)
     if "camera" in top:
         c = ch.mapping(("camera",), top["camera"], {"hfov", "aspect"})
-        if c is not None and camera is not None:
-            hfov = ch.number(("camera", "hfov"), c.get("hfov", math.degrees(camera.hfov)), lo=0, lo_open=True, hi=179)
-            aspect = ch.number(("camera", "aspect"), c.get("aspect", camera.aspect), lo=0, lo_open=True)
-            if hfov is not None and aspect is not None:
-                camera = Camera(math.radians(hfov), aspect)
+        if c is not None:  # checked even when the vehicle, which gives the defaults, is not valid
+            hfov = ch.number(("camera", "hfov"), c["hfov"], lo=0, lo_open=True, hi=179) if "hfov" in c else None
+            aspect = ch.number(("camera", "aspect"), c["aspect"], lo=0, lo_open=True) if "aspect" in c else None
+            if camera is not None:  # (a value that failed is reported: this camera is never used then)
+                camera = Camera(math.radians(hfov) if hfov is not None else camera.hfov,
+                                aspect if aspect is not None else camera.aspect)
 
     scene = _scene(ch, top.get("scene"))
 
-    keyframes = []
+    # One slot per keyframe in the file: None where it is not a mapping, NaN in what failed, so that the
+    # checks across keyframes run on what is there (a shot with any problem is never built).
+    slots: list[Keyframe | None] = []
     raw_kfs = top.get("keyframes")
     if "keyframes" in top:
         if not isinstance(raw_kfs, list) or len(raw_kfs) < 2:
             found = f"a list of {len(raw_kfs)}" if isinstance(raw_kfs, list) else found_text(raw_kfs)
             problems.add(("keyframes",), f"expected a list of at least 2 keyframes, found {found}")
         else:
-            for i, raw in enumerate(raw_kfs):
-                k = _keyframe(ch, i, raw)
-                if k is not None:
-                    keyframes.append(k)
-    problems.raise_if_any()
-
-    for k in keyframes:
-        why = _inside_envelope(limits, k.position)
-        if why:
-            problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+            slots = [_keyframe(ch, i, raw) for i, raw in enumerate(raw_kfs)]
+    for k in slots:
+        if limits is not None and k is not None and np.all(np.isfinite(k.position)):
+            why = _inside_envelope(limits, k.position)
+            if why:
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+    if resolve_times and slots:
+        check_times(slots, timing.min_gap if timing is not None else None, problems)
     problems.raise_if_any()
 
     shot = Shot(name=name, file=file, vehicle=veh, limits=limits, timing=timing, weights=weights,
-                camera=camera, keyframes=keyframes, origin=origin, scene=scene, raw=top, marks=marks)
+                camera=camera, keyframes=slots, origin=origin, scene=scene, raw=top, marks=marks)
     _resolve_angles(shot)
     if resolve_times:
-        fill_times(shot, problems)
-    problems.raise_if_any()
+        fill_times(shot)
     return shot
 
 
@@ -692,39 +700,42 @@ def _scene(ch: _Checker, value) -> list[SceneObject]:
 
 
 def _keyframe(ch: _Checker, i: int, raw) -> Keyframe | None:
+    """The keyframe with NaN in every number that failed (each failure reported); None when it is not
+    a mapping."""
     path = ("keyframes", i)
     m = ch.mapping(path, raw, set(KEYFRAME_KEYS), required=("position",))
-    if m is None or "position" not in m:
+    if m is None:
         return None
-    n_before = len(ch.p.lines)
-    pos = ch.vector(path + ("position",), m["position"], 3, "[east, north, up] in metres", **_COORD)
+    pos = ch.vector(path + ("position",), m["position"], 3, "[east, north, up] in metres", **_COORD) \
+        if "position" in m else None
     heading = pitch = look_at = None
     if "look_at" in m:
         if "heading" in m or "pitch" in m:
             ch.p.add(path + ("look_at",), "expected either look_at or heading/pitch, found both")
         look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres", **_COORD)
-    else:
-        if "heading" not in m:
-            ch.p.add(path, "expected a heading (pitch is optional, 0 by default) or a look_at point, found neither")
-        else:
-            heading = ch.number(path + ("heading",), m["heading"])
+    elif "heading" not in m:
+        ch.p.add(path, "expected a heading (pitch is optional, 0 by default) or a look_at point, found neither")
+    if "heading" in m:
+        heading = ch.number(path + ("heading",), m["heading"])
+    if "pitch" in m or "look_at" not in m:
         pitch = ch.number(path + ("pitch",), m.get("pitch", 0.0), lo=-90, hi=90)
     time = ch.number(path + ("time",), m["time"], lo=0, mag=MAX_TIME_S, unit=" s") if "time" in m else None
     turn = ch.choice(path + ("turn",), m["turn"], ("cw", "ccw")) if "turn" in m else None
     hold = ch.number(path + ("hold",), m.get("hold", 0.0), lo=0, mag=MAX_TIME_S, unit=" s")
     weight = ch.number(path + ("weight",), m.get("weight", 1.0), lo=0, mag=MAX_KEYFRAME_WEIGHT)
-    name = ch.text(path + ("name",), m["name"]) if "name" in m else f"k{i + 1}"
+    name = ch.text(path + ("name",), m["name"]) if "name" in m else None
     if look_at is not None and pos is not None and np.array_equal(look_at, pos):
         ch.p.add(path + ("look_at",), "expected a point other than the keyframe's position, found the position "
                  "itself (no direction to look in)")
-    if len(ch.p.lines) > n_before:
-        return None
-    k = Keyframe(index=i, name=name, position=pos,
-                 heading=math.radians(heading) if heading is not None else math.nan,
-                 pitch=math.radians(pitch) if pitch is not None else math.nan,
-                 time=time if time is not None else math.nan, time_given=time is not None,
-                 hold=hold, weight=weight, turn=turn, look_at=look_at)
-    return k
+
+    def rad(deg):
+        return math.radians(deg) if deg is not None else math.nan
+
+    return Keyframe(index=i, name=f"k{i + 1}" if name is None else name,
+                    position=pos if pos is not None else np.full(3, math.nan),
+                    heading=rad(heading), pitch=rad(pitch), time=time if time is not None else math.nan,
+                    time_given=time is not None, hold=hold if hold is not None else math.nan,
+                    weight=weight if weight is not None else math.nan, turn=turn, look_at=look_at)
 
 
 def look_at_angles(position: np.ndarray, target: np.ndarray) -> tuple[float | None, float]:
@@ -791,27 +802,41 @@ def segment_nominal_durations(shot: Shot) -> np.ndarray:
     return np.maximum.reduce([d, dh, dp, np.full(len(d), shot.timing.min_gap)])
 
 
-def fill_times(shot: Shot, problems: Problems | None = None) -> None:
-    """Fill missing keyframe times as the shot format says; explicit times are checked, never moved."""
+def check_times(kfs: list[Keyframe | None], gap: float | None, problems: Problems) -> None:
+    """The shot format's rules for explicit keyframe times: the first at 0, then room for the minimum
+    `gap` per segment and the holds. A keyframe that failed (None, or NaN in its time or hold) and an
+    unknown gap leave out the checks that need them; a time that failed only joins two intervals, whose
+    sum is still needed."""
+    if kfs[0] is not None and kfs[0].time_given and kfs[0].time != 0:
+        problems.add(("keyframes", 0, "time"), f"expected 0 (the first keyframe is the start), found {kfs[0].time:g}")
+    if gap is None:
+        return
+    anchors = [0] + [i for i, k in enumerate(kfs[1:], 1) if k is not None and k.time_given]
+    for a, b in zip(anchors, anchors[1:], strict=False):
+        if any(k is None for k in kfs[a:b]):
+            continue
+        start = 0.0 if a == 0 else kfs[a].time
+        holds = sum(kfs[j].hold for j in range(a, b))
+        if not math.isfinite(holds):
+            continue
+        if kfs[b].time - start - holds < gap * (b - a) - 1e-9:
+            need = "strictly increasing times" if kfs[b].time <= start else (
+                f"at least {gap * (b - a) + holds:g} s after {kfs[a].label} at {start:g} s "
+                f"(minimum gap {gap:g} s per segment, holds {holds:g} s)")
+            problems.add(("keyframes", b, "time"), f"expected {need}, found {kfs[b].time:g}")
+
+
+def fill_times(shot: Shot) -> None:
+    """Fill missing keyframe times as the shot format says, between times that `check_times` passed;
+    explicit times are never moved."""
     kfs = shot.keyframes
     gap = shot.timing.min_gap
-    marks = shot.marks or Marks(file=shot.file)
-    problems = problems or Problems(marks, {k.index: k.name for k in kfs})
-    if kfs[0].time_given and kfs[0].time != 0:
-        problems.add(("keyframes", 0, "time"), f"expected 0 (the first keyframe is the start), found {kfs[0].time:g}")
-        problems.raise_if_any()
     kfs[0].time = 0.0
     nominal = segment_nominal_durations(shot)
     anchors = [0] + [k.index for k in kfs[1:] if k.time_given]
     for a, b in zip(anchors, anchors[1:], strict=False):
         holds = sum(kfs[j].hold for j in range(a, b))
         available = kfs[b].time - kfs[a].time - holds
-        if available < gap * (b - a) - 1e-9:
-            need = "strictly increasing times" if kfs[b].time <= kfs[a].time else (
-                f"at least {gap * (b - a) + holds:g} s after {kfs[a].label} at {kfs[a].time:g} s "
-                f"(minimum gap {gap:g} s per segment, holds {holds:g} s)")
-            problems.add(("keyframes", b, "time"), f"expected {need}, found {kfs[b].time:g}")
-            continue
         share = nominal[a:b] * (available / nominal[a:b].sum())
         if np.any(share < gap):
             # Proportional sharing would squeeze a short segment below the minimum gap: give every
@@ -821,7 +846,6 @@ def fill_times(shot: Shot, problems: Problems | None = None) -> None:
             kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + share[j - 1 - a]
     for j in range(anchors[-1] + 1, len(kfs)):
         kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + nominal[j - 1]
-    problems.raise_if_any()
 
 
 def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None) -> Shot:

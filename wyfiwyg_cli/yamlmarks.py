@@ -28,18 +28,20 @@ class Marks:
     oversized: list = field(default_factory=list)  # (path, characters) of integers too long to read
 
     def where(self, path: Path, key: bool = False) -> str:
+        line, col = self.position(path, key)
+        return f"{self.file}:{line}:{col}"
+
+    def position(self, path: Path, key: bool = False) -> tuple[int, int]:
+        """(line, column) of the path's key or value, else of the nearest enclosing one that has a mark."""
         table = self.keys if key else self.values
         p = tuple(path)
         while p:
             if p in table:
-                line, col = table[p]
-                return f"{self.file}:{line}:{col}"
+                return table[p]
             if p in self.values:
-                line, col = self.values[p]
-                return f"{self.file}:{line}:{col}"
+                return self.values[p]
             p = p[:-1]
-        line, col = self.values.get((), (1, 1))
-        return f"{self.file}:{line}:{col}"
+        return self.values.get((), (1, 1))
 
 
 class _Loader(yaml.SafeLoader):
