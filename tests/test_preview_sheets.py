@@ -93,7 +93,8 @@ def test_several_plans_overlay_on_one_sheet(tmp_path):
     b = make_result(tmp_path, CHURCH.replace("time: 14", "time: 20"), "b.yaml")
     fig = plots.shot_sheet([a, b], dpi=40)
     ax_map, ax_alt = fig.axes[0], fig.axes[1]
-    profiles = [line for line in ax_alt.lines if not line.get_label().startswith("_")]
+    profiles = [line for line in ax_alt.lines
+                if not line.get_label().startswith("_") and line.get_color() != plots.LIMIT["color"]]
     assert len(ax_map.lines) == 2 and len(profiles) == 2
     assert profiles[0].get_color() != profiles[1].get_color()
     legend = " ".join(t.get_text() for t in ax_alt.get_legend().get_texts())

@@ -65,8 +65,9 @@ def summary_figures(traj: Trajectory, shot: Shot) -> dict:
         "max_speed_mps": float(traj.speed.max()),
         # Against the limits the vehicle has: horizontal speed, and climb and descent each on its own.
         "max_horizontal_speed_mps": float(np.hypot(v[:, 0], v[:, 1]).max()),
-        "max_ascent_speed_mps": max(float(v[:, 2].max()), 0.0),
-        "max_descent_speed_mps": max(float(-v[:, 2].min()), 0.0),
+        # 0.0 first: max keeps the first of equals, and -0.0 (a level shot) would print as "-0.0".
+        "max_ascent_speed_mps": max(0.0, float(v[:, 2].max())),
+        "max_descent_speed_mps": max(0.0, float(-v[:, 2].min())),
         "speed_limits_mps": {"horizontal": veh.max_horizontal_speed, "ascent": veh.max_ascent_speed,
                              "descent": veh.max_descent_speed},
         "max_force_use": float(force_use(traj, shot.vehicle).max()),

@@ -42,6 +42,7 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
 
     from wyfiwyg_cli.metrics import keyframe_errors
     from wyfiwyg_cli.preview.plots import RC, new_figure
+    from wyfiwyg_cli.preview.series import compass_text
 
     frames = render_keyframes(result, width)
     shot, traj = result.shot, result.trajectory
@@ -62,7 +63,7 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
                 ax.imshow(image, interpolation="none")
                 # The optical axis, to compare framing where no look_at target is marked.
                 ax.plot([w / 2 - 0.5], [h / 2 - 0.5], marker="+", markersize=14, color="white", mew=1.2)
-            a_ax.set_title(f"{k.name} asked: heading {math.degrees(k.heading) % 360:.0f}°, "
+            a_ax.set_title(f"{k.name} asked: heading {compass_text(math.degrees(k.heading))}°, "
                            f"pitch {math.degrees(k.pitch):.0f}°\nat {_xyz(k.position)}", fontsize=8)
             d_ax.set_title(f"delivered at t = {traj.keyframe_times[i]:.2f} s\n"
                            f"off by {errs['position_m'][i]:.2f} m, "

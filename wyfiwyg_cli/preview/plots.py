@@ -8,19 +8,19 @@ figures or with a caller; fixed rc settings and metadata keep the files identica
 from __future__ import annotations
 
 import io
-import math
 from pathlib import Path
 
 import numpy as np
 
 from wyfiwyg_cli.fileio import write_atomic
-from wyfiwyg_cli.preview import series
+from wyfiwyg_cli.preview import labels, series
 
 FORMATS = ("png", "svg", "pdf")
 RC = {"svg.hashsalt": "wyfiwyg", "svg.fonttype": "path", "font.size": 9, "axes.titlesize": 10,
       "axes.grid": True, "grid.alpha": 0.35, "lines.linewidth": 1.3}
 PLAN_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 LIMIT = {"color": "#b22222", "linestyle": "--", "linewidth": 1.0}
+VERTICAL_LIMIT = {**LIMIT, "linestyle": "-."}  # beside a horizontal one in the same panel
 SHEET_SIZE_IN = (18.0, 11.0)
 # No timestamps in the files: the same input gives the same bytes.
 _METADATA = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}}
@@ -46,9 +46,16 @@ def save_figure(fig, path: Path, fmt: str) -> Path:
 
 
 def sheet_title(result) -> str:
-    """The figures a shot sheet quotes at its top, one line per plan."""
+    """The figures a shot sheet quotes at its top, one line per plan: each speed beside its own limit."""
     s = result.summary
-    return (f"{result.shot.name}: {result.trajectory.duration:.1f} s, max speed {s['max_speed_mps']:.1f} m/s, "
+    if "speed_limits_mps" not in s:  # a plan of an older version
+        from wyfiwyg_cli.metrics import summary_figures
+
+        s = {**summary_figures(result.trajectory, result.shot), **s}
+    lim = s["speed_limits_mps"]
+    return (f"{result.shot.name}: {result.trajectory.duration:.1f} s, horizontal speed "
+            f"{s['max_horizontal_speed_mps']:.1f}/{lim['horizontal']:g}, climb {s['max_ascent_speed_mps']:.1f}/"
+            f"{lim['ascent']:g}, descent {s['max_descent_speed_mps']:.1f}/{lim['descent']:g} m/s, "
             f"keyframe error {s['max_position_error_m']:.2f} m / "
             f"{max(s['max_heading_error_deg'], s['max_pitch_error_deg']):.1f}°, force use {s['max_force_use']:.2f}")
 
@@ -73,10 +80,12 @@ def shot_sheet(results, dpi: float = 100):
         for a in (ax_alt, *ax.values()):
             a.sharex(ax_alt)
         vmax = max(float(np.max(r.trajectory.speed)) for r in results) or 1.0
+        map_labels = []
         for i, r in enumerate(results):
             colour = PLAN_COLOURS[i % len(PLAN_COLOURS)]
             label = _label(r, len(results))
-            speed_lines = _map(ax_map, r, colour, vmax, first=i == 0)
+            speed_lines, drawn = _map(ax_map, r, colour, vmax, first=i == 0)
+            map_labels += drawn
             _altitude(ax_alt, r, colour, label)
             _progress(ax["progress"], r, colour)
             _kinematics(ax["speed"], ax["accel"], ax["jerk"], r, colour)
@@ -86,6 +95,7 @@ def shot_sheet(results, dpi: float = 100):
                 for t in r.trajectory.keyframe_times:
                     a.axvline(t, color=colour, alpha=0.25, linewidth=0.8, zorder=0)
         _decorate(fig, ax_map, ax_alt, ax, results, speed_lines)
+        _place_map_labels(ax_map, results, map_labels)
     return fig
 
 
@@ -95,7 +105,8 @@ def _label(r, count: int) -> str:
 
 
 def _map(ax, r, colour, vmax: float, first: bool):
-    """Draw one plan on the map; returns its speed-coloured path (for the colour bar)."""
+    """Draw one plan on the map; returns its speed-coloured path (for the colour bar) and the labels
+    drawn ((annotation, names an area) pairs, placed once the map's scale is known)."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon, Rectangle
 
@@ -122,27 +133,41 @@ def _map(ax, r, colour, vmax: float, first: bool):
     ax.quiver(kp[:, 0], kp[:, 1], np.sin(kh), np.cos(kh), color="black", angles="xy", scale_units="xy",
               scale=1 / (2 * length), width=0.003, zorder=5)
     ax.scatter(kp[:, 0], kp[:, 1], s=40, color=colour, edgecolors="black", zorder=6)
-    if first:
-        for k in shot.keyframes:
-            ax.annotate(f"{k.name} ({k.time:.1f} s)", k.position[:2], xytext=(6, 6),
-                        textcoords="offset points", fontsize=8, zorder=7,
-                        bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7})
-        _limits_on_map(ax, shot.limits, Polygon)
-        for obj in shot.scene:
-            if obj.kind == "box":
-                ax.add_patch(Rectangle(obj.center[:2] - obj.size[:2] / 2, obj.size[0], obj.size[1],
-                                       facecolor="#c8a078", edgecolor="#7a5a3a", alpha=0.6, zorder=1))
-                ax.annotate(f"{obj.name} ({obj.center[2] + obj.size[2] / 2:g} m)", obj.center[:2],
-                            ha="center", va="center", fontsize=8, zorder=2)
-            elif obj.kind == "point":
-                ax.scatter([obj.center[0]], [obj.center[1]], marker="x", color="#7a3a3a", zorder=2)
-                ax.annotate(obj.name, obj.center[:2], xytext=(4, -10), textcoords="offset points", fontsize=8)
-            else:
-                half = obj.size[0] / 2
-                ax.add_artist(Rectangle((-half, -half), 2 * half, 2 * half, fill=False, linestyle=":",
-                                       edgecolor="#556b2f", zorder=0))
-        ax.scatter([0], [0], marker="+", s=80, color="black", zorder=6, label="origin (take-off ground)")
-    return lc
+    if not first:
+        return lc, []
+    drawn = []
+    for obj in shot.scene:
+        if obj.kind == "box":
+            ax.add_patch(Rectangle(obj.center[:2] - obj.size[:2] / 2, obj.size[0], obj.size[1],
+                                   facecolor="#c8a078", edgecolor="#7a5a3a", alpha=0.6, zorder=1))
+            drawn.append((_map_label(ax, f"{obj.name} ({obj.center[2] + obj.size[2] / 2:g} m)", obj.center,
+                                     zorder=2), True))
+        elif obj.kind == "point":
+            ax.scatter([obj.center[0]], [obj.center[1]], marker="x", color="#7a3a3a", zorder=2)
+            drawn.append((_map_label(ax, obj.name, obj.center, zorder=2), False))
+        else:
+            half = obj.size[0] / 2
+            ax.add_artist(Rectangle((-half, -half), 2 * half, 2 * half, fill=False, linestyle=":",
+                                   edgecolor="#556b2f", zorder=0))
+    drawn += [(_map_label(ax, f"{k.name} ({k.time:.1f} s)", k.position, zorder=7,
+                          bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7}), False)
+              for k in shot.keyframes]
+    _limits_on_map(ax, shot.limits, Polygon)
+    ax.scatter([0], [0], marker="+", s=80, color="black", zorder=6, label="origin (take-off ground)")
+    return lc, drawn
+
+
+def _map_label(ax, text: str, at, **style):
+    return ax.annotate(text, at[:2], xytext=(0, 0), textcoords="offset points", fontsize=8, **style)
+
+
+def _place_map_labels(ax, results, drawn) -> None:
+    """Labels clear of each other, of every plan's keyframe markers, of the origin and of the scene's
+    points, inside the map (so never under the colour bar beside it)."""
+    ax.apply_aspect()  # the scale the labels are measured at
+    points = [[0.0, 0.0]] + [k.position[:2] for r in results for k in r.shot.keyframes]
+    points += [o.center[:2] for o in results[0].shot.scene if o.kind == "point"]
+    labels.place(ax, drawn, labels.marker_boxes(ax, points))
 
 
 def _limit_polygons(limits) -> list[tuple[str, np.ndarray, dict]]:
@@ -188,8 +213,15 @@ def _altitude(ax, r, colour, label) -> None:
     ax.scatter(traj.keyframe_times, [k.position[2] for k in r.shot.keyframes], s=18, color=colour,
                edgecolors="black", zorder=4)
     ax.axhspan(lim.min_altitude, lim.max_altitude, color="#2ca02c", alpha=0.06, zorder=0)
-    for v in (lim.min_altitude, lim.max_altitude):
-        ax.axhline(v, **LIMIT)
+    _limit(ax, lim.min_altitude, f"min altitude {lim.min_altitude:g} m")
+    _limit(ax, lim.max_altitude, f"max altitude {lim.max_altitude:g} m")
+
+
+def _limit(ax, value: float, label: str, style=LIMIT) -> None:
+    """A limit line with its legend label, drawn once however many overlaid plans share it (the label
+    quotes the value, so a plan with another limit gets its own line)."""
+    if label not in (line.get_label() for line in ax.lines):
+        ax.axhline(value, label=label, **style)
 
 
 def _progress(ax, r, colour) -> None:
@@ -206,14 +238,17 @@ def _kinematics(ax_v, ax_a, ax_j, r, colour) -> None:
     traj, veh = r.trajectory, r.shot.vehicle
     ax_v.plot(traj.t, np.linalg.norm(traj.velocity[:, :2], axis=1), color=colour)
     ax_v.plot(traj.t, traj.velocity[:, 2], color=colour, linestyle=":")
-    for v in (veh.max_horizontal_speed, veh.max_ascent_speed, -veh.max_descent_speed):
-        ax_v.axhline(v, **LIMIT)
+    _limit(ax_v, veh.max_horizontal_speed, f"max horizontal {veh.max_horizontal_speed:g} m/s")
+    _limit(ax_v, veh.max_ascent_speed, f"max climb {veh.max_ascent_speed:g} m/s", VERTICAL_LIMIT)
+    _limit(ax_v, -veh.max_descent_speed, f"max descent {veh.max_descent_speed:g} m/s", VERTICAL_LIMIT)
     acc = traj.acceleration
     edges = traj.t
     ax_a.stairs(np.linalg.norm(acc[:, :2], axis=1), edges, color=colour, baseline=None)
     ax_a.stairs(acc[:, 2], edges, color=colour, linestyle=":", baseline=None)
-    for v in series.acceleration_limits(veh):
-        ax_a.axhline(v, **LIMIT)
+    horizontal, down, up = series.acceleration_limits(veh)
+    _limit(ax_a, horizontal, f"max horizontal {horizontal:.1f} m/s²")
+    _limit(ax_a, up, f"max upward {up:.1f} m/s²", VERTICAL_LIMIT)
+    _limit(ax_a, down, f"max downward {-down:.1f} m/s²", VERTICAL_LIMIT)
     if traj.stages > 1:
         ax_j.plot(traj.t[1:-1], np.linalg.norm(traj.jerk, axis=1), color=colour)
 
@@ -228,8 +263,11 @@ def _angles(ax_h, ax_g, ax_p, r, colour) -> None:
     gimbal_yaw = deg(traj.gimbal_yaw)
     ax_g.plot(traj.t, gimbal_yaw, color=colour)
     lo, hi = np.degrees(veh.gimbal_yaw_range)
-    for v in (lo, hi):
-        ax_g.axhline(v, **LIMIT)
+    if lo == hi:
+        _limit(ax_g, lo, f"no gimbal yaw axis ({lo:.0f}°)")
+    else:
+        _limit(ax_g, lo, f"gimbal yaw min {lo:.0f}°")
+        _limit(ax_g, hi, f"gimbal yaw max {hi:.0f}°")
     # A gimbal without a yaw axis has a zero range: keep a readable span instead of rounding noise
     # (the current limits hold the plans drawn before).
     bottom, top = ax_g.get_ylim()
@@ -237,8 +275,9 @@ def _angles(ax_h, ax_g, ax_p, r, colour) -> None:
     ax_p.plot(traj.t, deg(traj.pitch), color=colour)
     ax_p.scatter(traj.keyframe_times, deg([k.pitch for k in r.shot.keyframes]), s=16, color=colour,
                  edgecolors="black", zorder=4)
-    for v in veh.gimbal_pitch_range:
-        ax_p.axhline(math.degrees(v), **LIMIT)
+    lo, hi = np.degrees(veh.gimbal_pitch_range)
+    _limit(ax_p, lo, f"gimbal pitch min {lo:.0f}°")
+    _limit(ax_p, hi, f"gimbal pitch max {hi:.0f}°")
 
 
 _USE_STYLES = ("-", ":", "--", "-.", (0, (5, 1, 1, 1, 1, 1)))
@@ -249,11 +288,11 @@ def _force(ax, r, colour, first: bool) -> None:
     for (name, values), style in zip(use.items(), _USE_STYLES, strict=True):
         ax.stairs(values, r.trajectory.t, color=colour, linestyle=style, baseline=None,
                   label=name if first else None)
-    ax.axhline(1.0, **LIMIT)
+    _limit(ax, 1.0, "bound (use 1)")
 
 
 def _decorate(fig, ax_map, ax_alt, ax, results, speed_lines) -> None:
-    from matplotlib.lines import Line2D
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
 
     ax_map.set_aspect("equal", adjustable="datalim")
     _view_limits(ax_map, results)
@@ -264,21 +303,24 @@ def _decorate(fig, ax_map, ax_alt, ax, results, speed_lines) -> None:
     fig.colorbar(speed_lines, ax=ax_map, label="speed [m/s]", shrink=0.6, pad=0.01)
     ax_map.legend(loc="best", fontsize=8)
     ax_alt.set(ylabel="altitude up [m]", xlabel="time [s]", title="altitude (band: limits)")
-    ax_alt.legend(loc="best", fontsize=8)
     ax["progress"].set(ylabel="fraction [0-1]", ylim=(-0.03, 1.03))
     ax["progress"].set_title("progress: path length (solid), camera turn (dashed)")
     names = [k.name for k in results[0].shot.keyframes]
     top = ax["progress"].secondary_xaxis("top")
     top.set_xticks(results[0].trajectory.keyframe_times, names, fontsize=7, rotation=25, ha="left")
-    ax["speed"].set(ylabel="speed [m/s]", title="speed: horizontal (solid), vertical (dotted); limits dashed")
-    ax["accel"].set(ylabel="acceleration [m/s²]", title="acceleration: horizontal, vertical (dotted)")
+    ax["speed"].set(ylabel="speed [m/s]", title="speed: horizontal (solid), vertical (dotted)")
+    ax["accel"].set(ylabel="acceleration [m/s²]", title="acceleration: horizontal (solid), vertical (dotted)")
     ax["jerk"].set(ylabel="|jerk| [m/s³]", xlabel="time [s]", title="jerk (no bound in the model)")
     ax["heading"].set(ylabel="heading [deg cw from N]", title="camera heading (solid), body heading (dotted)")
+    # The curve stays continuous through turns; its ticks read as compass headings, as the contact sheet's.
+    ax["heading"].yaxis.set_major_locator(MaxNLocator(steps=[1, 2, 3, 6, 9, 10], integer=True))
+    ax["heading"].yaxis.set_major_formatter(FuncFormatter(lambda y, _: series.compass_text(y)))
     ax["gimbal_yaw"].set(ylabel="gimbal yaw [deg]", title="gimbal yaw relative to body (range dashed)")
     ax["pitch"].set(ylabel="pitch [deg]", title="camera pitch (gimbal range dashed)")
-    ax["force"].set(ylabel="use [|u-mid| / half-range]", xlabel="time [s]", ylim=(0, 1.1),
+    # Room above the bound for the legend, where no use curve goes.
+    ax["force"].set(ylabel="use [|u-mid| / half-range]", xlabel="time [s]", ylim=(0, 1.45),
                     title="input use (1 = bound touched)")
-    ax["force"].legend(loc="upper right", fontsize=7, ncol=2)
-    handles = [Line2D([], [], color="#b22222", linestyle="--", label="limit")]
-    ax["speed"].legend(handles=handles, loc="upper right", fontsize=7)
+    for name in ("speed", "accel", "gimbal_yaw", "pitch", "force"):
+        ax[name].legend(loc="best", fontsize=7, ncol=3 if name == "force" else 1)
+    ax_alt.legend(loc="best", fontsize=8)
     fig.suptitle("\n".join(sheet_title(r) for r in results), fontsize=11)

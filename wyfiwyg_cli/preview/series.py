@@ -6,7 +6,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wyfiwyg_cli.geo import wrap_deg_180
 from wyfiwyg_cli.vehicle import G
+
+
+def compass_deg(deg):
+    """Headings in degrees (unwrapped, any number of turns) as every picture writes them: clockwise
+    from north in (-180, 180]."""
+    return -wrap_deg_180(-np.asarray(deg, float))
+
+
+def compass_text(deg: float) -> str:
+    """A heading in whole degrees, rounded before it is wrapped (179.6 reads 180, never -180)."""
+    return f"{float(compass_deg(round(float(deg)))) + 0.0:.0f}"
 
 
 def _fraction(steps: np.ndarray) -> np.ndarray:

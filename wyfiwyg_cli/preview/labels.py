@@ -1,0 +1,73 @@
+"""Text labels on a plot placed so that none covers another, a marker or another obstacle, and each
+stays inside its axes: a label tries offsets around its anchor, nearest first, and keeps the first free
+one (the least covered one when none is free). Measured with the figure's renderer, in display units."""
+
+from __future__ import annotations
+
+RINGS_PT = (6.0, 15.0, 26.0)  # distances tried from the anchor, points
+# Up-right first (where a label is read as belonging to its point), then the other diagonals, the sides.
+_DIRECTIONS = ((1, 1), (1, -1), (-1, 1), (-1, -1), (1, 0), (-1, 0), (0, 1), (0, -1))
+_H_ALIGN = {1: "left", 0: "center", -1: "right"}
+_V_ALIGN = {1: "bottom", 0: "center", -1: "top"}
+PAD_PT = 2.0  # free space kept around a label (its rounded box reaches 0.2 em beyond the text)
+MARKER_PT = 4.0  # half-size of the square a marker is kept clear of
+_OUTSIDE_WEIGHT = 10.0  # a label reaching out of its axes is worse than one covering another
+
+
+def candidates(centred: bool) -> list[tuple[tuple[float, float], str, str]]:
+    """(offset in points, horizontal, vertical alignment) to try, in order; a `centred` label (naming an
+    area, say a building) tries its anchor first."""
+    out = [((0.0, 0.0), "center", "center")] if centred else []
+    for r in RINGS_PT:
+        out += [((dx * r, dy * r), _H_ALIGN[dx], _V_ALIGN[dy]) for dx, dy in _DIRECTIONS]
+    return out
+
+
+def marker_boxes(ax, points) -> list:
+    """Display boxes around data points (N, 2) of `ax` that labels keep clear of."""
+    import numpy as np
+    from matplotlib.transforms import Bbox
+
+    half = MARKER_PT * ax.figure.dpi / 72
+    xy = ax.transData.transform(np.asarray(points, float).reshape(-1, 2))
+    return [Bbox([[x - half, y - half], [x + half, y + half]]) for x, y in xy]
+
+
+def place(ax, labels, obstacles=()) -> None:
+    """Move each annotation of `labels` ((annotation, centred) pairs, most important first; offsets in
+    points from the anchor) to its first position clear of the labels placed before it and of the
+    display boxes `obstacles`, inside `ax`. The axes' transforms must be final (aspect applied)."""
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    area = ax.get_window_extent(renderer)
+    pad = PAD_PT * fig.dpi / 72
+    taken = list(obstacles)
+    for ann, centred in labels:
+        best = None
+        for offset, ha, va in candidates(centred):
+            _move(ann, offset, ha, va)
+            box = ann.get_window_extent(renderer).padded(pad)
+            cost = _OUTSIDE_WEIGHT * (_area(box) - _overlap(box, area)) + sum(_overlap(box, b) for b in taken)
+            if best is None or cost < best[0]:
+                best = (cost, offset, ha, va, box)
+            if cost == 0:
+                break
+        _, offset, ha, va, box = best
+        _move(ann, offset, ha, va)
+        taken.append(box)
+
+
+def _move(ann, offset, ha: str, va: str) -> None:
+    ann.xyann = offset
+    ann.set_horizontalalignment(ha)
+    ann.set_verticalalignment(va)
+
+
+def _area(b) -> float:
+    return max(b.width, 0.0) * max(b.height, 0.0)
+
+
+def _overlap(a, b) -> float:
+    w = min(a.x1, b.x1) - max(a.x0, b.x0)
+    h = min(a.y1, b.y1) - max(a.y0, b.y0)
+    return w * h if w > 0 and h > 0 else 0.0
