@@ -82,6 +82,20 @@ def test_labels_move_off_the_keyframe_markers(sheets, results):
         assert not any(box.contains(x, y) for x, y in points), t.get_text()
 
 
+@pytest.mark.parametrize("name", ["reveal", "valley", "crowded"])
+def test_keyframe_names_over_the_progress_panel_overlap_nothing(sheets, results, name):
+    fig = sheets[name]
+    ax = next(a for a in fig.axes if a.get_title().startswith("progress"))
+    renderer = fig.canvas.get_renderer()
+    names = {t.get_text(): t.get_window_extent(renderer) for t in ax.texts}
+    assert list(names) == [k.name for k in results[name].shot.keyframes]
+    title = ax.title.get_window_extent(renderer)
+    for (a, box_a), (b, box_b) in combinations(names.items(), 2):
+        assert not box_a.overlaps(box_b), (a, b)
+    for text, box in names.items():
+        assert not box.overlaps(title) and box.y0 >= ax.get_window_extent(renderer).y1, text
+
+
 def limit_lines(ax):
     return [line for line in ax.lines if line.get_color() == plots.LIMIT["color"]]
 

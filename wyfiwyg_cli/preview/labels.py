@@ -1,5 +1,5 @@
 """Text labels on a plot placed so that none covers another, a marker or another obstacle, and each
-stays inside its axes: a label tries offsets around its anchor, nearest first, and keeps the first free
+stays inside its area: a label tries offsets from its anchor, nearest first, and keeps the first free
 one (the least covered one when none is free). Measured with the figure's renderer, in display units."""
 
 from __future__ import annotations
@@ -11,16 +11,22 @@ _H_ALIGN = {1: "left", 0: "center", -1: "right"}
 _V_ALIGN = {1: "bottom", 0: "center", -1: "top"}
 PAD_PT = 2.0  # free space kept around a label (its rounded box reaches 0.2 em beyond the text)
 MARKER_PT = 4.0  # half-size of the square a marker is kept clear of
-_OUTSIDE_WEIGHT = 10.0  # a label reaching out of its axes is worse than one covering another
+_OUTSIDE_WEIGHT = 10.0  # a label reaching out of its area is worse than one covering another
 
 
-def candidates(centred: bool) -> list[tuple[tuple[float, float], str, str]]:
-    """(offset in points, horizontal, vertical alignment) to try, in order; a `centred` label (naming an
-    area, say a building) tries its anchor first."""
+def around(centred: bool) -> list[tuple[tuple[float, float], str, str]]:
+    """(offset in points, horizontal, vertical alignment) to try, in order, for a label of a point; a
+    `centred` label (naming an area, say a building) tries its anchor first."""
     out = [((0.0, 0.0), "center", "center")] if centred else []
     for r in RINGS_PT:
         out += [((dx * r, dy * r), _H_ALIGN[dx], _V_ALIGN[dy]) for dx, dy in _DIRECTIONS]
     return out
+
+
+def above(rows: int, row_pt: float) -> list[tuple[tuple[float, float], str, str]]:
+    """Offsets for a label over a mark on a line (a time axis): starting at the mark, in the first
+    free row up, then ending at it."""
+    return [((0.0, PAD_PT + row * row_pt), ha, "bottom") for ha in ("left", "right") for row in range(rows)]
 
 
 def marker_boxes(ax, points) -> list:
@@ -33,21 +39,21 @@ def marker_boxes(ax, points) -> list:
     return [Bbox([[x - half, y - half], [x + half, y + half]]) for x, y in xy]
 
 
-def place(ax, labels, obstacles=()) -> None:
-    """Move each annotation of `labels` ((annotation, centred) pairs, most important first; offsets in
-    points from the anchor) to its first position clear of the labels placed before it and of the
-    display boxes `obstacles`, inside `ax`. The axes' transforms must be final (aspect applied)."""
-    fig = ax.figure
+def place(fig, labels, obstacles=(), area=None) -> None:
+    """Move each annotation of `labels` ((annotation, candidate positions) pairs, most important first;
+    offsets in points from the anchor) to its first position clear of the labels placed before it and
+    of the display boxes `obstacles`, inside the display box `area` (by default the annotation's axes).
+    The axes' transforms must be final (aspect applied)."""
     renderer = fig.canvas.get_renderer()
-    area = ax.get_window_extent(renderer)
     pad = PAD_PT * fig.dpi / 72
     taken = list(obstacles)
-    for ann, centred in labels:
+    for ann, options in labels:
+        inside = area if area is not None else ann.axes.get_window_extent(renderer)
         best = None
-        for offset, ha, va in candidates(centred):
+        for offset, ha, va in options:
             _move(ann, offset, ha, va)
             box = ann.get_window_extent(renderer).padded(pad)
-            cost = _OUTSIDE_WEIGHT * (_area(box) - _overlap(box, area)) + sum(_overlap(box, b) for b in taken)
+            cost = _OUTSIDE_WEIGHT * (_area(box) - _overlap(box, inside)) + sum(_overlap(box, b) for b in taken)
             if best is None or cost < best[0]:
                 best = (cost, offset, ha, va, box)
             if cost == 0:

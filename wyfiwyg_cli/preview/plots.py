@@ -96,6 +96,7 @@ def shot_sheet(results, dpi: float = 100):
                     a.axvline(t, color=colour, alpha=0.25, linewidth=0.8, zorder=0)
         _decorate(fig, ax_map, ax_alt, ax, results, speed_lines)
         _place_map_labels(ax_map, results, map_labels)
+        _place_keyframe_names(ax["progress"], results[0])
     return fig
 
 
@@ -106,7 +107,7 @@ def _label(r, count: int) -> str:
 
 def _map(ax, r, colour, vmax: float, first: bool):
     """Draw one plan on the map; returns its speed-coloured path (for the colour bar) and the labels
-    drawn ((annotation, names an area) pairs, placed once the map's scale is known)."""
+    drawn ((annotation, positions to try) pairs, placed once the map's scale is known)."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon, Rectangle
 
@@ -141,17 +142,17 @@ def _map(ax, r, colour, vmax: float, first: bool):
             ax.add_patch(Rectangle(obj.center[:2] - obj.size[:2] / 2, obj.size[0], obj.size[1],
                                    facecolor="#c8a078", edgecolor="#7a5a3a", alpha=0.6, zorder=1))
             drawn.append((_map_label(ax, f"{obj.name} ({obj.center[2] + obj.size[2] / 2:g} m)", obj.center,
-                                     zorder=2), True))
+                                     zorder=2), labels.around(centred=True)))
         elif obj.kind == "point":
             ax.scatter([obj.center[0]], [obj.center[1]], marker="x", color="#7a3a3a", zorder=2)
-            drawn.append((_map_label(ax, obj.name, obj.center, zorder=2), False))
+            drawn.append((_map_label(ax, obj.name, obj.center, zorder=2), labels.around(centred=False)))
         else:
             half = obj.size[0] / 2
             ax.add_artist(Rectangle((-half, -half), 2 * half, 2 * half, fill=False, linestyle=":",
                                    edgecolor="#556b2f", zorder=0))
     drawn += [(_map_label(ax, f"{k.name} ({k.time:.1f} s)", k.position, zorder=7,
-                          bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7}), False)
-              for k in shot.keyframes]
+                          bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7}),
+               labels.around(centred=False)) for k in shot.keyframes]
     _limits_on_map(ax, shot.limits, Polygon)
     ax.scatter([0], [0], marker="+", s=80, color="black", zorder=6, label="origin (take-off ground)")
     return lc, drawn
@@ -167,7 +168,7 @@ def _place_map_labels(ax, results, drawn) -> None:
     ax.apply_aspect()  # the scale the labels are measured at
     points = [[0.0, 0.0]] + [k.position[:2] for r in results for k in r.shot.keyframes]
     points += [o.center[:2] for o in results[0].shot.scene if o.kind == "point"]
-    labels.place(ax, drawn, labels.marker_boxes(ax, points))
+    labels.place(ax.figure, drawn, labels.marker_boxes(ax, points))
 
 
 def _limit_polygons(limits) -> list[tuple[str, np.ndarray, dict]]:
@@ -199,6 +200,27 @@ def _view_limits(ax, results) -> None:
             union = np.maximum(hi, verts.max(axis=0)) - np.minimum(lo, verts.min(axis=0))
             if union.max() <= 2 * size:
                 ax.update_datalim(verts)
+
+
+NAME_ROWS, NAME_ROW_PT = 4, 8.5  # keyframe names over the progress panel: rows of 7 pt text
+
+
+def _place_keyframe_names(ax, r) -> None:
+    """Each keyframe's name over its mark on the progress panel, in the lowest row where it covers no
+    other name."""
+    from matplotlib.transforms import Bbox
+
+    ax.get_xlim()  # the autoscaled time axis the names are measured on
+    names = [(ax.annotate(k.name, (t, 1.0), xycoords=("data", "axes fraction"), xytext=(0, 0),
+                          textcoords="offset points", fontsize=7, annotation_clip=False),
+              labels.above(NAME_ROWS, NAME_ROW_PT)) for k, t in zip(r.shot.keyframes, r.trajectory.keyframe_times,
+                                                                    strict=True)]
+    renderer = ax.figure.canvas.get_renderer()
+    box = ax.get_window_extent(renderer)
+    dpt = ax.figure.dpi / 72
+    # The band under the title, a little wider than the panel so the last name may start at its edge.
+    band = Bbox([[box.x0 - 30 * dpt, box.y1], [box.x1 + 30 * dpt, box.y1 + (NAME_ROWS * NAME_ROW_PT + 2) * dpt]])
+    labels.place(ax.figure, names, area=band)
 
 
 def _norm(vmax: float):
@@ -304,10 +326,11 @@ def _decorate(fig, ax_map, ax_alt, ax, results, speed_lines) -> None:
     ax_map.legend(loc="best", fontsize=8)
     ax_alt.set(ylabel="altitude up [m]", xlabel="time [s]", title="altitude (band: limits)")
     ax["progress"].set(ylabel="fraction [0-1]", ylim=(-0.03, 1.03))
-    ax["progress"].set_title("progress: path length (solid), camera turn (dashed)")
-    names = [k.name for k in results[0].shot.keyframes]
-    top = ax["progress"].secondary_xaxis("top")
-    top.set_xticks(results[0].trajectory.keyframe_times, names, fontsize=7, rotation=25, ha="left")
+    # The keyframes' names go in rows between the panel and its title (see _place_keyframe_names).
+    ax["progress"].set_title("progress: path length (solid), camera turn (dashed)",
+                             pad=NAME_ROWS * NAME_ROW_PT + 2 * labels.PAD_PT)
+    times = results[0].trajectory.keyframe_times
+    ax["progress"].secondary_xaxis("top").set_xticks(times, [""] * len(times))
     ax["speed"].set(ylabel="speed [m/s]", title="speed: horizontal (solid), vertical (dotted)")
     ax["accel"].set(ylabel="acceleration [m/s²]", title="acceleration: horizontal (solid), vertical (dotted)")
     ax["jerk"].set(ylabel="|jerk| [m/s³]", xlabel="time [s]", title="jerk (no bound in the model)")
