@@ -68,7 +68,8 @@ def bound_violations(traj, shot) -> dict[str, float]:
         g, h = _polygon(radius)
         out[name] = float(np.max(xy @ g.T - h) / (2 * radius))
 
-    polygon("horizontal force", v.horizontal_thrust(traj.force[:, :2], traj.velocity[:-1, :2]), v.max_horizontal_force)
+    thrust = v.horizontal_thrust(traj.force[:, :2], traj.velocity[:-1, :2])
+    polygon("horizontal force", np.vstack([traj.force[:, :2], thrust]), v.max_horizontal_force)
     box("thrust", traj.force[:, 2], v.min_thrust, v.max_thrust)
     box("yaw torque", traj.yaw_torque, -v.max_yaw_torque, v.max_yaw_torque)
     box("gimbal yaw rate", traj.gimbal_rates[:, 0], -v.gimbal_yaw_rate, v.gimbal_yaw_rate)

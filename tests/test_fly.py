@@ -600,6 +600,7 @@ def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
     report = json.loads(r.stdout)
     check = {c["name"]: c for c in report["checks"]}["mission timing"]
     assert check["status"] == "fail" and "--accept-timing" in check["detail"]
+    assert "(limit 1 m rms)" in check["detail"]  # the tolerance asked for, not a multiple the waypoints used
     predicted = report["predicted"]
     # ArduCopter's engine cannot cover 7 m in 2.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
     assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]

@@ -49,9 +49,10 @@ def failures(checks: list[Check]) -> list[Check]:
 
 def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
         waypoint_plan=None, params: dict[str, float] | None = None, prediction=None,
-        accept_timing: bool = False) -> list[Check]:
+        accept_timing: bool = False, tolerance_m: float | None = None) -> list[Check]:
     """All checks; `info` is the vehicle's VehicleInfo (None in a dry run), `params` what fly sets for
-    the flight (raw ArduPilot units), so that the vehicle is judged as it will fly."""
+    the flight (raw ArduPilot units), so that the vehicle is judged as it will fly; `tolerance_m` the
+    mission tolerance asked for (ArduPilot's waypoints may be chosen at a multiple of it)."""
     checks = [_origin(shot), _home(shot, info, max_home_distance_m)]
     checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
     checks.append(_endurance(shot, flight, info))
@@ -61,7 +62,8 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
     if prediction is not None:
-        checks.append(_timing(prediction, waypoint_plan.tolerance_m, accept_timing))
+        asked = waypoint_plan.tolerance_m if tolerance_m is None else tolerance_m
+        checks.append(_timing(prediction, asked, accept_timing))
     checks.append(_frame(info))
     if flight.mode == "stream":
         checks.append(_arming(flight.arm, info))

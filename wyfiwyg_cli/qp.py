@@ -308,10 +308,13 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
     def box_rows(name, cols, count, lo, hi, times_):
         add(name, np.arange(count), cols, 1.0, count, lo, hi, times_)
 
-    thrust = [(1.0, lay.u(stage, 0), lay.u(stage, 1))]
-    if veh.drag > 0:  # the thrust also holds the drag of the stage's starting velocity
-        thrust.append((mass * veh.drag, lay.x(stage, 4), lay.x(stage, 5)))
-    polygon_rows("horizontal force", thrust, n, veh.max_horizontal_force, t_stage)
+    net = [(1.0, lay.u(stage, 0), lay.u(stage, 1))]
+    polygon_rows("horizontal force", net, n, veh.max_horizontal_force, t_stage)
+    if veh.drag > 0:
+        # The thrust also holds the drag of the stage's starting velocity; the net force stays bounded
+        # as well, since an autopilot limits the acceleration it commands, however the drag helps.
+        polygon_rows("horizontal force", net + [(mass * veh.drag, lay.x(stage, 4), lay.x(stage, 5))], n,
+                     veh.max_horizontal_force, t_stage)
     box_rows("thrust", lay.u(stage, 2), n, veh.min_thrust, veh.max_thrust, t_stage)
     box_rows("yaw torque", lay.u(stage, model.M), n, -veh.max_yaw_torque, veh.max_yaw_torque, t_stage)
     box_rows("gimbal yaw rate", lay.u(stage, model.UG_PSI), n, -veh.gimbal_yaw_rate, veh.gimbal_yaw_rate, t_stage)

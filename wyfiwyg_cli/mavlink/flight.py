@@ -123,7 +123,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             items = [home_item(home), *items]
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
-                           options.accept_timing)
+                           options.accept_timing, options.tolerance_m)
     return Prepared(firmware, setpoints, checks, wp, items, params, prediction)
 
 
