@@ -5,7 +5,9 @@ how many plans may run side by side in the memory there is.
 Calibrated on this 2-core machine (2026-12-15, bench/bench.py's synthetic shots): OSQP plans take
 0.5 s and 240 MB at 5 000 stages, 3.9 s and 0.9 GB at 30 000 (the bench's largest), 17 s and 1.7 GB
 at 60 000; with a keyframe more than every 50 stages OSQP fails and PIQP takes over, at about 3 ms
-and 1.7x the memory a stage (10 000 keyframes over 90 000 stages: 324 s, 3.7 GB). A video frame
+and 1.7x the memory a stage (10 000 keyframes over 90 000 stages: 324 s, 3.7 GB). Each fence side and
+max_distance side is a row at every stage, and rows of many sides cost more each (the factorisation
+fills in): 16 sides add 0.17 GB and 3.7 s at 30 000 stages, 1 000 sides 1.2 GB and 20 s at 1 200. A video frame
 costs about 75 ns a pixel to render and encode, and 3 bytes per 1 000 pixels of MP4.
 """
 
@@ -22,6 +24,7 @@ _BASE_BYTES = 90e6  # the interpreter with numpy, scipy and the solvers
 _STAGE_BYTES = 27e3
 _OSQP_STAGE_S = 1.0e-4  # and the factorisation outgrows the cache: x (1 + stages / 40 000)
 _FALLBACK_STAGE_S = 3e-3
+_HALFPLANE_BYTES, _HALFPLANE_S = 350.0, 8e-6  # per side and stage, x (1 + sides / 500) and (1 + sides / 1 000)
 _FALLBACK_DENSITY = 0.02  # keyframes per stage beyond which OSQP fails and PIQP solves
 _FALLBACK_MEMORY = 1.7
 _PIXEL_S = 75e-9
@@ -43,19 +46,25 @@ def configure(force: bool = False, notify=None) -> None:
     _STATE.update(force=force, notify=notify, warned=None)
 
 
-def plan_estimate(name: str, stages: int, keyframes: int) -> Estimate:
-    """One QP over `stages` stages with `keyframes` cost points."""
+def plan_estimate(name: str, stages: int, keyframes: int, sides: int = 0) -> Estimate:
+    """One QP over `stages` stages with `keyframes` cost points and a horizontal envelope (the fence
+    and the max_distance polygon) of `sides` half-planes."""
     fallback = keyframes > _FALLBACK_DENSITY * stages
     per_stage = _FALLBACK_STAGE_S if fallback else _OSQP_STAGE_S * (1 + stages / 40_000)
     memory = _BASE_BYTES + stages * _STAGE_BYTES * (_FALLBACK_MEMORY if fallback else 1.0)
-    return Estimate(f"planning {name} ({stages} stages, {keyframes} keyframes)", stages * per_stage, memory,
-                    "shorten or split the shot, raise timing.dt or space the keyframes")
+    rows = stages * sides
+    what = f"{stages} stages, {keyframes} keyframes" + (f", {sides} fence and max_distance sides" if sides else "")
+    return Estimate(f"planning {name} ({what})", stages * per_stage + rows * _HALFPLANE_S * (1 + sides / 1000),
+                    memory + rows * _HALFPLANE_BYTES * (1 + sides / 500),
+                    "shorten or split the shot, raise timing.dt or space the keyframes"
+                    + (", or give a fence of fewer sides" if sides else ""))
 
 
 def shot_estimate(shot) -> Estimate:
     from wyfiwyg_cli.plannable import stage_count
 
-    return plan_estimate(shot.file, stage_count(shot.duration, shot.timing.dt), len(shot.keyframes))
+    return plan_estimate(shot.file, stage_count(shot.duration, shot.timing.dt), len(shot.keyframes),
+                         len(shot.limits.halfplanes()[1]))
 
 
 def render_estimate(name: str, frames: int, width: int, height: int, gif: bool = False) -> Estimate:

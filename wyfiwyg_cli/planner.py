@@ -224,7 +224,7 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
             from None
     qp, sol, traj = solved.qp, solved.solution, solved.trajectory
     errs = metrics.keyframe_errors(traj, shot)
-    warnings = _limit_warnings(qp, sol, traj, shot, errs, tolerance_m, tolerance_deg, solved.slack)
+    warnings = shot.warnings + _limit_warnings(qp, sol, traj, shot, errs, tolerance_m, tolerance_deg, solved.slack)
     warnings += scene_warnings(traj, shot)
     if sol.status != "solved":
         warnings.append(f"the solver reported '{sol.status}'")

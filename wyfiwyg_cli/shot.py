@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -133,6 +133,7 @@ class Shot:
     scene: list[SceneObject] = field(default_factory=list)
     raw: dict = field(default_factory=dict)
     marks: Marks | None = None
+    warnings: list[str] = field(default_factory=list)  # about the file as read (plan and validate show them)
 
     @property
     def times(self) -> np.ndarray:
@@ -519,6 +520,21 @@ def _limits(ch: _Checker, value) -> Limits | None:
     return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist)
 
 
+def _simplified_fence(limits: Limits, keyframes: list[Keyframe]) -> tuple[Limits, list[str]]:
+    """The limits with a fence of more than MAX_FENCE_SIDES sides replaced by one of at most that many
+    inside it, holding the keyframes (the polygon every later step uses), and the warning that says so."""
+    from wyfiwyg_cli.fence import MAX_FENCE_SIDES, depth, simplify
+
+    if limits.fence is None or len(limits.fence) <= MAX_FENCE_SIDES:
+        return limits, []
+    inner = simplify(limits.fence, np.array([k.position for k in keyframes]))
+    if len(inner) == len(limits.fence):  # every vertex holds a keyframe in: the budget judges its size
+        return limits, []
+    return replace(limits, fence=inner), [
+        f"fence simplified from {len(limits.fence)} to {len(inner)} sides, up to "
+        f"{depth(limits.fence, inner):.3g} m inside the fence given"]
+
+
 def _inside_envelope(limits: Limits, p: np.ndarray) -> str | None:
     """Which limit a position violates (None when inside), with the optimiser's polygons."""
     tol = 1e-6
@@ -638,9 +654,11 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         if why:
             problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
     problems.raise_if_any()
+    limits, warnings = _simplified_fence(limits, keyframes)
 
     shot = Shot(name=name, file=file, vehicle=veh, limits=limits, timing=timing, weights=weights,
-                camera=camera, keyframes=keyframes, origin=origin, scene=scene, raw=top, marks=marks)
+                camera=camera, keyframes=keyframes, origin=origin, scene=scene, raw=top, marks=marks,
+                warnings=warnings)
     _resolve_angles(shot)
     if resolve_times:
         fill_times(shot, problems)

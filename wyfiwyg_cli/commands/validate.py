@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error
+from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error, warn
 
 # A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
 # (720 for 72) than meant: validate says so, and accepts it.
@@ -43,6 +43,8 @@ def command(
             results.append({"file": path, "valid": False, "exit_code": code, "problems": lines})
             continue
         codes.append(0)
+        for text in shot.warnings:
+            warn(path, text)
         for where, text in heading_notes(shot):
             note(where, text)
         times = [round(t, 3) for t in shot.times]
