@@ -134,6 +134,11 @@ def test_the_estimate_counts_the_fence_sides():
     fenced = budget.plan_estimate("s.yaml", 1200, 3, sides=48)
     assert fenced.seconds > plain.seconds and fenced.bytes > plain.bytes
     assert "48 fence and max_distance sides" in fenced.what
+    # An imported flight's shot (max_distance, at most IMPORT_STAGES) still plans without a word.
+    from wyfiwyg_cli.recordings.to_shot import IMPORT_STAGES
+
+    imported = budget.plan_estimate("import.yaml", IMPORT_STAGES, 300, sides=16)
+    assert imported.seconds < budget.WARN_S and imported.bytes < budget.WARN_BYTES
     budget.configure(force=False)
     with pytest.raises(InputError, match=r"1200 stages, 3 keyframes, 10000 fence and max_distance sides.*fewer sides"):
         budget.check(budget.plan_estimate("s.yaml", 1200, 3, sides=10_000))

@@ -7,7 +7,7 @@ Calibrated on this 2-core machine (2026-12-15, bench/bench.py's synthetic shots)
 at 60 000; with a keyframe more than every 50 stages OSQP fails and PIQP takes over, at about 3 ms
 and 1.7x the memory a stage (10 000 keyframes over 90 000 stages: 324 s, 3.7 GB). Each fence side and
 max_distance side is a row at every stage, and rows of many sides cost more each (the factorisation
-fills in): 16 sides add 0.17 GB and 3.7 s at 30 000 stages, 1 000 sides 1.2 GB and 20 s at 1 200. A video frame
+fills in): 16 sides add 0.16 GB and 3.7 s at 30 000 stages, 1 000 sides 1.2 GB and 20 s at 1 200. A video frame
 costs about 75 ns a pixel to render and encode, and 3 bytes per 1 000 pixels of MP4.
 """
 
@@ -24,7 +24,7 @@ _BASE_BYTES = 90e6  # the interpreter with numpy, scipy and the solvers
 _STAGE_BYTES = 27e3
 _OSQP_STAGE_S = 1.0e-4  # and the factorisation outgrows the cache: x (1 + stages / 40 000)
 _FALLBACK_STAGE_S = 3e-3
-_HALFPLANE_BYTES, _HALFPLANE_S = 350.0, 8e-6  # per side and stage, x (1 + sides / 500) and (1 + sides / 1 000)
+_HALFPLANE_BYTES, _HALFPLANE_S = 330.0, 8e-6  # per side and stage, x (1 + sides / 500) and (1 + sides / 1 000)
 _FALLBACK_DENSITY = 0.02  # keyframes per stage beyond which OSQP fails and PIQP solves
 _FALLBACK_MEMORY = 1.7
 _PIXEL_S = 75e-9
