@@ -19,7 +19,8 @@ index and time) and column it finds wrong, all vectorised:
    ranges; altitude band, fence, max distance; rest and holds) within planner.BOUND_TOLERANCE of its
    range, as the planner checks its own solutions;
 7. the summary: warnings a list of text, the figures consumers show recomputed from the samples;
-8. re-planning the embedded shot gives the same samples within REPLAN_TOLERANCE_M / _DEG, when this
+8. re-planning the embedded shot gives the same samples within REPLAN_TOLERANCE_M / _DEG, or samples
+   that cost no more than the re-plan by the shot's own objective (solver tolerances), when this
    version of the planner made it and the solve is short (at most REPLAN_MAX_STAGES stages, about a
    second); otherwise a note says why it was not re-planned, and checks 4 to 6 stand alone.
 """
@@ -40,6 +41,7 @@ DYNAMICS_TOLERANCE = 1e-6  # m, m/s, m/s^2, N, N m, rad, rad/s
 REPLAN_MAX_STAGES = 2000  # the 1800-stage valley shot re-plans in 0.4 to 0.9 s on two idle cores
 REPLAN_TOLERANCE_M = 0.01
 REPLAN_TOLERANCE_DEG = 0.1
+OBJECTIVE_TOLERANCE = 1e-4  # relative: samples that cost no more than the re-plan are a plan of the shot
 SUMMARY_TOLERANCE = 1e-6  # relative, and absolute in the figure's unit
 # Jerks are third differences of the file's 9-decimal samples: 1e-9 / dt^3, some 1e-5 at dt 0.05.
 JERK_TOLERANCE = 1e-3
@@ -371,8 +373,16 @@ def check_summary(summary: dict, traj, shot) -> None:
                          f"{[round(float(t), 3) for t in shot.times]}")
 
 
-def compare_replanned(s: _Samples, replanned) -> None:
-    """Check 8: the worst column and row against the re-planned samples."""
+def compare_replanned(s: _Samples, replanned, traj) -> None:
+    """Check 8: the worst column and row against the re-planned samples. The QP's solution is only as
+    exact as the solver's tolerances, and which solver converged first may differ from run to run, so
+    samples that differ but cost no more than the re-plan (the shot's own objective) are its plan too."""
+    from wyfiwyg_cli.planner import stacked
+
+    qp = replanned.qp
+    again_cost = qp.objective(stacked(replanned.trajectory))
+    if qp.objective(stacked(traj)) <= again_cost + OBJECTIVE_TOLERANCE * max(abs(again_cost), 1e-9):
+        return
     again = replanned.trajectory.to_samples()
     worst = None
     for col in ("east", "north", "up", "body_heading", "gimbal_yaw", "gimbal_pitch"):
@@ -435,5 +445,5 @@ def verify(data: dict, shot, file: str, replan: bool = True, qp=None):
     check_limits(s, qp if qp is not None else build_qp(shot), traj)
     check_summary(data["summary"], traj, shot)
     if replanned is not None:
-        compare_replanned(s, replanned)
+        compare_replanned(s, replanned, traj)
     return traj, notes

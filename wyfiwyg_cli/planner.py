@@ -53,7 +53,7 @@ def trajectory_from_solution(qp: QP, sol: Solution, shot: Shot, times=None, simu
     )
 
 
-def _stacked(traj: Trajectory) -> np.ndarray:
+def stacked(traj: Trajectory) -> np.ndarray:
     x = np.column_stack([traj.position[:, 0], traj.position[:, 1], traj.position[:, 2], traj.body_heading,
                          traj.velocity, traj.body_yaw_rate, traj.gimbal_yaw, traj.gimbal_pitch])
     u = np.column_stack([traj.force, traj.yaw_torque, traj.gimbal_rates])
@@ -63,7 +63,7 @@ def _stacked(traj: Trajectory) -> np.ndarray:
 def bound_excess(qp: QP, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """Each constraint row's distance past its nearer bound as a fraction of the row's range (<= 0
     means within), and that range."""
-    ax = qp.A @ _stacked(traj)
+    ax = qp.A @ stacked(traj)
     finite_range = np.where(np.isfinite(qp.u - qp.l), qp.u - qp.l, 0.0)
     mag = np.maximum.reduce([finite_range, np.where(np.isfinite(qp.u), np.abs(qp.u), 0),
                              np.where(np.isfinite(qp.l), np.abs(qp.l), 0), np.ones_like(qp.u)])
