@@ -144,6 +144,12 @@ def test_start_end_and_default_output(tmp_path, monkeypatch):
     assert r.exit_code == 0, r.stderr
     shot = load_shot(tmp_path / "walk.yaml")
     np.testing.assert_allclose(shot.times, [0, 2.5, 5, 7.5, 10], atol=1e-9)
+    # the default name never replaces a shot that is there; an -o the user gives does
+    before = (tmp_path / "walk.yaml").read_bytes()
+    r = run("walk.csv", "--interval", "5")
+    assert r.exit_code == 2 and "walk.yaml: exists; give -o walk.yaml" in r.stderr
+    assert (tmp_path / "walk.yaml").read_bytes() == before
+    assert run("walk.csv", "--interval", "5", "-o", "walk.yaml").exit_code == 0
 
 
 def test_litchi_mission_times_filled_in(tmp_path):

@@ -67,6 +67,9 @@ def command(
     frame = geo.parse_origin_option(origin) if origin is not None else None
     take_stdout(output, as_json)
     target = Path(output) if output else Path(Path(log).stem + ".yaml")
+    if not output and target.exists():
+        # A shot is hand work: only an -o the user gave may replace one.
+        raise InputError(f"{target}: exists; give -o {target} to replace it, or -o another name")
     check_outputs([("the shot", str(target))], [log])
 
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
