@@ -53,6 +53,7 @@ ENGINE_DT = 0.05  # s between the prediction's samples
 GOAL_RMS_M, GOAL_DURATION, GOAL_ANGLE_RMS_DEG = 1.0, 0.05, 3.0
 LADDER = (1.0, 2.0, 3.0, 5.0, 8.0)  # multiples of the tolerances whose waypoints are tried
 FINALISTS = 2
+LADDER_BUDGET_S = 2 * SPEED_FIT_BUDGET_S  # simulated mission seconds the ladder may take at most (a 340 s shot)
 MIN_HOLD_S = 0.1  # a hold the fit shortens stays a stop (a hold of 0 would blend into the next leg)
 
 
@@ -239,7 +240,10 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     # budget (a screening's few flights undersell waypoints that need many speed changes), and the
     # best screened other half of it.
     screened, seen = [], set()
-    for factor in LADDER:
+    # A long mission cannot afford the ladder's flights (each a flight of the whole mission): its own
+    # waypoints only, as fitted before.
+    ladder = LADDER if traj.duration * (len(LADDER) + FINALISTS) <= LADDER_BUDGET_S else (1.0,)
+    for factor in ladder:
         plan = choose_waypoints(traj, factor * tolerance_m, factor * tolerance_deg, max_waypoints,
                                 mission_engine("ardupilot"))
         key = tuple(w.t for w in plan.waypoints)
