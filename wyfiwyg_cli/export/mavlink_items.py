@@ -63,8 +63,11 @@ NAN = float("nan")
 # ArduPilot: a NAV_DELAY this long on arrival at the first waypoint before the shot starts, so that the
 # vehicle stops and settles there (a waypoint followed by a waypoint is flown through at speed, and one
 # counts as reached within WPNAV_RADIUS of the stopped target): on ArduCopter SITL without it the first
-# leg began with the vehicle still closing in, lagging its target, and ran 1 s late.
-ARDUPILOT_SETTLE_S = 2.0
+# leg began with the vehicle still closing in, lagging its target, and ran 1 s late. It also lets the
+# first CONDITION_YAW finish: up to half a turn from the take-off heading at ATC_SLEW_YAW's 60 deg/s
+# (3 s). With 2 s the valley mission left its first waypoint still 50 deg short, and the next, slow,
+# CONDITION_YAW turned from there: 38 deg off for two minutes.
+ARDUPILOT_SETTLE_S = 5.0
 
 
 def _gimbal_item(kind: str, pitch_deg: float, firmware: str) -> MissionItem:
