@@ -23,7 +23,7 @@ from tests.mav_peer import PX4, Faults, Peer
 from tests.test_export_common import ORIGIN, arc_trajectory, build
 from wyfiwyg_cli.errors import LinkError
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
-from wyfiwyg_cli.export.mavlink_items import mission_items
+from wyfiwyg_cli.export.mavlink_items import ARDUPILOT_SETTLE_S, mission_items
 from wyfiwyg_cli.export.waypoints import Waypoint, WaypointPlan, choose_waypoints
 from wyfiwyg_cli.geo import geodetic_to_enu
 from wyfiwyg_cli.mavlink import mission as mp
@@ -401,7 +401,7 @@ def test_ardupilot_holds_keep_their_fraction_of_a_second():
         elif it.command == 93 and nav >= 0:
             flown[nav] += it.params[0]
     # the first waypoint also gets ArduPilot's settling delay before the shot starts
-    assert flown[0] == pytest.approx(holds[0] + 2.0, abs=0.05)
+    assert flown[0] == pytest.approx(holds[0] + ARDUPILOT_SETTLE_S, abs=0.05)
     assert flown[1:] == pytest.approx(holds[1:], abs=0.05)
 
 
