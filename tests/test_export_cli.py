@@ -92,7 +92,8 @@ def test_unreachable_tolerance_is_exit_3_and_keeps_the_old_file(files):
     (["--format", "shapefile"], "--format: expected one of"),
     (["--format", "wpl", "--firmware", "inav"], "--firmware"),
     (["--format", "wpl", "--origin", "north"], "--origin"),
-    (["--format", "wpl", "--tolerance-m", "0"], "tolerances must be > 0"),
+    (["--format", "wpl", "--tolerance-m", "0"], "--tolerance-m and --tolerance-deg: expected finite numbers > 0"),
+    (["--format", "wpl", "--tolerance-m", "inf"], "--tolerance-m and --tolerance-deg: expected finite numbers > 0"),
 ])
 def test_bad_options_are_exit_2(files, args, words):
     r = run(files["plan"], *args, "-o", files["dir"] / "never")

@@ -648,3 +648,10 @@ def test_a_serial_device_that_cannot_open_is_exit_1(shot_file, tmp_path, device)
         device = f"serial:{tmp_path / 'log.tlog'}"
     r = run(shot_file, "--connect", device, "--ready-timeout", "1")
     assert r.exit_code == 1 and "serial device" in r.stderr and "internal error" not in r.stderr, r.stderr
+
+
+def test_a_shot_flown_directly_says_its_plans_warnings(tmp_path):
+    shot = tmp_path / "far.yaml"  # keyframe b beyond what the vehicle can reach in 1 s: a missed keyframe
+    shot.write_text(shot_text(time_b=1.0))
+    r = run(shot, "--dry-run", "--mode", "stream")
+    assert f"{shot}: warning: keyframes[1] (b) missed" in r.stderr

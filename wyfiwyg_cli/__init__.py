@@ -6,4 +6,4 @@ The CLI (``wyfiwyg``) is a thin layer over this package; everything it does can 
 Python: ``load_shot``, ``plan_shot`` and the modules named in the README.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

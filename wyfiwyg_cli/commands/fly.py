@@ -101,6 +101,8 @@ def command(
         check_outputs([("--tlog", str(tlog))], [source])  # before the vehicle is spoken to
     origin_opt = parse_origin_option(origin) if origin is not None else None
     result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly")
+    for w in result.warnings:  # a shot planned here; a plan file's were said when it was planned
+        warn(source, w)
     for text in result.notes:
         note(source, text)
 

@@ -16,6 +16,7 @@ final waypoint list, measured at every stage boundary of the trajectory.
 from __future__ import annotations
 
 import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,8 +126,9 @@ def choose_waypoints(
     if engine not in ENGINES:
         raise InputError(f"waypoint engine: expected one of {', '.join(ENGINES)}, found {engine!r}")
     steps = ENGINES[engine]
-    if not (tolerance_m > 0 and tolerance_deg > 0):
-        raise InputError(f"tolerances must be > 0, found {tolerance_m} m and {tolerance_deg} deg")
+    if not (0 < tolerance_m < math.inf and 0 < tolerance_deg < math.inf):
+        raise InputError(f"--tolerance-m and --tolerance-deg: expected finite numbers > 0, found {tolerance_m:g} m "
+                         f"and {tolerance_deg:g} deg")
     if max_waypoints is not None and max_waypoints < 2:
         raise InputError(f"--max-waypoints: expected at least 2, found {max_waypoints}")
     t = traj.t
