@@ -27,7 +27,7 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                               "WPNAV_ACCEL_Z": 100.0, "WPNAV_JERK": 1.0, "WPNAV_ACCEL_C": 0.0, "WPNAV_RADIUS": 200.0,
                               "ATC_RATE_R_MAX": 0.0, "ATC_RATE_P_MAX": 0.0, "ATC_ACCEL_R_MAX": 110000.0,
                               "ATC_ACCEL_P_MAX": 110000.0, "ATC_INPUT_TC": 0.15, "SCHED_LOOP_RATE": 400.0,
-                              "PSC_JERK_XY": 5.0, "PSC_JERK_Z": 5.0,
+                              "PSC_JERK_XY": 5.0, "PSC_JERK_Z": 5.0, "PSC_VELXY_FF": 0.0,
                               # four motors, then the servo mount's tilt and pan (as tests/sitl/gimbal.parm)
                               **{f"SERVO{i}_FUNCTION": float({1: 33, 2: 34, 3: 35, 4: 36, 9: 7, 10: 6}.get(i, 0))
                                  for i in range(1, 17)}},

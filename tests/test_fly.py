@@ -655,3 +655,14 @@ def test_a_shot_flown_directly_says_its_plans_warnings(tmp_path):
     shot.write_text(shot_text(time_b=1.0))
     r = run(shot, "--dry-run", "--mode", "stream")
     assert f"{shot}: warning: keyframes[1] (b) missed" in r.stderr
+
+
+def test_a_stream_for_a_vehicle_with_drag_feeds_it_forward_and_restores_the_gain(tmp_path):
+    shot = tmp_path / "drag.yaml"
+    shot.write_text(shot_text().replace("max_vertical_jerk: 5}", "max_vertical_jerk: 5, drag: 0.45}"))
+    with Peer() as peer:
+        r = run(shot, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--json")
+        assert r.exit_code == 0, r.stderr
+        report = json.loads(r.stdout)
+        assert report["params_set"] == {"PSC_VELXY_FF": [0.0, 0.45]}
+        assert report["params_restored"] == {"PSC_VELXY_FF": 0.0} and peer.params["PSC_VELXY_FF"] == 0.0

@@ -22,6 +22,10 @@ CMD_ARM = 400
 # What an ArduPilot mission flies with: no waypoint re-aims the vehicle (the mission's CONDITION_YAW
 # items hold the heading across waypoints; with the default 2 each NAV item would face the next one).
 ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
+# GUIDED's velocity controller adds PSC_VELXY_FF times the target velocity to its acceleration: with
+# the profile's linear drag (1/s) there, the drag is held at once instead of by the integrator, which
+# let the vehicle trail its target by up to 0.8 m at the start and end of every fast leg.
+DRAG_FEEDFORWARD_PARAM = "PSC_VELXY_FF"
 DEFAULT_ANGLE_MAX = math.radians(30.0)  # ArduCopter's ANGLE_MAX, for a vehicle that does not say
 
 
@@ -121,6 +125,8 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                               home_alt=home.alt)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
+    if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
+        params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
                            options.accept_timing, options.tolerance_m)
@@ -207,9 +213,18 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
                                    options.arm)
-    with holds_on_failure(link, on_hold):
-        report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
-                            stream_options, progress, on_tick)
+    record = options.param_record or params.default_record_path()
+    changed = params.apply(link, prepared.params, record) if prepared.params else {}
+    if changed:
+        summary["params_set"] = {name: list(v) for name, v in changed.items()}
+    try:
+        with holds_on_failure(link, on_hold):
+            report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
+                                stream_options, progress, on_tick)
+    finally:
+        # GUIDED has stopped streaming (ended, or told to hold): the gains may go back now.
+        if changed:
+            summary["params_restored"] = params.restore(link, record)
     summary.update(report.as_dict())
     summary["end_action"] = options.end
     return summary
