@@ -15,7 +15,9 @@ MODES = {
 }
 # What "hold" means per firmware, best first (BRAKE stops hard and needs no pilot input).
 HOLD = {"ardupilot": ("BRAKE", "LOITER"), "px4": ("HOLD",)}
-END_MODES = {"ardupilot": {"hold": "LOITER", "rtl": "RTL", "land": "LAND"},
+# The end of a shot holds in BRAKE too: LOITER follows the pilot's sticks, and without a pilot (a
+# script, or SITL, whose throttle rests low) it sank at the descent rate the moment the shot ended.
+END_MODES = {"ardupilot": {"hold": "BRAKE", "rtl": "RTL", "land": "LAND"},
              "px4": {"hold": "HOLD", "rtl": "RTL", "land": "LAND"}}
 STREAM_MODE = {"ardupilot": "GUIDED", "px4": "OFFBOARD"}
 
