@@ -44,9 +44,7 @@ def mean_angular_jerk_deg(traj: Trajectory) -> float:
 
 def force_use(traj: Trajectory, vehicle) -> np.ndarray:
     """Per stage, the largest |u - mid| / half-range over the bounded force components and yaw torque."""
-    thrust = vehicle.horizontal_thrust(traj.force[:, :2], traj.velocity[:-1, :2])
-    horiz = np.maximum(np.linalg.norm(thrust, axis=1), np.linalg.norm(traj.force[:, :2], axis=1)) \
-        / vehicle.max_horizontal_force
+    horiz = vehicle.horizontal_force_use(traj.force[:, :2], traj.velocity[:-1, :2])
     mid = 0.5 * (vehicle.max_thrust + vehicle.min_thrust)
     half = 0.5 * (vehicle.max_thrust - vehicle.min_thrust)
     vert = np.abs(traj.force[:, 2] - mid) / half if half > 0 else np.zeros(traj.stages)

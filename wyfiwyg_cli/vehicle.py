@@ -59,6 +59,14 @@ class Vehicle:
         """The thrust's horizontal part (N) for net horizontal forces `force_h` at velocities `velocity_h`."""
         return force_h + self.mass * self.drag * velocity_h
 
+    def horizontal_force_use(self, force_h, velocity_h):
+        """Per stage, how much of max_horizontal_force is used: the QP bounds both the net force and the
+        thrust that also holds the drag, so the larger of the two."""
+        import numpy as np
+
+        thrust = self.horizontal_thrust(force_h, velocity_h)
+        return np.maximum(np.linalg.norm(thrust, axis=1), np.linalg.norm(force_h, axis=1)) / self.max_horizontal_force
+
     def to_file_dict(self) -> dict:
         """The profile in the shot format's units (degrees), as `vehicle:` would spell it."""
         out = {}

@@ -251,10 +251,10 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
             continue
         seen.add(key)
         fitted, _, prediction = fit_speeds(plan, traj, engine, top, SPEED_FIT_BUDGET_S / (4 * len(LADDER)))
-        screened.append((score(prediction) if factor != 1.0 else -1.0, factor, plan, fitted, prediction))
-    screened.sort(key=lambda c: c[0])
+        screened.append((factor, plan, fitted, prediction))
+    screened.sort(key=lambda c: (c[0] != 1.0, score(c[3])))  # the tolerances' own first, then by score
     best = None
-    for _, factor, plan, fitted, prediction in screened[:FINALISTS]:
+    for factor, plan, fitted, prediction in screened[:FINALISTS]:
         budget = SPEED_FIT_BUDGET_S if factor == 1.0 else SPEED_FIT_BUDGET_S / 2
         refitted, _, better = fit_speeds(plan, traj, engine, top, budget)
         if score(better) < score(prediction):

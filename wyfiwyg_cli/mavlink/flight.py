@@ -180,8 +180,8 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     summary: dict = {}
     if options.fence:
         summary.update(upload_fence(link, shot.limits, shot.origin))
+    record = options.param_record or params.default_record_path()
     if options.mode == "mission":
-        record = options.param_record or params.default_record_path()
         changed = params.apply(link, prepared.params, record)
         if changed:
             summary["params_set"] = {name: list(v) for name, v in changed.items()}
@@ -213,7 +213,6 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
                                    options.arm)
-    record = options.param_record or params.default_record_path()
     changed = params.apply(link, prepared.params, record) if prepared.params else {}
     if changed:
         summary["params_set"] = {name: list(v) for name, v in changed.items()}

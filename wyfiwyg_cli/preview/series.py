@@ -58,8 +58,7 @@ def force_use(traj, vehicle) -> ForceUse:
     mid = (vehicle.max_thrust + vehicle.min_thrust) / 2
     half = (vehicle.max_thrust - vehicle.min_thrust) / 2
     return ForceUse(
-        horizontal_force=_use(np.linalg.norm(vehicle.horizontal_thrust(traj.force[:, :2], traj.velocity[:-1, :2]),
-                                             axis=1), vehicle.max_horizontal_force),
+        horizontal_force=vehicle.horizontal_force_use(traj.force[:, :2], traj.velocity[:-1, :2]),
         thrust=_use(traj.force[:, 2] - mid, half),
         yaw_torque=_use(traj.yaw_torque, vehicle.max_yaw_torque),
         gimbal_yaw_rate=_use(traj.gimbal_rates[:, 0], vehicle.gimbal_yaw_rate),
