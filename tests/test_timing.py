@@ -9,13 +9,14 @@ import json
 import numpy as np
 import pytest
 
-from tests.conftest import SHOTS_DIR, keyframe_errors, run_cli
+from tests.conftest import SHOTS_DIR, run_cli
 from wyfiwyg_cli.planner import plan_shot, solve_checked
 from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.timing import _Objective, _Param, optimize_times, optimize_untimed
+from wyfiwyg_cli.timing import Blend, _Objective, _Param, optimize_times, optimize_untimed
 
 COAST = SHOTS_DIR / "uneven_coast.yaml"
 CITY = SHOTS_DIR / "uneven_city.yaml"
+UNEVEN = ["uneven_coast", "uneven_city", "uneven_river"]  # even times, uneven distances
 
 SHORT = """version: 1
 keyframes:
@@ -29,13 +30,14 @@ keyframes:
 # ------------------------------------------------------------------------------------------ gradient
 
 
-def _gradients(shot, h=1e-4):
+def _gradients(shot, h=1e-4, blend=Blend()):
     """The envelope gradient of f over every keyframe time but the first (the last one free: the
     duration too), and central differences of f re-solved with PIQP on the same stages."""
     m = len(shot.keyframes)
     anchored = np.zeros(m, bool)
     anchored[0] = True
     obj = _Objective(shot, _Param(shot, anchored), 0.0, "envelope", "piqp")
+    obj.blend = blend
     times = shot.times.copy()
     grad = obj.grad_times(times, obj.solve(times))
     fd = np.zeros(m)
@@ -44,7 +46,8 @@ def _gradients(shot, h=1e-4):
         for sign in (1, -1):
             tt = times.copy()
             tt[j] += sign * h
-            values.append(solve_checked(shot, tt, obj.stages, backend="piqp").solution.objective)
+            solved = solve_checked(shot, tt, obj.stages, backend="piqp")
+            values.append(blend.objective(solved.qp, solved.solution.x))
         fd[j] = (values[0] - values[1]) / (2 * h)
     return grad, fd
 
@@ -78,20 +81,54 @@ def test_envelope_gradient_of_the_duration_with_keyframes_on_stage_boundaries(na
     _assert_close(*_gradients(load_shot(SHOTS_DIR / f"{name}.yaml")))
 
 
+def test_envelope_gradient_of_a_blended_objective_matches_finite_differences():
+    """The camera and position blocks priced apart (as the time optimisation does by default): the
+    keyframe terms and the duration's Lagrangian each scaled by their block's price."""
+    _assert_close(*_gradients(_off_grid("uneven_coast"), blend=Blend(position=2.0, camera=0.3)))
+
+
+def test_the_blocks_are_the_plans_objective():
+    result = plan_shot(load_shot(COAST))
+    f_pos, f_cam = Blend().parts(result.qp, result.solution.x)
+    assert f_pos > 0 and f_cam > 0
+    assert f_pos + f_cam == pytest.approx(result.solution.objective, rel=1e-9)
+    blend = Blend.normalised((f_pos, f_cam), 0.5)
+    assert blend.objective(result.qp, result.solution.x) == pytest.approx(f_pos + f_cam, rel=1e-9)
+    assert blend.camera * f_cam == pytest.approx(0.5 * blend.position * f_pos, rel=1e-9)
+
+
 # ------------------------------------------------------------------------------------------ optimisation
 
 
-def test_keep_duration_smooths_uneven_city():
-    shot = load_shot(CITY)
+@pytest.mark.parametrize("name", UNEVEN)
+def test_keep_duration_smooths_the_position_without_sacrificing_the_camera(name):
+    """The issue's goal, measured on a fresh plan of the times found: position jerk down >= 40% and
+    angular jerk up <= 10% (down, on these shots, where the turns are uneven too)."""
+    shot = load_shot(SHOTS_DIR / f"{name}.yaml")
     result = optimize_times(shot, keep_duration=True)
-    before, after = result.before.summary, result.after.summary
-    assert after["mean_jerk_mps3"] <= 0.75 * before["mean_jerk_mps3"]
+    before = plan_shot(shot).summary
+    after = plan_shot(shot.with_times(result.shot.times)).summary
+    assert after["mean_jerk_mps3"] <= 0.6 * before["mean_jerk_mps3"]
+    assert after["mean_angular_jerk_dps3"] <= 1.1 * before["mean_angular_jerk_dps3"]
     assert after["duration_s"] == pytest.approx(before["duration_s"], abs=1e-9)
-    assert result.shot.times[0] == 0 and result.shot.times[-1] == pytest.approx(60)
+    assert result.shot.times[0] == 0 and result.shot.times[-1] == pytest.approx(shot.duration)
     assert np.all(np.diff(result.shot.times) >= shot.timing.min_gap - 1e-9)
-    pos, _, _ = keyframe_errors(result.after.trajectory, result.shot)
-    assert pos.max() <= 0.05
+    assert after["max_position_error_m"] <= 0.05
     assert result.objective_after < result.objective_before
+
+
+def test_the_camera_weight_leans_either_way():
+    shot = load_shot(SHOTS_DIR / "uneven_river.yaml")
+    position, camera = (optimize_times(shot, keep_duration=True, camera_weight=c).after.summary for c in (0.1, 3.0))
+    assert position["mean_jerk_mps3"] < camera["mean_jerk_mps3"]
+    assert camera["mean_angular_jerk_dps3"] < position["mean_angular_jerk_dps3"]
+
+
+def test_camera_weight_must_not_be_negative(tmp_path):
+    result = run_cli("optimize-time", COAST, "--camera-weight", "-1", "-o", tmp_path / "x.yaml")
+    assert result.exit_code == 2
+    assert result.stderr.startswith("error: --camera-weight: expected a number >= 0")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_duration_falls_as_the_time_weight_rises():
@@ -152,9 +189,10 @@ def test_keep_duration_smooths_uneven_coast(retimed_coast):
     assert set(report) >= {"before", "after", "iterations", "time_s", "stop_reason", "keyframe_times_s"}
     assert report["keyframe_times_s"] == after["keyframe_times_s"]
     assert report["keyframe_times_s"][0] == 0 and report["keyframe_times_s"][-1] == 20
-    # the long legs got more time than the short ones (4, 25, 6, 25, 4 m at 4 s each before)
+    # the long legs got more time than the short ones (4, 25, 6, 25, 4 m at 4 s each before; the
+    # last short one turns the camera by 10 deg in heading and pitch into a stop, and keeps its time)
     legs = np.diff(report["keyframe_times_s"])
-    assert legs[1] > legs[0] and legs[3] > legs[4]
+    assert legs[1] > legs[0] and legs[3] > legs[2]
 
 
 def test_retimed_shot_keeps_the_comments_and_validates(retimed_coast):

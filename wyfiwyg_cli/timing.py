@@ -3,7 +3,9 @@ motion is smooth over the whole shot.
 
     minimise over keyframe times   F(t) = f(t) + W T(t)
 
-f(t) is the optimal value of the plan's QP for keyframe times t, T the duration. Keyframes keep their
+f(t) is the optimal value of the plan's QP for keyframe times t, T the duration, its position and
+camera blocks (independent QPs) each priced relative to its value at the start times (Blend): summed in
+SI units the camera's rotation hardly counted, and evening out the motion squeezed its turns. Keyframes keep their
 order with at least the shot format's minimum gap; anchored keyframes (the first; the last with
 --keep-duration; explicit times under `plan --optimize-time`) do not move.
 
@@ -36,6 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wyfiwyg_cli import model
 from wyfiwyg_cli.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.plannable import precheck, stage_count
 from wyfiwyg_cli.planner import PlanResult, Solved, plan_shot, solve_checked, trajectory_from_solution
@@ -48,6 +51,11 @@ TIME_DECIMALS = 3  # written times are rounded to milliseconds; the "after" plan
 # fraction of the cost per step. None searches on the shot's own stages.
 SEARCH_DT = 0.1
 SEARCH_STAGES = 500  # and at most this many stages, so that a three-minute shot searches as fast as a 50 s one
+# How much the camera counts against the position by default, each relative to its start: at 0.5 the
+# position jerk falls by 43-65% and the angular jerk by 15-50% on uneven_coast, uneven_city and
+# uneven_river (at 1, uneven_city's position jerk fell only 39%; the plain sum, None, raised the angular
+# jerk by 24-228%).
+CAMERA_WEIGHT = 0.5
 
 
 @dataclass
@@ -174,14 +182,64 @@ def _softmax(z):
     return e / e.sum()
 
 
-def _lagrangian(qp, sol) -> float:
-    """L(x, y) with OSQP's dual signs: y > 0 prices the upper bound, y < 0 the lower one."""
-    x, y = sol.x, sol.y
-    bound = np.where(y > 0, qp.u, np.where(y < 0, qp.l, 0.0))
-    return qp.objective(x) + float(y @ (qp.A @ x - bound))
+CAMERA_STATES = (model.PSI, model.OMEGA, model.PSI_G, model.PHI_G)
+CAMERA_INPUTS = (model.M, model.UG_PSI, model.UG_PHI)
 
 
-def _target_rate_gradient(shot: Shot, solved: Solved, times: np.ndarray) -> np.ndarray:
+def _camera_rows(qp) -> tuple[np.ndarray, np.ndarray]:
+    """Which cost rows and which constraint rows belong to the camera's angles (the rest to the
+    position): the model's two blocks share no variable, cost or constraint, so the plan's QP is two
+    independent QPs and its optimum their sum."""
+    lay = qp.layout
+    cols = np.zeros(lay.n_vars)
+    cols[lay.x(np.arange(lay.stages + 1)[:, None], np.array(CAMERA_STATES)).ravel()] = 1.0
+    cols[lay.u(np.arange(lay.stages)[:, None], np.array(CAMERA_INPUTS)).ravel()] = 1.0
+    return abs(qp.cost_rows) @ cols > 0, abs(qp.A) @ cols > 0
+
+
+@dataclass(frozen=True)
+class Blend:
+    """The time optimisation's price of the two blocks: f = position * f_position + camera * f_camera.
+    Both are the plan's own costs (keyframes and jerk); what differs from the plan is only how much each
+    block counts when times are traded, since at fixed times the blocks are solved independently."""
+
+    position: float = 1.0
+    camera: float = 1.0
+
+    @classmethod
+    def normalised(cls, parts: tuple[float, float], camera_weight: float) -> Blend:
+        """Each block relative to its value at the start times, the camera's `camera_weight` times the
+        position's, the total at the start times unchanged (so that weights.time keeps its meaning).
+        SI units price a m/s^3 of the vehicle like 57 deg/s^3 of the camera: re-timing then traded the
+        camera's rotation away for the position's smoothness. A block with no cost (a camera that
+        never turns) leaves the plain sum."""
+        f_pos, f_cam = parts
+        total = f_pos + f_cam
+        if min(f_pos, f_cam) <= 1e-9 * total:
+            return cls()
+        return cls(total / ((1 + camera_weight) * f_pos), camera_weight * total / ((1 + camera_weight) * f_cam))
+
+    def parts(self, qp, x: np.ndarray) -> tuple[float, float]:
+        cam, _ = _camera_rows(qp)
+        r = qp.cost_rows @ x - qp.cost_target
+        wr = qp.cost_weight * r * r
+        return float(wr[~cam].sum()), float(wr[cam].sum())
+
+    def objective(self, qp, x: np.ndarray) -> float:
+        f_pos, f_cam = self.parts(qp, x)
+        return self.position * f_pos + self.camera * f_cam
+
+    def lagrangian(self, qp, sol) -> float:
+        """L(x, y) of the blended problem, whose duals are the plan's scaled per block (OSQP's signs:
+        y > 0 prices the upper bound, y < 0 the lower one)."""
+        x, y = sol.x, sol.y
+        bound = np.where(y > 0, qp.u, np.where(y < 0, qp.l, 0.0))
+        _, cam = _camera_rows(qp)
+        scaled = y * np.where(cam, self.camera, self.position)
+        return self.objective(qp, x) + float(scaled @ (qp.A @ x - bound))
+
+
+def _target_rate_gradient(shot: Shot, solved: Solved, times: np.ndarray, blend: Blend = Blend()) -> np.ndarray:
     """d f / d t_j for every keyframe, from the keyframe cost rows only (envelope theorem)."""
     raw = trajectory_from_solution(solved.qp, solved.solution, shot, times, simulate=False)
     targets: list[Target] = solved.qp.targets
@@ -195,17 +253,21 @@ def _target_rate_gradient(shot: Shot, solved: Solved, times: np.ndarray) -> np.n
         i = min(int(math.floor(tg.t / raw.dt + 1e-9)), raw.stages - 1)
         head_rate = pose.body_yaw_rate[n] + raw.gimbal_rates[i, 0]
         pitch_rate = raw.gimbal_rates[i, 1]
-        g[tg.keyframe] += 2 * kw * (w.position * (pose.position[n] - tg.position) @ vel
-                                    + w.orientation * ((pose.heading[n] - tg.heading) * head_rate
-                                                       + (pose.pitch[n] - tg.pitch) * pitch_rate))
+        g[tg.keyframe] += 2 * kw * (blend.position * w.position * (pose.position[n] - tg.position) @ vel
+                                    + blend.camera * w.orientation * ((pose.heading[n] - tg.heading) * head_rate
+                                                                      + (pose.pitch[n] - tg.pitch) * pitch_rate))
     return g
 
 
 class _Objective:
     """F(z) and its gradient, caching the last solve for warm starts."""
 
-    def __init__(self, shot: Shot, param: _Param, weight: float, gradient: str, backend: str):
+    def __init__(self, shot: Shot, param: _Param, weight: float, gradient: str, backend: str,
+                 camera_weight: float | None = None):
         self.shot = shot
+        # None: the plan's own sum; otherwise normalised at the first solve (the start times).
+        self.camera_weight = camera_weight
+        self.blend = Blend()
         self.param = param
         self.weight = weight
         self.gradient = gradient
@@ -220,8 +282,13 @@ class _Objective:
     def solve(self, times) -> Solved:
         self.evaluations += 1
         solved = solve_checked(self.shot, times, self.stages, backend=self.backend, previous=self.last)
+        if self.evaluations == 1 and self.camera_weight is not None:
+            self.blend = Blend.normalised(Blend().parts(solved.qp, solved.solution.x), self.camera_weight)
         self.last = solved
         return solved
+
+    def value(self, solved: Solved) -> float:
+        return self.blend.objective(solved.qp, solved.solution.x)
 
     def duration(self, times) -> float:
         return float(times[-1] + self.shot.keyframes[-1].hold)
@@ -236,8 +303,7 @@ class _Objective:
             # A trial point no solver can solve is a bad step, not the end: the line search backtracks.
             self.failed += 1
             return max(self.history) * 10 + 1e6, self.last_grad
-        f = solved.solution.objective
-        value = f + self.weight * self.duration(times)
+        value = self.value(solved) + self.weight * self.duration(times)
         self.history.append(value)
         g_t = self.grad_times(times, solved)
         # t_j = sum_{k<j} (d_k + hold_k): dF/dd_k = sum_{j>k} dF/dt_j, and dT/dd_k = 1.
@@ -248,16 +314,16 @@ class _Objective:
     def grad_times(self, times, solved: Solved) -> np.ndarray:
         free = self.param.free_keyframes
         if self.gradient == "fd":
-            base = solved.solution.objective
+            base = self.value(solved)
             g = np.zeros(len(times))
             h = 1e-3
             for j in np.flatnonzero(free):
                 tt = times.copy()
                 tt[j] += h
-                g[j] = (self.solve(tt).solution.objective - base) / h
+                g[j] = (self.value(self.solve(tt)) - base) / h
             self.last = solved
             return g
-        g = _target_rate_gradient(self.shot, solved, times)
+        g = _target_rate_gradient(self.shot, solved, times, self.blend)
         last = len(times) - 1
         if free[last]:
             g[last] = self._duration_derivative(times, solved)
@@ -275,30 +341,35 @@ class _Objective:
             tt[-1] += sign * h
             qp = build_qp(self.shot, tt, self.stages, target_stages=solved.qp.target_stages)
             if qp.A.shape == solved.qp.A.shape:
-                sides[sign] = _lagrangian(qp, solved.solution)
+                sides[sign] = self.blend.lagrangian(qp, solved.solution)
         if len(sides) == 2:
             return (sides[1] - sides[-1]) / (2 * h)
-        base = _lagrangian(solved.qp, solved.solution)
+        base = self.blend.lagrangian(solved.qp, solved.solution)
         if sides:
             sign, value = next(iter(sides.items()))
             return sign * (value - base) / h
         tt = times.copy()
         tt[-1] += h
-        value = self.solve(tt).solution.objective
+        value = self.value(self.solve(tt))
         self.last = solved
-        return (value - solved.solution.objective) / h
+        return (value - self.value(solved)) / h
 
 
 def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: float | None = None,
                    anchored: np.ndarray | None = None, gradient: str = "envelope", max_iter: int = 60,
                    rtol: float = 1e-5, backend: str = "auto", search_dt: float | None = SEARCH_DT,
-                   tolerance_m: float = 0.5, tolerance_deg: float = 3.0) -> RetimeResult:
+                   tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
+                   camera_weight: float | None = CAMERA_WEIGHT) -> RetimeResult:
     """Re-time `shot`. `anchored` marks keyframes that keep their time (default: the first, and the
-    last with keep_duration). Returns the re-timed shot with its plan before and after."""
+    last with keep_duration). `camera_weight`: how much the camera's cost counts against the
+    position's, each relative to its value at the start times (None: the plan's own sum, in which the
+    camera's rotation hardly counts). Returns the re-timed shot with its plan before and after."""
     from scipy.optimize import minimize
 
     t_start = time.perf_counter()
     weight = shot.weights.time if time_weight is None else float(time_weight)
+    if camera_weight is not None and not (math.isfinite(camera_weight) and camera_weight >= 0):
+        raise InputError(f"--camera-weight: expected a number >= 0, found {camera_weight:g}")
     if not keep_duration and weight <= 0:
         raise InputError(f"--time-weight: expected a number > 0 (a zero weight lets the shot grow without end), "
                          f"found {weight:g}")
@@ -321,7 +392,8 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
         search_dt = max(search_dt, shot.duration / SEARCH_STAGES)
     if search_dt is not None and search_dt > shot.timing.dt:
         search_shot = dataclasses.replace(shot, timing=dataclasses.replace(shot.timing, dt=search_dt))
-    obj = _Objective(search_shot, param, 0.0 if param.trailing is None else weight, gradient, backend)
+    obj = _Objective(search_shot, param, 0.0 if param.trailing is None else weight, gradient, backend,
+                     camera_weight)
     z0 = np.clip(param.z0(), [b[0] for b in param.bounds()], [b[1] for b in param.bounds()])
     try:
         res = minimize(obj, z0, jac=True, method="L-BFGS-B", bounds=param.bounds(),
@@ -343,8 +415,8 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
     except (SolverError, InfeasibleError) as exc:
         return _unchanged(shot, before, obj, t_start, f"{reason}; the re-timed shot could not be planned on its "
                           f"own stages ({exc.message}): kept the original times", int(res.nit))
-    objective_after = after.summary["objective"] + obj.weight * retimed.duration
-    objective_before = before.summary["objective"] + obj.weight * shot.duration
+    objective_after = _value(after, obj) + obj.weight * retimed.duration
+    objective_before = _value(before, obj) + obj.weight * shot.duration
     if objective_after > objective_before:
         # The search grid or the rounding can disagree with the shot's own grid near a flat optimum:
         # never hand back times that plan worse than the ones given.
@@ -356,9 +428,14 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
 
 def _unchanged(shot: Shot, before: PlanResult, obj: _Objective, t_start: float, reason: str,
                iterations: int = 0) -> RetimeResult:
-    value = before.summary["objective"] + obj.weight * shot.duration
+    value = _value(before, obj) + obj.weight * shot.duration
     return RetimeResult(shot.with_times(shot.times), before, before, iterations, obj.evaluations,
                         time.perf_counter() - t_start, reason, value, value, obj.history)
+
+
+def _value(plan: PlanResult, obj: _Objective) -> float:
+    """The search's objective (blended as it was) on a plan made on the shot's own stages."""
+    return obj.blend.objective(plan.qp, plan.solution.x)
 
 
 def _rounded_times(times: np.ndarray, shot: Shot, anchored: np.ndarray) -> np.ndarray:

@@ -53,6 +53,9 @@ def command(
     max_iter: int = typer.Option(60, "--max-iter", help="Iteration cap of the descent.", min=1),
     rtol: float = typer.Option(1e-5, "--rtol", help="Stop when the relative improvement falls below this.",
                                min=0),
+    camera_weight: float = typer.Option(
+        None, "--camera-weight", help="How much the camera's smoothness counts against the position's, each "
+        "relative to its value at the start times, >= 0 (default 0.5; more favours the camera's rotation)."),
     force_large: bool = force_large_option(),
 ):
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
@@ -63,7 +66,7 @@ def command(
     from wyfiwyg_cli.planfile import checked_plan_dict
     from wyfiwyg_cli.retime_yaml import with_times
     from wyfiwyg_cli.shot import load_shot
-    from wyfiwyg_cli.timing import optimize_times
+    from wyfiwyg_cli.timing import CAMERA_WEIGHT, optimize_times
 
     if keep_duration and time_weight is not None:
         raise InputError("--keep-duration and --time-weight: give one or the other (a fixed duration has no weight)")
@@ -80,7 +83,8 @@ def command(
     check_outputs([("the re-timed shot", shot_out), ("its plan", plan_out)], [shot])
     original = load_shot(shot)
     result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
-                            max_iter=max_iter, rtol=rtol)
+                            max_iter=max_iter, rtol=rtol,
+                            camera_weight=CAMERA_WEIGHT if camera_weight is None else camera_weight)
     text = read_input(shot, "a shot file").decode("utf-8")
     result.after.summary["file"] = shot_out
     plan = checked_plan_dict(result.after)
