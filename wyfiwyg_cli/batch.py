@@ -18,6 +18,7 @@ class PlanJob:
     tolerance_deg: float
     optimize_time: bool = False
     vehicle: str | None = None  # a profile replacing the shot's own
+    fit_timing: bool = False
 
 
 def output_paths(shots: list[str], out: str | None, out_dir: str | None, suffix: str = ".plan.json") -> list[str]:
@@ -54,6 +55,14 @@ def run_job(job: PlanJob) -> dict:
             notes.append(f"--optimize-time: {retimed.change()}")
             # The re-timed shot's plan was made by the optimisation already.
             result = retimed.after
+        elif job.fit_timing:
+            from wyfiwyg_cli.fit_timing import fit_timing
+
+            fitted = fit_timing(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
+            notes.append(f"--fit-timing: {fitted.change()}")
+            notes += [f"--fit-timing: {s.first} -> {s.last} {s.asked_s:.3f} -> {s.needed_s:.3f} s ({s.why})"
+                      for s in fitted.segments if s.needed_s > s.asked_s]
+            result = fitted.after
         else:
             result = plan_shot(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
         result.summary["file"] = job.shot

@@ -84,13 +84,26 @@ def check_bounds(qp: QP, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     return over, mag
 
 
+def binding_limits(qp: QP, sol: Solution, over: np.ndarray, lo: float, hi: float,
+                   among: tuple[str, ...] | None = None) -> list[str]:
+    """The limits touched between times lo and hi (a stage either side), the most binding (the largest
+    duals) first."""
+    names = np.array(qp.groups)[qp.row_group]
+    window = ((over > -BOUND_TOLERANCE) & (qp.u > qp.l) & ~np.isin(names, _NOT_LIMITS)
+              & (qp.row_time >= lo - qp.dt) & (qp.row_time <= hi + qp.dt))
+    if among is not None:
+        window &= np.isin(names, among)
+    if not np.any(window):
+        return []
+    score = np.bincount(qp.row_group[window], weights=np.abs(sol.y[window]) + 1e-12, minlength=len(qp.groups))
+    return [qp.groups[i] for i in np.argsort(-score, kind="stable") if score[i] > 0]
+
+
 def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, tol_m, tol_deg,
                     over: np.ndarray) -> list[str]:
     warnings = []
     touching = (over > -BOUND_TOLERANCE) & (qp.u > qp.l)
-    limit_rows = ~np.isin(np.array(qp.groups)[qp.row_group], _NOT_LIMITS)
     times = shot.times
-    dual = np.abs(sol.y)
     missed = _missed(errs, tol_m, tol_deg)
     for k in shot.keyframes:
         if not missed[k.index]:
@@ -100,12 +113,11 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
         p_err = math.degrees(errs["pitch_rad"][k.index])
         lo = times[k.index - 1] if k.index > 0 else 0.0
         hi = times[k.index + 1] if k.index + 1 < len(times) else traj.duration
-        window = limit_rows & touching & (qp.row_time >= lo - qp.dt) & (qp.row_time <= hi + k.hold + qp.dt)
-        if p_err > tol_deg and not (pos_err > tol_m or h_err > tol_deg):
-            window &= np.isin(np.array(qp.groups)[qp.row_group], ("gimbal pitch range", "gimbal pitch rate"))
-        if np.any(window):
-            score = np.bincount(qp.row_group[window], weights=dual[window] + 1e-12, minlength=len(qp.groups))
-            why = f"held back by the {qp.groups[int(np.argmax(score))]} limit"
+        pitch_only = p_err > tol_deg and not (pos_err > tol_m or h_err > tol_deg)
+        binding = binding_limits(qp, sol, over, lo, hi + k.hold,
+                                 ("gimbal pitch range", "gimbal pitch rate") if pitch_only else None)
+        if binding:
+            why = f"held back by the {binding[0]} limit"
         else:
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         warnings.append(

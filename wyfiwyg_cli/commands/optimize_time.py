@@ -56,6 +56,12 @@ def command(
     camera_weight: float = typer.Option(
         None, "--camera-weight", help="How much the camera's smoothness counts against the position's, each "
         "relative to its value at the start times, >= 0 (default 0.5; more favours the camera's rotation)."),
+    feasible: bool = typer.Option(False, "--feasible", help="Instead: the timing nearest the file's at which "
+                                  "every keyframe is reached (explicit times are wishes), with what each segment "
+                                  "needs and why."),
+    tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="Position tolerance for a missed keyframe.", min=0),
+    tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
+                                        min=0),
     force_large: bool = force_large_option(),
 ):
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
@@ -68,6 +74,9 @@ def command(
     from wyfiwyg_cli.shot import load_shot
     from wyfiwyg_cli.timing import CAMERA_WEIGHT, optimize_times
 
+    if feasible and (keep_duration or time_weight is not None or camera_weight is not None):
+        raise InputError("--feasible and --keep-duration, --time-weight or --camera-weight: give one or the other "
+                         "(the nearest feasible timing has no smoothness search)")
     if keep_duration and time_weight is not None:
         raise InputError("--keep-duration and --time-weight: give one or the other (a fixed duration has no weight)")
     if time_weight is not None and not (math.isfinite(time_weight) and time_weight > 0):
@@ -82,9 +91,14 @@ def command(
     plan_out = str(Path(beside).parent / (file_stem(beside) + ".plan.json"))
     check_outputs([("the re-timed shot", shot_out), ("its plan", plan_out)], [shot])
     original = load_shot(shot)
-    result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
-                            max_iter=max_iter, rtol=rtol,
-                            camera_weight=CAMERA_WEIGHT if camera_weight is None else camera_weight)
+    if feasible:
+        from wyfiwyg_cli.fit_timing import fit_timing
+
+        result = fit_timing(original, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
+    else:
+        result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
+                                max_iter=max_iter, rtol=rtol, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg,
+                                camera_weight=CAMERA_WEIGHT if camera_weight is None else camera_weight)
     text = read_input(shot, "a shot file").decode("utf-8")
     result.after.summary["file"] = shot_out
     plan = checked_plan_dict(result.after)
@@ -95,6 +109,9 @@ def command(
         warn(shot_out, w)
     if as_json:
         out_json(result.to_json())
+    elif feasible:
+        out(result.table())
+        out(f"\n{result.solves} solves, {result.time_s:.2f} s: {result.change()}")
     else:
         out(before_after_table(result))
         out(f"\n{result.iterations} iterations, {result.evaluations} solves, {result.time_s:.2f} s: "

@@ -76,6 +76,8 @@ def command(
     strict: bool = typer.Option(False, "--strict", help="Exit 3 if a keyframe is missed beyond the tolerance."),
     optimize_time: bool = typer.Option(False, "--optimize-time",
                                        help="Choose the missing keyframe times by global time optimisation."),
+    fit_timing: bool = typer.Option(False, "--fit-timing", help="Plan at the timing nearest the file's at which "
+                                    "every keyframe is reached (explicit times are wishes; the file is not changed)."),
     tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="Position tolerance for a missed keyframe.", min=0),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
                                         min=0),
@@ -90,9 +92,13 @@ def command(
         from wyfiwyg_cli.vehicle import profile
 
         profile(vehicle)  # a wrong name is exit 2 before anything is solved
+    if optimize_time and fit_timing:
+        from wyfiwyg_cli.errors import InputError
+
+        raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)
     paths = output_paths(shots, output, out_dir)
-    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle)
+    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing)
                 for s, p in zip(shots, paths, strict=True)]
     workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle)
     if len(job_list) > 1 and is_terminal() and not as_json:
