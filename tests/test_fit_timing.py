@@ -183,3 +183,24 @@ def test_the_stop_to_stop_bound_reaches_the_missed_keyframes(text):
         if {i, i + 1} & missed:
             d[i] = max(d[i], bound)
     assert _reaches(shot, d)
+
+
+def test_plans_warning_quotes_a_segment_time_that_reaches_and_the_command(monkeypatch):
+    """From the bound alone: a plain plan stays one solve."""
+    import re
+
+    from wyfiwyg_cli import planner
+
+    calls = []
+    real = planner.solve_checked
+    monkeypatch.setattr(planner, "solve_checked", lambda *a, **k: calls.append(1) or real(*a, **k))
+    shot = load_shot("far.yaml", FAR)
+    result = plan_shot(shot)
+    assert len(calls) == 1
+    missed = [w for w in result.warnings if "missed by" in w]
+    assert len(missed) == 2
+    for w in missed:
+        assert w.endswith("`wyfiwyg plan far.yaml --fit-timing` plans at the nearest timing that does"), w
+    quoted = float(re.search(r"quay -> lighthouse in ([\d.]+) s \(asked 5\.0 s\) would reach it", missed[1])[1])
+    assert quoted > 15
+    assert _reaches(shot, np.array([quoted]))

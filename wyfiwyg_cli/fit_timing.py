@@ -166,7 +166,7 @@ def _shrink(probe: _Probe, d: np.ndarray, lo: float, i: int) -> np.ndarray:
 def _per_segment(probe: _Probe, d0: np.ndarray, missed: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     d = d0.copy()
     grow = _beside(missed)
-    d[grow] = np.maximum(d[grow], _ms_up(bounds[grow]))
+    d[grow] = np.maximum(d[grow], _ms_up(np.where(np.isfinite(bounds), bounds, d)[grow]))
     if np.array_equal(d, d0):
         d[grow] = _ms_up(d[grow] * GROWTH)
     while not probe.reaches(d):

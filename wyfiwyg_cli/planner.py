@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import shlex
 import time
 from dataclasses import dataclass, field
 
@@ -12,6 +13,7 @@ from wyfiwyg_cli import metrics, model
 from wyfiwyg_cli.errors import InfeasibleError, SolverError
 from wyfiwyg_cli.plannable import precheck
 from wyfiwyg_cli.qp import QP, build_qp
+from wyfiwyg_cli.reach import segment_bounds
 from wyfiwyg_cli.shot import Shot
 from wyfiwyg_cli.solver import PiqpSolver, Solution, Solver
 from wyfiwyg_cli.trajectory import Trajectory
@@ -105,6 +107,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
     touching = (over > -BOUND_TOLERANCE) & (qp.u > qp.l)
     times = shot.times
     missed = _missed(errs, tol_m, tol_deg)
+    bounds = segment_bounds(shot) if missed.any() else []
     for k in shot.keyframes:
         if not missed[k.index]:
             continue
@@ -122,7 +125,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         warnings.append(
             f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
-            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}"
+            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{_time_hint(shot, k, bounds, tol_deg)}"
         )
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:
@@ -137,6 +140,27 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
 
 
 MAX_EPISODES = 6  # listed per limit in a warning
+
+
+def _time_hint(shot: Shot, k, bounds: list[tuple[float, str]], tol_deg: float) -> str:
+    """What time would reach a missed keyframe, without solving: the segments beside it at their
+    stop-to-stop time (reach.py) where theirs is shorter, and the command that fits the timing."""
+    lo, hi = shot.vehicle.gimbal_pitch_range
+    if not lo - math.radians(tol_deg) <= k.pitch <= hi + math.radians(tol_deg):
+        return ""  # no time reaches it
+    times, holds, keyframes = shot.times, shot.holds, shot.keyframes
+    longer = []
+    for i in (k.index - 1, k.index):
+        if 0 <= i < len(bounds):
+            asked = times[i + 1] - times[i] - holds[i]
+            if math.isfinite(bounds[i][0]) and bounds[i][0] > asked:
+                # rounded up, so that the time quoted is as safe as the bound
+                longer.append(f"{keyframes[i].name} -> {keyframes[i + 1].name} in "
+                              f"{math.ceil(bounds[i][0] * 10) / 10:.1f} s (asked {asked:.1f} s)")
+    fix = f"`wyfiwyg plan {shlex.quote(shot.file)} --fit-timing` plans at the nearest timing that does"
+    if not longer:
+        return f"; a longer time may reach it: {fix}"
+    return f"; {' and '.join(longer)} would reach it: {fix}"
 
 
 def episodes(times: np.ndarray, dt: float) -> list[tuple[float, float]]:

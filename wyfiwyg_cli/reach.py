@@ -25,15 +25,19 @@ POLYGON = math.cos(math.pi / POLYGON_SIDES)  # the 16-gon's inner radius: the bo
 def rest_to_rest(distance: float, speed: float, accel: float, jerk: float | None = None) -> float:
     """Time to move `distance` from rest to rest with speed, acceleration and (optionally) jerk capped:
     the trapezoid L/v + v/a, or the triangle 2 sqrt(L/a) when it never reaches v, plus a/j for each
-    jerk-limited ramp pair (an upper bound of the S-curve's time)."""
+    jerk-limited ramp pair (an upper bound of the S-curve's time). Infinite where the vehicle cannot
+    move that way at all (a thrust range short of hovering gives no vertical acceleration)."""
     if distance <= 0:
         return 0.0
+    if speed <= 0 or accel <= 0:
+        return math.inf
     top = min(speed, math.sqrt(distance * accel))
     return distance / top + top / accel + (accel / jerk if jerk else 0.0)
 
 
 def segment_bounds(shot: Shot) -> list[tuple[float, str]]:
-    """Per segment (keyframe i to i + 1): a time that is enough, and the limit that sets it."""
+    """Per segment (keyframe i to i + 1): a time that is enough (infinite: none is known), and the limit
+    that sets it."""
     veh = shot.vehicle
     force = POLYGON * veh.max_horizontal_force / veh.mass
     # The thrust also holds the drag: cruise no faster than where half the force goes to it.
@@ -54,7 +58,7 @@ def segment_bounds(shot: Shot) -> list[tuple[float, str]]:
             (rest_to_rest(abs(rise), veh.max_ascent_speed if rise > 0 else veh.max_descent_speed, climb_accel,
                           veh.max_vertical_jerk), "vertical speed"),
             (rest_to_rest(abs(b.heading - a.heading), veh.max_yaw_rate, yaw_accel), "body yaw rate"),
-            (abs(b.pitch - a.pitch) / veh.gimbal_pitch_rate, "gimbal pitch rate"),
+            (rest_to_rest(abs(b.pitch - a.pitch), veh.gimbal_pitch_rate, math.inf), "gimbal pitch rate"),
         ]
         time, why = max(candidates, key=lambda c: c[0])
         out.append((MARGIN * time, why))
