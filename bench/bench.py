@@ -116,13 +116,36 @@ def bench_solver(quick: bool) -> str:
 
 def bench_bundled() -> str:
     rows = []
+    per_stage = {"osqp": [], "piqp": []}
     for path in sorted((ROOT / "shots").glob("*.yaml")):
         shot = load_shot(path)
         t, solved = median_time(lambda s=shot: solve_checked(s), 5)
         rows.append([path.name, f"{shot.duration:.0f} s", len(shot.keyframes), solved.qp.layout.stages,
                      f"{t * 1e3:.1f}", solved.solver.name, solved.solution.iterations])
-    return table("Bundled shots: plan (assemble + solve + check), ms median of 5",
-                 ["shot", "T", "keyframes", "stages", "ms", "solver", "iterations"], rows)
+        if solved.qp.layout.stages <= 1000:  # the long valley's factorisations cost more per stage
+            per_stage[solved.solver.name].append(t / solved.qp.layout.stages)
+    out = table("Bundled shots: plan (assemble + solve + check), ms median of 5",
+                ["shot", "T", "keyframes", "stages", "ms", "solver", "iterations"], rows)
+    if per_stage["osqp"] and per_stage["piqp"]:
+        plain, fell = (statistics.median(per_stage[k]) * 1e6 for k in ("osqp", "piqp"))
+        out += (f"\nup to 1 000 stages, per stage: {plain:.0f} us plain (OSQP), {fell:.0f} us where OSQP's attempt "
+                f"fell back to PIQP: {fell / plain:.1f}x")
+    return out
+
+
+def _turns(b: dict, a: dict) -> str:
+    """Whether evening out the motion kept the camera's turns even (the angular jerk not up by > 10%)."""
+    change = (a["mean_angular_jerk_dps3"] - b["mean_angular_jerk_dps3"]) / b["mean_angular_jerk_dps3"]
+    return f"{change:+.0%}" + ("" if change <= 0.10 else " (turns un-evened)")
+
+
+def timing_shots() -> list[tuple[str, object]]:
+    """Even times, uneven distances; the last two with a speed limit held for part of the shot."""
+    city = (ROOT / "shots" / "uneven_city.yaml").read_text()
+    slow = city.replace("vehicle: default", "vehicle: {base: default, max_horizontal_speed: 7}")
+    return [(name, load_shot(ROOT / "shots" / f"{name}.yaml")) for name in ("uneven_coast", "uneven_city",
+                                                                        "uneven_river")] + [
+        ("uneven_city at 7 m/s", load_shot("uneven_city_7mps.yaml", slow))]
 
 
 def bench_timing() -> str:
@@ -130,29 +153,32 @@ def bench_timing() -> str:
 
     rows = []
     ratios = []
-    for name in ("uneven_coast", "uneven_city"):
-        shot = load_shot(ROOT / "shots" / f"{name}.yaml")
+    for name, shot in timing_shots():
         results = {}
-        for gradient in ("envelope", "fd"):
+        for gradient in ("envelope", "fd") if name in ("uneven_coast", "uneven_city") else ("envelope",):
             repeats = 3 if gradient == "envelope" else 1
             t, r = median_time(lambda g=gradient, s=shot: optimize_times(s, keep_duration=True, gradient=g), repeats)
             results[gradient] = (t, r)
             b, a = r.before.summary, r.after.summary
             rows.append([name, len(shot.keyframes), f"{shot.duration:g} s", gradient, f"{t:.2f}", r.evaluations,
-                         f"{b['mean_jerk_mps3']:.3f} -> {a['mean_jerk_mps3']:.3f}",
+                         r.piqp_solves, f"{b['mean_jerk_mps3']:.3f} -> {a['mean_jerk_mps3']:.3f}",
                          f"{(a['mean_jerk_mps3'] - b['mean_jerk_mps3']) / b['mean_jerk_mps3']:+.0%}",
-                         f"{b['mean_angular_jerk_dps3']:.2f} -> {a['mean_angular_jerk_dps3']:.2f}",
+                         f"{b['mean_angular_jerk_dps3']:.2f} -> {a['mean_angular_jerk_dps3']:.2f}", _turns(b, a),
                          f"{a['max_position_error_m']:.3f}", r.stop_reason])
-        ratios.append(f"{name}: fd / envelope end-to-end = {results['fd'][0] / results['envelope'][0]:.1f}x")
-        for w in (0.25, 1.0, 4.0):
+        if "fd" in results:
+            ratios.append(f"{name}: fd / envelope end-to-end = {results['fd'][0] / results['envelope'][0]:.1f}x")
+        for w in (0.25, 1.0, 4.0) if name == "uneven_city" else ():
             t, r = median_time(lambda s=shot, w=w: optimize_times(s, time_weight=w), 1)
             b, a = r.before.summary, r.after.summary
             rows.append([name, len(shot.keyframes), f"{shot.duration:g} s", f"W={w:g}", f"{t:.2f}", r.evaluations,
-                         f"{b['mean_jerk_mps3']:.3f} -> {a['mean_jerk_mps3']:.3f}", f"T {a['duration_s']:.1f} s", "",
-                         f"{a['max_position_error_m']:.3f}", r.stop_reason])
-    return table("Time optimisation (keep-duration unless W given): seconds end to end, median",
-                 ["shot", "kf", "T", "gradient", "s", "solves", "jerk m/s^3", "change", "ang jerk deg/s^3",
-                  "pos err m", "stop"], rows) + "\n" + "\n".join(ratios)
+                         r.piqp_solves, f"{b['mean_jerk_mps3']:.3f} -> {a['mean_jerk_mps3']:.3f}",
+                         f"T {a['duration_s']:.1f} s", f"{b['mean_angular_jerk_dps3']:.2f} -> "
+                         f"{a['mean_angular_jerk_dps3']:.2f}", _turns(b, a), f"{a['max_position_error_m']:.3f}",
+                         r.stop_reason])
+    return table("Time optimisation (keep-duration unless W given): seconds end to end, median; PIQP = solves "
+                 "that fell back to it (of the search's and the plans before and after)",
+                 ["shot", "kf", "T", "gradient", "s", "solves", "PIQP", "jerk m/s^3", "change", "ang jerk deg/s^3",
+                  "ang change", "pos err m", "stop"], rows) + "\n" + "\n".join(ratios)
 
 
 def bench_startup() -> str:

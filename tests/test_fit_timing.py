@@ -133,7 +133,7 @@ def test_a_shot_that_reaches_everything_is_unchanged(tmp_path):
     result = run_cli("optimize-time", src, "--feasible", "-o", out, "--json")
     assert result.exit_code == 0, result.stderr
     report = json.loads(result.stdout)
-    assert report["changed"] is False and report["method"] == "unchanged" and report["solves"] == 0
+    assert report["changed"] is False and report["method"] == "unchanged" and report["solves"] == 1
     assert out.read_text() == src.read_text()
 
 

@@ -32,6 +32,7 @@ from wyfiwyg_cli.planner import PlanResult, Solved, binding_limits, bound_excess
 from wyfiwyg_cli.planner import _missed as missed_in
 from wyfiwyg_cli.reach import segment_bounds
 from wyfiwyg_cli.shot import Shot
+from wyfiwyg_cli.timing import piqp_plans
 
 GROWTH = 1.5
 MAX_GROWTH = 100.0  # times the asked duration: beyond that, no timing is said to reach the keyframe
@@ -63,6 +64,7 @@ class FitResult:
     distance_s: float
     uniform_distance_s: float | None  # None where the uniform stretch was shown farther without solving it
     solves: int
+    piqp_solves: int  # of those, the ones PIQP made
     time_s: float
 
     @property
@@ -73,7 +75,8 @@ class FitResult:
         return {"before": self.before.summary, "after": self.after.summary, "method": self.method,
                 "segments": [s.to_json() for s in self.segments], "distance_s": self.distance_s,
                 "uniform_distance_s": self.uniform_distance_s, "keyframe_times_s": [float(t) for t in self.shot.times],
-                "solves": self.solves, "time_s": self.time_s, "changed": self.changed}
+                "solves": self.solves, "piqp_solves": self.piqp_solves, "time_s": self.time_s,
+                "changed": self.changed}
 
     def change(self) -> str:
         if not self.changed:
@@ -108,6 +111,7 @@ class _Probe:
         self.last: Solved | None = None
         self.seen: dict[bytes, np.ndarray] = {}
         self.solves = 0
+        self.piqp_solves = 0
 
     def times(self, durations: np.ndarray) -> np.ndarray:
         return times_for(self.shot, durations)
@@ -119,6 +123,7 @@ class _Probe:
             retimed = self.shot.with_times(self.times(durations))
             try:
                 self.last = solve_checked(retimed, backend=self.backend, previous=self.last)
+                self.piqp_solves += self.last.solver.name == "piqp"
                 errs = metrics.keyframe_errors(self.last.trajectory, retimed)
                 self.seen[key] = missed_in(errs, self.tol_m, self.tol_deg)
             except (SolverError, InfeasibleError):
@@ -210,8 +215,8 @@ def fit_timing(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
     d0 = np.diff(shot.times) - shot.holds[:-1]
     missed = missed_in(metrics.keyframe_errors(before.trajectory, shot), tolerance_m, tolerance_deg)
     if not missed.any():
-        return FitResult(shot, before, before, _segments(shot, d0, d0, before), "unchanged", 0.0, 0.0, 0,
-                         time.perf_counter() - t_start)
+        return FitResult(shot, before, before, _segments(shot, d0, d0, before), "unchanged", 0.0, 0.0, 1,
+                         piqp_plans(before), time.perf_counter() - t_start)
     probe = _Probe(shot, tolerance_m, tolerance_deg, backend)
     probe.seen[d0.tobytes()] = missed
     bounds = np.array([b for b, _ in segment_bounds(shot)])
@@ -235,7 +240,7 @@ def fit_timing(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
     retimed = shot.with_times(times_for(shot, d))
     after = plan_shot(retimed, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg, backend=backend)
     return FitResult(retimed, before, after, _segments(shot, d0, d, after), method, distance, uniform_distance,
-                     probe.solves + 2, time.perf_counter() - t_start)
+                     probe.solves + 2, probe.piqp_solves + piqp_plans(before, after), time.perf_counter() - t_start)
 
 
 def _segments(shot: Shot, d0: np.ndarray, d: np.ndarray, plan: PlanResult) -> list[Segment]:

@@ -14,8 +14,11 @@ Settings, measured on this project's problems (see `make bench`):
 - rho 0.03, alpha 1.8: over the bundled shots and the 20 s / 60 s benchmark shots, the fastest of
   rho 0.003-0.3 x alpha 1.6/1.8 x check_termination 5/10 (0.27 s in all against 0.59 s for OSQP's
   rho 0.1, alpha 1.6; the orbit went from 150 to 20 iterations).
-- max_iter 250: the polished solves of the bundled and benchmark shots need 30-180 iterations; a problem
-  that needs more (degenerate active sets, e.g. a keyframe exactly at a gimbal stop) is cheaper in PIQP.
+- max_iter 60: the trusted solves of the bundled and benchmark shots need 20-50 iterations from a cold
+  start; those whose polish fails (degenerate active sets: a keyframe exactly at a gimbal stop, a speed
+  limit held for seconds) had spent 100-250 iterations first, and PIQP, as fast as a plain OSQP solve
+  here, solves them anyway: at 250 the failed attempt made a fallback plan 3x a plain one. A
+  warm-started re-solve that needs more goes to PIQP too.
 
 The fallback is PIQP (a proximal interior-point method): 10-20 iterations whatever the conditioning,
 exact to 1e-7, but each iteration is a factorisation, so on easy problems it is slower than OSQP's
@@ -40,7 +43,7 @@ SETTINGS = {
     "eps_rel": 1e-3,
     "rho": 0.03,
     "alpha": 1.8,
-    "max_iter": 250,
+    "max_iter": 60,
     "adaptive_rho": True,
     "check_termination": 10,
 }
@@ -105,7 +108,7 @@ class Solver:
                 self.prob.warm_start(x=(warm.x - self.x_ref) / self.D)
         t0 = time.perf_counter()
         res = self._solve()
-        if refine and not self._trusted(res) and str(res.info.status) == "solved":
+        if refine and not self._trusted(res) and str(res.info.status) in ("solved", "maximum iterations reached"):
             self.prob.update_settings(eps_abs=1e-6, eps_rel=1e-6, max_iter=20000)
             res = self._solve()
             self.prob.update_settings(eps_abs=self.settings["eps_abs"], eps_rel=self.settings["eps_rel"],

@@ -70,6 +70,7 @@ class RetimeResult:
     objective_before: float
     objective_after: float
     history: list[float] = field(default_factory=list)
+    piqp_solves: int = 0  # of the solves (the search's and the plans before and after), those PIQP made
 
     def to_json(self) -> dict:
         return {
@@ -80,6 +81,7 @@ class RetimeResult:
             "stop_reason": self.stop_reason,
             "keyframe_times_s": [float(t) for t in self.shot.times],
             "evaluations": self.evaluations,
+            "piqp_solves": self.piqp_solves,
             "objective_before": self.objective_before,
             "objective_after": self.objective_after,
             "changed": self.changed,
@@ -277,11 +279,13 @@ class _Objective:
         self.last_grad: np.ndarray | None = None
         self.failed = 0
         self.evaluations = 0
+        self.piqp_solves = 0
         self.history: list[float] = []
 
     def solve(self, times) -> Solved:
         self.evaluations += 1
         solved = solve_checked(self.shot, times, self.stages, backend=self.backend, previous=self.last)
+        self.piqp_solves += solved.solver.name == "piqp"
         if self.evaluations == 1 and self.camera_weight is not None:
             self.blend = Blend.normalised(Blend().parts(solved.qp, solved.solution.x), self.camera_weight)
         self.last = solved
@@ -386,7 +390,7 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
     if param.size == 0 or (param.trailing is None and all(b - a < 2 for a, b, _ in param.groups)):
         return RetimeResult(shot, before, before, 0, 0, time.perf_counter() - t_start,
                             "nothing to optimise: every keyframe time is fixed", before.summary["objective"],
-                            before.summary["objective"])
+                            before.summary["objective"], piqp_solves=piqp_plans(before))
     search_shot = shot
     if search_dt is not None:
         search_dt = max(search_dt, shot.duration / SEARCH_STAGES)
@@ -423,14 +427,21 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
         return _unchanged(shot, before, obj, t_start, f"{reason}; no improvement on the shot's own stages, "
                           "kept the original times", int(res.nit))
     return RetimeResult(retimed, before, after, int(res.nit), obj.evaluations, time.perf_counter() - t_start,
-                        reason, objective_before, objective_after, obj.history)
+                        reason, objective_before, objective_after, obj.history,
+                        obj.piqp_solves + piqp_plans(before, after))
 
 
 def _unchanged(shot: Shot, before: PlanResult, obj: _Objective, t_start: float, reason: str,
                iterations: int = 0) -> RetimeResult:
     value = _value(before, obj) + obj.weight * shot.duration
     return RetimeResult(shot.with_times(shot.times), before, before, iterations, obj.evaluations,
-                        time.perf_counter() - t_start, reason, value, value, obj.history)
+                        time.perf_counter() - t_start, reason, value, value, obj.history,
+                        obj.piqp_solves + piqp_plans(before))
+
+
+def piqp_plans(*plans: PlanResult) -> int:
+    """How many of these plans PIQP solved (the fallback)."""
+    return sum(p.summary["solver"]["name"] == "piqp" for p in plans)
 
 
 def _value(plan: PlanResult, obj: _Objective) -> float:
