@@ -213,14 +213,12 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
                   previous: Solved | None = None) -> Solved:
     """Assemble, solve and verify. With "auto", OSQP first (updated in place and warm-started from
     `previous` when the sparsity pattern is unchanged), PIQP when OSQP does not converge within its
-    iteration cap or its solution fails the bound check; PIQP at once when `previous` (a search's last
-    solve, of a problem like this one) needed it, instead of an OSQP attempt that would fail again."""
+    iteration cap or its solution fails the bound check."""
     t0 = time.perf_counter()
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
-    sticky = backend == "auto" and previous is not None and previous.solver.name == "piqp"
-    if backend == "osqp" or (backend == "auto" and not sticky):
+    if backend in ("auto", "osqp"):
         try:
             solver = previous.solver if previous is not None else None
             warm = previous.solution if previous is not None else None

@@ -17,8 +17,9 @@ Settings, measured on this project's problems (see `make bench`):
 - max_iter 60: the trusted solves of the bundled and benchmark shots need 20-50 iterations from a cold
   start; those whose polish fails (degenerate active sets: a keyframe exactly at a gimbal stop, a speed
   limit held for seconds) had spent 100-250 iterations first, and PIQP, as fast as a plain OSQP solve
-  here, solves them anyway: at 250 the failed attempt made a fallback plan 3x a plain one. A
-  warm-started re-solve that needs more goes to PIQP too.
+  here, solves them anyway: at 250 the failed attempt made a fallback plan 3x a plain one, at 60
+  2.4x (`make bench`). A warm-started re-solve that needs more goes to PIQP too (time optimisation of
+  uneven_city at 7 m/s: 5.4-7.4 s at 250, 3.4-4.4 s at 60, every one of its 33 solves PIQP's).
 
 The fallback is PIQP (a proximal interior-point method): 10-20 iterations whatever the conditioning,
 exact to 1e-7, but each iteration is a factorisation, so on easy problems it is slower than OSQP's
