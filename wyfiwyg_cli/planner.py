@@ -207,18 +207,22 @@ class Solved:
     slack: np.ndarray  # per constraint row, distance past the bound as a fraction of its range
     build_time: float
     solver: object  # kept for warm-started re-solves with the same sparsity
+    fallbacks: int = 0  # consecutive solves of a search, up to this one, that OSQP's attempt did not make
 
 
 def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: str = "auto",
                   previous: Solved | None = None) -> Solved:
     """Assemble, solve and verify. With "auto", OSQP first (updated in place and warm-started from
     `previous` when the sparsity pattern is unchanged), PIQP when OSQP does not converge within its
-    iteration cap or its solution fails the bound check."""
+    iteration cap or its solution fails the bound check. In a search, after n fallbacks in a row OSQP is
+    tried again only when n is a power of two: where a limit binds for long, every attempt fails
+    (time optimisation of uneven_city at 7 m/s: 33 of 33), and the attempts cost a third of the search."""
     t0 = time.perf_counter()
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
-    if backend in ("auto", "osqp"):
+    fallbacks = previous.fallbacks if previous is not None else 0
+    if backend == "osqp" or (backend == "auto" and fallbacks & (fallbacks - 1) == 0):
         try:
             solver = previous.solver if previous is not None else None
             warm = previous.solution if previous is not None else None
@@ -248,7 +252,7 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
         sol = solver.solve(refine=True)
     traj = trajectory_from_solution(qp, sol, shot, times)
     slack, _ = check_bounds(qp, traj)
-    return Solved(qp, sol, traj, slack, build_time, solver)
+    return Solved(qp, sol, traj, slack, build_time, solver, fallbacks + 1)
 
 
 def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, backend: str = "auto") -> PlanResult:
