@@ -302,3 +302,24 @@ def test_keep_duration_keeps_a_filled_in_duration_to_the_millisecond():
     result = optimize_times(shot, keep_duration=True)
     assert result.shot.duration == pytest.approx(shot.duration, abs=5e-4)
     assert result.shot.duration == round(result.shot.duration, 3)
+
+
+def test_a_search_retries_osqp_after_1_2_4_fallbacks_in_a_row(monkeypatch):
+    """Where a limit binds for long, OSQP's attempt fails every time: after n fallbacks in a row it is
+    tried again only when n is a power of two (the others go to PIQP at once)."""
+    from wyfiwyg_cli import solver as solver_mod
+
+    text = (SHOTS_DIR / "uneven_city.yaml").read_text().replace(
+        "vehicle: default", "vehicle: {base: default, max_horizontal_speed: 7}")
+    shot = load_shot("slow.yaml", text)
+    attempts = []
+    real = solver_mod.Solver.solve
+    monkeypatch.setattr(solver_mod.Solver, "solve", lambda self, *a, **k: attempts.append(1) or real(self, *a, **k))
+    previous, streaks, tried = None, [], []
+    for _ in range(6):
+        before = len(attempts)
+        previous = solve_checked(shot, previous=previous)
+        streaks.append(previous.fallbacks)
+        tried.append(len(attempts) > before)
+    assert streaks == [1, 2, 3, 4, 5, 6], streaks  # OSQP never made one here
+    assert tried == [True, True, True, False, True, False]  # after 0, 1, 2, 3, 4, 5 fallbacks
