@@ -40,6 +40,7 @@ COMMANDS = {
     "preview": ("preview", "Draw a shot sheet, contact sheet, video and tour."),
     "import-flight": ("import_flight", "Turn a recorded flight into a shot."),
     "compare": ("compare", "Measure how far a flown log strayed from its plan."),
+    "watch": ("watch", "Re-plan shots on every save and show them on a page."),
 }
 
 # Value names in help, by option or argument (a command's own entry first); without one an option is

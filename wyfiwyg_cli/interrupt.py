@@ -36,6 +36,11 @@ def leave(code: int, at_once: bool = False) -> None:
     sys.exit(code)
 
 
+def abandon(thread: threading.Thread) -> None:
+    """A daemon thread that may still be in native code when the process ends (leave() then exits at once)."""
+    _ABANDONED.append(thread)
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the program is so that it cleans up as for Ctrl-C."""
 

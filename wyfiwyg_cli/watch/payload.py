@@ -1,0 +1,61 @@
+"""What the page draws of one plan, as strict JSON: the plots' series (thinned to what a screen shows),
+the keyframes asked and delivered, the scene, the limits, the summary table and the warnings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MAX_POINTS = 1500  # per plotted series: more than a plot's width in pixels
+
+
+def _thin(n: int) -> np.ndarray:
+    """Indices of at most MAX_POINTS samples out of n, both ends kept."""
+    return np.unique(np.linspace(0, n - 1, min(n, MAX_POINTS)).round().astype(int))
+
+
+def _r(values, digits: int = 3) -> list:
+    return np.round(np.asarray(values, float), digits).tolist()
+
+
+def plan_payload(result, table: str) -> dict:
+    """The page's data of `result` (a PlanResult); `table` is its summary as `plan` prints it."""
+    from wyfiwyg_cli.metrics import keyframe_errors
+    from wyfiwyg_cli.preview.series import path_progress, turn_progress
+
+    traj, shot = result.trajectory, result.shot
+    at = _thin(len(traj.t))
+    series = {
+        "t": _r(traj.t[at]), "east": _r(traj.position[at, 0], 2), "north": _r(traj.position[at, 1], 2),
+        "up": _r(traj.position[at, 2], 2), "speed": _r(traj.speed[at], 2),
+        "heading_deg": _r(np.degrees(traj.heading[at]), 1),
+        "path": _r(path_progress(traj)[at], 4), "turn": _r(turn_progress(traj)[at], 4),
+    }
+    pose = traj.at_time(np.asarray(traj.keyframe_times, float))
+    errs = keyframe_errors(traj, shot, traj.keyframe_times)
+    keyframes = [{"name": k.name, "time_s": float(t), "hold_s": float(k.hold),
+                  "asked": _r(k.position, 2), "asked_heading_deg": round(math.degrees(k.heading), 1),
+                  "asked_pitch_deg": round(math.degrees(k.pitch), 1),
+                  "delivered": _r(pose.position[i], 2),
+                  "delivered_heading_deg": round(float(np.degrees(pose.heading[i])), 1),
+                  "delivered_pitch_deg": round(float(np.degrees(pose.pitch[i])), 1),
+                  "error_m": round(float(errs["position_m"][i]), 3),
+                  "error_heading_deg": round(float(np.degrees(errs["heading_rad"][i])), 2),
+                  "error_pitch_deg": round(float(np.degrees(errs["pitch_rad"][i])), 2)}
+                 for i, (k, t) in enumerate(zip(shot.keyframes, traj.keyframe_times, strict=True))]
+    scene = [{"kind": o.kind, "name": o.name, "center": None if o.center is None else _r(o.center, 2),
+              "size": None if o.size is None else _r(o.size, 2)} for o in shot.scene]
+    lim = shot.limits
+    return {
+        "name": shot.name,
+        "duration_s": float(traj.duration),
+        "table": table,
+        "warnings": list(result.summary["warnings"]),
+        "series": series,
+        "keyframes": keyframes,
+        "scene": scene,
+        "limits": {"min_altitude": lim.min_altitude, "max_altitude": lim.max_altitude,
+                   "max_distance": lim.max_distance,
+                   "fence": None if lim.fence is None else _r(lim.fence, 2)},
+    }
