@@ -26,7 +26,7 @@ from wyfiwyg_cli.shot import load_shot, parse_shot  # noqa: E402
 from wyfiwyg_cli.solver import PiqpSolver, Solver  # noqa: E402
 from wyfiwyg_cli.yamlmarks import Marks  # noqa: E402
 
-AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream"]
+AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream", "bench_watch"]
 
 
 def table(title: str, header: list[str], rows: list[list]) -> str:
