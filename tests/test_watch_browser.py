@@ -64,6 +64,11 @@ def _text(driver, css: str) -> str:
     return driver.execute_script("const e = document.querySelector(arguments[0]); return e ? e.textContent : ''", css)
 
 
+def _frame(driver, prop: str):
+    """A property of the camera view's image."""
+    return driver.execute_script(f"return document.querySelector('#shot-0 img.frame').{prop}")
+
+
 def test_the_page_follows_the_saves(browser, tmp_path, record_property):
     from PIL import Image
 
@@ -74,8 +79,7 @@ def test_the_page_follows_the_saves(browser, tmp_path, record_property):
         url = re.search(r"http://127\.0\.0\.1:\d+/", w.wait_for("err", "^serving ")).group(0)
         browser.get(url)
         _until(browser, lambda d: "church reveal  20.0" in _text(d, "#shot-0 pre.summary"), "the first plan")
-        _until(browser, lambda d: d.execute_script("return document.querySelector('#shot-0 img.frame').naturalWidth")
-               == 640, "the camera frame")
+        _until(browser, lambda d: _frame(d, "naturalWidth") == 640, "the camera frame")
         screenshot = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
         assert len(np.unique(screenshot.reshape(-1, 3), axis=0)) > 200 and screenshot.std() > 20  # not blank
 
@@ -87,8 +91,8 @@ def test_the_page_follows_the_saves(browser, tmp_path, record_property):
         # the timeline asks for the frame at the time chosen, and it comes
         browser.execute_script("const s = document.querySelector('#shot-0 .timeline'); s.value = 17.5;"
                                "s.dispatchEvent(new Event('input'));")
-        _until(browser, lambda d: "t=17.500" in d.execute_script("return document.querySelector('#shot-0 img.frame').src")
-               and d.execute_script("return document.querySelector('#shot-0 img.frame').complete"), "the frame at 17.5 s")
+        _until(browser, lambda d: "t=17.500" in _frame(d, "src") and _frame(d, "complete")
+               and _frame(d, "naturalWidth"), "the frame at 17.5 s")
         assert _text(browser, "#shot-0 .time") == "t = 17.50 s"
 
         shot.write_text(BROKEN)

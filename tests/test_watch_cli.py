@@ -49,8 +49,8 @@ class Watcher:
             if re.search(pattern, line):
                 return line
 
-    def interrupt(self) -> tuple[int, str]:
-        os.killpg(self.proc.pid, signal.SIGINT)
+    def interrupt(self, sig=signal.SIGINT) -> tuple[int, str]:
+        os.killpg(self.proc.pid, sig)
         code = self.proc.wait(timeout=WAIT_S)
         for reader in self.readers:
             reader.join(timeout=WAIT_S)
@@ -113,3 +113,19 @@ def test_a_port_in_use_is_said_and_nothing_is_watched(shot):
 def test_what_cannot_be_watched_is_exit_2(path):
     result = run_cli("watch", path, "--no-serve")
     assert result.exit_code == 2 and "watch watches files" in result.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupt_while_a_long_shot_plans_ends_it_at_once(tmp_path, sig):
+    from tests.test_interrupts import long_shot
+
+    long_shot(tmp_path / "long.yaml")
+    w = Watcher(tmp_path, "long.yaml", "--port", 0, "--optimize-time")
+    try:
+        w.wait_for("err", "^serving ")  # the first plan (a second or two) is under way
+        code, err = w.interrupt(sig)
+    finally:
+        w.kill()
+    assert (code, "interrupted (Ctrl-C)" in err, "terminated (SIGTERM)" in err) == (
+        (130, True, False) if sig == signal.SIGINT else (143, False, True))
+    assert "Traceback" not in err
