@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from tests.conftest import SHOTS_DIR
 from wyfiwyg_cli.commands.plan import format_table
@@ -212,3 +214,17 @@ def test_the_event_stream_sends_each_section_then_each_change(served, shot):
     second = event()
     assert second["version"] == 2 and second["status"] == "error" and second["plan"]["name"] == "church reveal"
     conn.close()
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.text(alphabet="./%2eEfFcsrt?&=-_~:\\0aAyml", max_size=40))
+def test_no_address_reaches_a_file(served, tail):
+    from urllib.parse import urlsplit
+
+    server, _ = served
+    path = "/" + tail
+    assume(urlsplit("/" + path.lstrip("/")).path != "/events")  # the stream (never ending), `//events` too
+    status, kind, body = _get(server, path)
+    if status == 200:  # the page (`//` is `/` to http.server), its script, a frame: nothing else
+        assert body in (_get(server, "/")[2], _get(server, "/watch.js")[2]) or kind == "image/png", path
+    assert b"SECRET" not in body and b"keyframes:" not in body
