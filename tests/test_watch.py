@@ -86,6 +86,14 @@ def test_saves_coalesce_and_a_newer_save_drops_an_older_plan(shot):
     assert replanner.step() and section.version == 2
 
 
+@pytest.mark.parametrize("n", [1, 2, 401, 1500, 1501, 12001])
+def test_plotted_series_are_thinned_to_a_screen_keeping_both_ends(n):
+    from wyfiwyg_cli.watch.payload import MAX_POINTS, _thin
+
+    at = _thin(n)
+    assert at[0] == 0 and at[-1] == n - 1 and len(at) == min(n, MAX_POINTS) and np.all(np.diff(at) > 0)
+
+
 def test_several_shots_are_one_section_each(shot, tmp_path):
     other = tmp_path / "o.yaml"
     shutil.copy(SHOTS_DIR / "orbit.yaml", other)

@@ -292,6 +292,12 @@ function update(state) {
 
 const link = document.getElementById("link");
 const events = new EventSource("/events");
-events.onopen = () => { link.textContent = "live: updates on every save"; link.className = "link"; };
+events.onopen = () => {
+  // A new stream (the watcher restarted, maybe with other shots) sends every section afresh.
+  sections.clear();
+  document.getElementById("shots").textContent = "";
+  link.textContent = "live: updates on every save";
+  link.className = "link";
+};
 events.onerror = () => { link.textContent = "the watcher is not running (it reconnects when it is)"; link.className = "link down"; };
 events.onmessage = (e) => update(JSON.parse(e.data));
