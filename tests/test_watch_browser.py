@@ -74,12 +74,15 @@ def test_the_page_follows_the_saves(browser, tmp_path, record_property):
 
     shot = tmp_path / "r.yaml"
     shutil.copy(SHOTS_DIR / "reveal.yaml", shot)
-    w = Watcher(tmp_path, shot.name, "--port", 0)
+    shutil.copy(SHOTS_DIR / "orbit.yaml", tmp_path / "o.yaml")
+    w = Watcher(tmp_path, shot.name, "o.yaml", "--port", 0)
     try:
         url = re.search(r"http://127\.0\.0\.1:\d+/", w.wait_for("err", "^serving ")).group(0)
         browser.get(url)
         _until(browser, lambda d: "church reveal  20.0" in _text(d, "#shot-0 pre.summary"), "the first plan")
         _until(browser, lambda d: _frame(d, "naturalWidth") == 640, "the camera frame")
+        _until(browser, lambda d: "o.yaml" in _text(d, "#shot-1 h2")
+               and "lighthouse orbit" in _text(d, "#shot-1 pre.summary"), "the second shot's own section")
         screenshot = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
         assert len(np.unique(screenshot.reshape(-1, 3), axis=0)) > 200 and screenshot.std() > 20  # not blank
 
