@@ -236,3 +236,12 @@ def test_no_address_reaches_a_file(served, tail):
     if status == 200:  # the page (`//` is `/` to http.server), its script, a frame: nothing else
         assert body in (_get(server, "/")[2], _get(server, "/watch.js")[2]) or kind == "image/png", path
     assert b"SECRET" not in body and b"keyframes:" not in body
+
+
+@pytest.mark.timeout(30)
+def test_a_server_stopped_before_it_started_does_not_wait_for_it(shot):
+    from wyfiwyg_cli.watch.server import WatchServer
+
+    hub, _ = _replanner([shot])
+    WatchServer(hub, 0).stop()  # Ctrl-C while the first plans run, before the server started
+    assert hub.closed

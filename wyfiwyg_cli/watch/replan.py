@@ -1,8 +1,8 @@
-"""Re-planning off the request path: one worker thread plans the shots saved, newest save first-come,
-and publishes each section's new state to whoever waits on the hub (the page's event streams, the
-terminal). A save supersedes what an older one started: an older plain plan still running (tens of
-milliseconds) is dropped when it ends, an older re-timing (seconds, in a process of its own) is killed
-at once. A save that does not load or plan shows its errors and keeps the last good plan on screen.
+"""Re-planning off the request path: one worker thread plans the shots saved, in turn, and publishes
+each section's new state to whoever waits on the hub (the page's event streams, the terminal). A save
+supersedes what an older one started: an older plain plan still running (tens of milliseconds) is
+dropped when it ends, an older re-timing (seconds, in a process of its own) is killed at once. A save
+that does not load or plan shows its errors and keeps the last good plan on screen.
 
 One thread plans, never two: the solvers' output capture (interrupt.native_output) points the process's
 stdout elsewhere while they run, which two solves at once would leave pointed wrong."""
@@ -57,17 +57,14 @@ class Hub:
     def __init__(self, files: list[str]):
         self.sections = [Section(i, f) for i, f in enumerate(files)]
         self.cond = threading.Condition()
-        self.seq = 0  # every publish, across sections
         self.closed = False
 
-    def publish(self, section: Section, **changes) -> dict:
-        """Change a section (the caller holds `cond`) and wake the waiters; returns its new state."""
+    def publish(self, section: Section, **changes) -> None:
+        """Change a section (the caller holds `cond`) and wake the waiters."""
         for key, value in changes.items():
             setattr(section, key, value)
         section.version += 1
-        self.seq += 1
         self.cond.notify_all()
-        return section.state()
 
     def close(self) -> None:
         with self.cond:

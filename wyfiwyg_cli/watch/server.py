@@ -59,7 +59,8 @@ class WatchServer:
 
     def stop(self) -> None:
         self.hub.close()  # ends the event streams
-        self.httpd.shutdown()
+        if self._thread.is_alive():  # (shutdown waits for a serve_forever that never started)
+            self.httpd.shutdown()
         self.httpd.server_close()
 
 
