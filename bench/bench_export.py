@@ -29,7 +29,7 @@ REPEATS = 5
 
 def _uniform_within(traj, tol_m: float, tol_deg: float, k: int) -> bool:
     idx = np.unique(np.round(np.linspace(0, len(traj.t) - 1, k)).astype(int))
-    head, pitch = np.degrees(traj.heading), np.degrees(traj.pitch)
+    head, pitch = np.degrees(traj.heading_rad), np.degrees(traj.pitch_rad)
     wps = [Waypoint(float(traj.t[i]), traj.position[i], 0.0, float(head[i]), float(pitch[i])) for i in idx]
     p, h, g = simulate(wps, traj.t)
     dm = np.linalg.norm(p - traj.position, axis=1).max()

@@ -72,7 +72,7 @@ def run() -> list[tuple[str, str]]:
 
         renderer = SceneRenderer.for_shot(long.shot, video.VIDEO_WIDTH)
         pose = long.trajectory.at_time(long.trajectory.duration / 2)
-        view = View(pose.position, float(pose.heading), float(pose.pitch))
+        view = View(pose.position, float(pose.heading_rad), float(pose.pitch_rad))
         frame = median_s(lambda: renderer.render(view), 50)
         rows.append(("one camera frame, 640x360, 2x supersampled (median of 50)", f"{frame * 1e3:.1f} ms"))
 

@@ -81,8 +81,8 @@ def bound_violations(traj, shot) -> dict[str, float]:
         box("vertical jerk", traj.jerk[:, 2], -v.max_vertical_jerk, v.max_vertical_jerk)
     box("vertical speed", traj.velocity[:, 2], -v.max_descent_speed, v.max_ascent_speed)
     box("body yaw rate", traj.body_yaw_rate, -v.max_yaw_rate, v.max_yaw_rate)
-    box("gimbal yaw range", traj.gimbal_yaw, *v.gimbal_yaw_range)
-    box("gimbal pitch range", traj.gimbal_pitch, *v.gimbal_pitch_range)
+    box("gimbal yaw range", traj.gimbal_yaw_rad, *v.gimbal_yaw_range)
+    box("gimbal pitch range", traj.gimbal_pitch_rad, *v.gimbal_pitch_range)
     box("altitude band", traj.position[:, 2], lim.min_altitude, lim.max_altitude)
     if lim.fence is not None:
         fence = np.asarray(lim.fence, float)
@@ -106,11 +106,11 @@ def keyframe_errors(traj, shot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     t = np.array([k.time for k in shot.keyframes])
     ends = t + np.array([k.hold for k in shot.keyframes])
     pos = np.array([k.position for k in shot.keyframes])
-    head = np.degrees([k.heading for k in shot.keyframes])
-    pitch = np.degrees([k.pitch for k in shot.keyframes])
+    head = np.degrees([k.heading_rad for k in shot.keyframes])
+    pitch = np.degrees([k.pitch_rad for k in shot.keyframes])
     errs = []
     for when in (t, ends):
         pose = traj.at_time(when)
-        errs.append((np.linalg.norm(pose.position - pos, axis=1), np.abs(np.degrees(pose.heading) - head),
-                     np.abs(np.degrees(pose.pitch) - pitch)))
+        errs.append((np.linalg.norm(pose.position - pos, axis=1), np.abs(np.degrees(pose.heading_rad) - head),
+                     np.abs(np.degrees(pose.pitch_rad) - pitch)))
     return tuple(np.maximum(a, b) for a, b in zip(*errs, strict=True))

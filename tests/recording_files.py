@@ -30,23 +30,23 @@ class Poses:
 
     t: np.ndarray
     position: np.ndarray
-    heading: np.ndarray  # camera, unwrapped
-    pitch: np.ndarray
-    body_heading: np.ndarray
-    body_roll: np.ndarray | None = None  # None: level
-    body_pitch: np.ndarray | None = None
+    heading_rad: np.ndarray  # camera, unwrapped
+    pitch_rad: np.ndarray
+    body_heading_rad: np.ndarray
+    body_roll_rad: np.ndarray | None = None  # None: level
+    body_pitch_rad: np.ndarray | None = None
 
     @property
-    def gimbal_yaw(self) -> np.ndarray:
-        return self.heading - self.body_heading
+    def gimbal_yaw_rad(self) -> np.ndarray:
+        return self.heading_rad - self.body_heading_rad
 
     @property
     def lean(self) -> tuple[np.ndarray, np.ndarray]:
         """The body's roll and pitch."""
         zero = np.zeros(len(self.t))
         return (
-            zero if self.body_roll is None else self.body_roll,
-            zero if self.body_pitch is None else self.body_pitch,
+            zero if self.body_roll_rad is None else self.body_roll_rad,
+            zero if self.body_pitch_rad is None else self.body_pitch_rad,
         )
 
     def servo_angles(self) -> np.ndarray:
@@ -55,8 +55,8 @@ class Poses:
         from scipy.spatial.transform import Rotation
 
         roll, pitch = self.lean
-        body = Rotation.from_euler("ZYX", np.column_stack([self.body_heading, pitch, roll]))
-        camera = Rotation.from_euler("ZYX", np.column_stack([self.heading, self.pitch, np.zeros(len(self.t))]))
+        body = Rotation.from_euler("ZYX", np.column_stack([self.body_heading_rad, pitch, roll]))
+        camera = Rotation.from_euler("ZYX", np.column_stack([self.heading_rad, self.pitch_rad, np.zeros(len(self.t))]))
         return (body.inv() * camera).as_euler("ZYX")
 
 
@@ -66,7 +66,7 @@ def leaning(poses: Poses, roll_deg: float = 12.0, pitch_deg: float = 8.0) -> Pos
     t = poses.t
     roll = np.radians(roll_deg) * (0.6 * np.sin(0.4 * t) + 0.4 * np.sin(3.1 * t))
     pitch = np.radians(pitch_deg) * (0.6 * np.cos(0.3 * t) + 0.4 * np.sin(2.3 * t + 1.0))
-    return Poses(t, poses.position, poses.heading, poses.pitch, poses.body_heading, roll, pitch)
+    return Poses(t, poses.position, poses.heading_rad, poses.pitch_rad, poses.body_heading_rad, roll, pitch)
 
 
 def orbit_flight(
@@ -119,8 +119,8 @@ def write_csv(path: Path, poses: Poses, origin: Origin | None = ORIGIN, pitch: b
     lines.append("t,east,north,up,heading" + (",pitch" if pitch else ""))
     for i in range(len(poses.t)):
         e, n, u = poses.position[i]
-        row = f"{poses.t[i]:.3f},{e:.4f},{n:.4f},{u:.4f},{_deg360(poses.heading[i]):.4f}"
-        lines.append(row + (f",{math.degrees(poses.pitch[i]):.4f}" if pitch else ""))
+        row = f"{poses.t[i]:.3f},{e:.4f},{n:.4f},{u:.4f},{_deg360(poses.heading_rad[i]):.4f}"
+        lines.append(row + (f",{math.degrees(poses.pitch_rad[i]):.4f}" if pitch else ""))
     path.write_text("\n".join(lines) + "\n")
     return path
 
@@ -133,7 +133,7 @@ def earth_studio_frames(poses: Poses, origin: Origin) -> list[dict]:
     la, lo = np.radians(lat), np.radians(lon)
     r = 6371010.0 + alt
     ecef = np.column_stack([r * np.cos(la) * np.cos(lo), r * np.cos(la) * np.sin(lo), r * np.sin(la)])
-    h, p = poses.heading, poses.pitch
+    h, p = poses.heading_rad, poses.pitch_rad
     fwd = np.column_stack([np.sin(h) * np.cos(p), np.cos(h) * np.cos(p), np.sin(p)])
     right = np.column_stack([np.cos(h), -np.sin(h), np.zeros_like(h)])
     down = np.cross(fwd, right)
@@ -252,11 +252,11 @@ def write_tlog(
 
     mav = ardupilotmega.MAVLink(_Sink(), 1, 1)
     lat, lon, alt = _geodetic(poses, origin)
-    q = _quat_wxyz(poses.heading if gimbal == "earth" else poses.gimbal_yaw, poses.pitch)
+    q = _quat_wxyz(poses.heading_rad if gimbal == "earth" else poses.gimbal_yaw_rad, poses.pitch_rad)
     if gimbal == "servo":
         q = _quat_wxyz(*poses.servo_angles().T)
     roll, pitch = poses.lean
-    body = (poses.body_heading + np.pi) % (2 * np.pi) - np.pi
+    body = (poses.body_heading_rad + np.pi) % (2 * np.pi) - np.pi
     out = bytearray()
     stamp = struct.pack(">Q", int(t0 * 1e6))
     if gimbal in ("ardupilot", "servo"):
@@ -276,7 +276,7 @@ def write_tlog(
                 0,
                 0,
                 0,
-                round(_deg360(poses.body_heading[i]) * 100) % 36000,
+                round(_deg360(poses.body_heading_rad[i]) * 100) % 36000,
             ),
             mav.attitude_encode(ms, float(roll[i]), float(pitch[i]), float(body[i]), 0.0, 0.0, 0.0),
         ]
@@ -292,9 +292,9 @@ def write_tlog(
                 mav.mount_status_encode(
                     0,
                     0,
-                    round(math.degrees(poses.pitch[i]) * 100),
+                    round(math.degrees(poses.pitch_rad[i]) * 100),
                     0,
-                    round(math.degrees(poses.gimbal_yaw[i]) * 100),
+                    round(math.degrees(poses.gimbal_yaw_rad[i]) * 100),
                 )
             )
         for m in msgs:
@@ -326,13 +326,13 @@ def _dataflash_rows(poses: Poses, origin: Origin, mount: str | None, mount_type:
         us = BOOT_US + int(round(t * 1e6))
         rel = float(poses.position[i, 2])
         yield "POS", [us, lat[i], lon[i], alt[i], rel, rel]
-        yaw = _deg360(poses.body_heading[i])
+        yaw = _deg360(poses.body_heading_rad[i])
         yield "ATT", [us, roll[i], roll[i], pitch[i], pitch[i], yaw, yaw, 0.0, 0.0, 0]
         if mount is None:
             continue
-        p = math.degrees(poses.pitch[i])
-        gy, p_mnt, gr = servo[i] if servo is not None else (math.degrees(poses.gimbal_yaw[i]), p, 0.0)
-        yield "MNT", [us, 0, 0.0, gr, p, p_mnt, gy, gy, _deg360(poses.heading[i]), (yaw + gy) % 360.0, 0.0]
+        p = math.degrees(poses.pitch_rad[i])
+        gy, p_mnt, gr = servo[i] if servo is not None else (math.degrees(poses.gimbal_yaw_rad[i]), p, 0.0)
+        yield "MNT", [us, 0, 0.0, gr, p, p_mnt, gy, gy, _deg360(poses.heading_rad[i]), (yaw + gy) % 360.0, 0.0]
 
 
 def write_dataflash_bin(
@@ -414,8 +414,8 @@ def write_ulog(path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | 
         out += _ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
     ned = geo.enu_to_ned(poses.position)
     roll, pitch = poses.lean
-    q_body = _quat_wxyz(poses.body_heading, pitch, roll)
-    q_gim = _quat_wxyz(poses.heading if gimbal == "earth" else poses.gimbal_yaw, poses.pitch)
+    q_body = _quat_wxyz(poses.body_heading_rad, pitch, roll)
+    q_gim = _quat_wxyz(poses.heading_rad if gimbal == "earth" else poses.gimbal_yaw_rad, poses.pitch_rad)
     codes = {name: struct.Struct("<H" + "".join(_ULOG_CODES[t] for t, _ in f)) for name, f in topics.items()}
     for i, t in enumerate(poses.t):
         us = BOOT_US + int(round(t * 1e6))
@@ -423,7 +423,7 @@ def write_ulog(path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | 
             "vehicle_local_position": [
                 us,
                 *ned[i],
-                float(poses.body_heading[i]),
+                float(poses.body_heading_rad[i]),
                 origin.lat,
                 origin.lon,
                 origin.alt,

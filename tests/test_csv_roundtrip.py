@@ -30,8 +30,8 @@ def test_the_trajectory_csv_reads_back_as_the_same_flight(tmp_path):
     traj = result.trajectory
     np.testing.assert_allclose(track.t, traj.t, atol=1e-4)
     np.testing.assert_allclose(track.enu, traj.position, atol=1e-4)
-    np.testing.assert_allclose(track.heading, traj.heading, atol=1e-5)
-    np.testing.assert_allclose(track.pitch, traj.pitch, atol=1e-5)
+    np.testing.assert_allclose(track.heading_rad, traj.heading_rad, atol=1e-5)
+    np.testing.assert_allclose(track.pitch_rad, traj.pitch_rad, atol=1e-5)
     origin = result.shot.origin
     assert abs(track.origin.lat - origin.lat) < 1e-7 and abs(track.origin.lon - origin.lon) < 1e-7
     assert abs(track.origin.alt - origin.alt) < 1e-3

@@ -34,7 +34,7 @@ def build(t, velocity, yaw_rate, gimbal_rates, p0, heading0=0.0, pitch0=0.0, key
     gp = np.concatenate([[pitch0], pitch0 + np.cumsum(gr[:, 1] * dt)])
     names = [k[0] for k in keyframes]
     return Trajectory(
-        t=t, position=pos, velocity=v, body_heading=body, body_yaw_rate=w, gimbal_yaw=gy, gimbal_pitch=gp,
+        t=t, position=pos, velocity=v, body_heading_rad=body, body_yaw_rate=w, gimbal_yaw_rad=gy, gimbal_pitch_rad=gp,
         force=MASS * (acc - GRAVITY), yaw_torque=np.diff(w) / dt * 0.03, gimbal_rates=gr, mass=MASS,
         yaw_inertia=0.03, keyframe_times=np.array([k[1] for k in keyframes], float), keyframe_names=names,
     )
@@ -63,5 +63,5 @@ def test_build_integrates_exactly():
     expect = (traj.position[:-1] + traj.position[1:]) / 2 - traj.acceleration * traj.dt**2 / 8
     assert np.allclose(mid.position, expect, atol=1e-9)
     assert np.allclose(traj.position[-1], [30.0, 30.0, 20.0], atol=0.05)
-    assert math.isclose(math.degrees(traj.heading[-1]), 200.0, abs_tol=0.5)
-    assert math.isclose(math.degrees(traj.pitch[-1]), -40.0, abs_tol=1e-6)
+    assert math.isclose(math.degrees(traj.heading_rad[-1]), 200.0, abs_tol=0.5)
+    assert math.isclose(math.degrees(traj.pitch_rad[-1]), -40.0, abs_tol=1e-6)

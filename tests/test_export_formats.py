@@ -156,7 +156,7 @@ def test_kml_parses_path_and_tour(traj):
     cams = root.findall(f".//{GX}Tour/{GX}Playlist/{GX}FlyTo/{KML}Camera")
     assert len(cams) == int(traj.duration * 5) + 1
     tilt = float(cams[-1].find(f"{KML}tilt").text)
-    assert tilt == pytest.approx(90 + math.degrees(traj.pitch[-1]), abs=0.01)  # 50: 40 deg down
+    assert tilt == pytest.approx(90 + math.degrees(traj.pitch_rad[-1]), abs=0.01)  # 50: 40 deg down
     assert float(cams[-1].find(f"{KML}heading").text) == pytest.approx(200.0, abs=0.5)
     assert root.find(f"{KML}Document/{KML}name").text == "arc & test"
 

@@ -19,8 +19,8 @@ def _deviation(traj, plan, t):
     pose = traj.at_time(t)
     p, h, g = simulate(plan.waypoints, t)
     dm = np.linalg.norm(p - pose.position, axis=1).max()
-    dh = np.abs((h - np.degrees(pose.heading) + 180) % 360 - 180).max()
-    dg = np.abs(g - np.degrees(pose.pitch)).max()
+    dh = np.abs((h - np.degrees(pose.heading_rad) + 180) % 360 - 180).max()
+    dg = np.abs(g - np.degrees(pose.pitch_rad)).max()
     return dm, max(dh, dg)
 
 

@@ -42,8 +42,8 @@ def line(duration=1.0, dt=0.05, start=(0.0, 0.0, 10.0), vel=(1.0, 2.0, 0.5), hea
     v = np.asarray(vel, float)
     return Trajectory(
         t=t, position=np.asarray(start, float) + t[:, None] * v, velocity=np.tile(v, (n + 1, 1)),
-        body_heading=np.full(n + 1, heading), body_yaw_rate=np.zeros(n + 1), gimbal_yaw=np.full(n + 1, 0.1),
-        gimbal_pitch=np.full(n + 1, pitch), force=np.tile(-mass * GRAVITY, (n, 1)), yaw_torque=np.zeros(n),
+        body_heading_rad=np.full(n + 1, heading), body_yaw_rate=np.zeros(n + 1), gimbal_yaw_rad=np.full(n + 1, 0.1),
+        gimbal_pitch_rad=np.full(n + 1, pitch), force=np.tile(-mass * GRAVITY, (n, 1)), yaw_torque=np.zeros(n),
         gimbal_rates=np.zeros((n, 2)), mass=mass, yaw_inertia=0.03)
 
 

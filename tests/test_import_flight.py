@@ -26,7 +26,7 @@ def run(*args):
 
 def truth_at(truth: rf.Poses, times: np.ndarray):
     pos = np.column_stack([np.interp(times, truth.t, truth.position[:, i]) for i in range(3)])
-    return pos, np.interp(times, truth.t, truth.heading), np.interp(times, truth.t, truth.pitch)
+    return pos, np.interp(times, truth.t, truth.heading_rad), np.interp(times, truth.t, truth.pitch_rad)
 
 
 @pytest.mark.parametrize("fmt", list(WRITERS))
@@ -45,11 +45,11 @@ def test_import_every_format(tmp_path, fmt):
     np.testing.assert_allclose(times[:-1], np.arange(len(times) - 1) * 1.0)  # every 1 s, then the end
     pos, heading, pitch = truth_at(truth, times + summary["log_start_s"])
     np.testing.assert_allclose(np.array([k.position for k in shot.keyframes]), pos, atol=0.02)
-    kh = np.array([k.heading for k in shot.keyframes])
+    kh = np.array([k.heading_rad for k in shot.keyframes])
     assert wrapped_deg(kh - heading).max() < 0.1
     # unwrapped the same way: the shot turns as the camera did, not just to the same compass points
     assert np.degrees(np.abs(np.diff(kh) - np.diff(heading))).max() < 0.1
-    np.testing.assert_allclose(np.degrees([k.pitch for k in shot.keyframes]), np.degrees(pitch), atol=0.1)
+    np.testing.assert_allclose(np.degrees([k.pitch_rad for k in shot.keyframes]), np.degrees(pitch), atol=0.1)
     text = out.read_text()
     assert text.startswith("# Imported by wyfiwyg") and str(log) in text.splitlines()[0]
 
@@ -86,7 +86,7 @@ def test_fast_spin_writes_turns_and_splits_full_circles(tmp_path):
     r = run(log, "-o", tmp_path / "s.yaml", "--interval", "2")
     assert r.exit_code == 0, r.stderr
     shot = load_shot(tmp_path / "s.yaml")
-    kh = np.array([k.heading for k in shot.keyframes])
+    kh = np.array([k.heading_rad for k in shot.keyframes])
     want = np.interp(shot.times, t, heading)
     assert np.degrees(np.abs((kh - kh[0]) - (want - want[0]))).max() < 0.1
     assert "turn: ccw" in (tmp_path / "s.yaml").read_text()
@@ -188,7 +188,8 @@ def test_broken_logs_exit_2_without_traceback(tmp_path):
     (tmp_path / "short.csv").write_text("t,east,north,up,heading\n0,0,0,0,0\n0.1,0,0,0,0\n")
     os_a = rf.write_tlog(
         tmp_path / "a.tlog",
-        rf.Poses(truth.t[:1], truth.position[:1], truth.heading[:1], truth.pitch[:1], truth.body_heading[:1]),
+        rf.Poses(truth.t[:1], truth.position[:1], truth.heading_rad[:1], truth.pitch_rad[:1],
+                 truth.body_heading_rad[:1]),
     )
     for name, message in [
         ("cut.tlog", "no position messages"),
@@ -240,13 +241,13 @@ def test_written_headings_and_turns_reproduce_any_camera_turns(deltas, start):
         format="csv",
         t=np.arange(n, dtype=float),
         position=np.column_stack([np.arange(n) * 2.0, np.zeros(n), np.full(n, 10.0)]),
-        heading=heading,
-        pitch=np.zeros(n),
+        heading_rad=heading,
+        pitch_rad=np.zeros(n),
         origin=None,
         angle_source="test",
     )
     shot = load_shot("walk.yaml", text=recording_to_shot(rec, ImportOptions()).text)
-    got = np.array([k.heading for k in shot.keyframes])
+    got = np.array([k.heading_rad for k in shot.keyframes])
     want = np.interp(shot.times, rec.t, heading)  # keyframes added inside turns of 300 deg or more
     np.testing.assert_allclose(np.degrees(got - got[0]), np.degrees(want - want[0]), atol=0.02)
 

@@ -107,8 +107,8 @@ def test_discretise_structure():
 def _trajectory_from(x, u, dt):
     return Trajectory(
         t=np.arange(len(x)) * dt, position=x[:, model.R], velocity=x[:, model.V],
-        body_heading=x[:, model.PSI],
-        body_yaw_rate=x[:, model.OMEGA], gimbal_yaw=x[:, model.PSI_G], gimbal_pitch=x[:, model.PHI_G],
+        body_heading_rad=x[:, model.PSI],
+        body_yaw_rate=x[:, model.OMEGA], gimbal_yaw_rad=x[:, model.PSI_G], gimbal_pitch_rad=x[:, model.PHI_G],
         force=u[:, model.F], yaw_torque=u[:, model.M], gimbal_rates=u[:, [model.UG_PSI, model.UG_PHI]],
         mass=MASS, yaw_inertia=INERTIA)
 
@@ -124,7 +124,7 @@ def test_at_time_is_the_zero_order_hold_solution_between_stages():
     # at the stage boundaries: the states themselves
     pose = traj.at_time(traj.t)
     assert np.allclose(pose.position, x[:, model.R])
-    assert np.allclose(pose.heading, x[:, model.PSI] + x[:, model.PSI_G])
+    assert np.allclose(pose.heading_rad, x[:, model.PSI] + x[:, model.PSI_G])
     # inside a stage: one step of the discrete model with the partial step length
     i = np.arange(n)
     tau = rng.uniform(0, dt, size=n)
@@ -134,8 +134,8 @@ def test_at_time_is_the_zero_order_hold_solution_between_stages():
         xk = a @ x[k] + b @ u[k] + c
         assert np.allclose(pose.position[k], xk[model.R], atol=1e-10)
         assert np.allclose(pose.velocity[k], xk[model.V], atol=1e-10)
-        assert pose.body_heading[k] == pytest.approx(xk[model.PSI], abs=1e-10)
-        assert pose.gimbal_pitch[k] == pytest.approx(xk[model.PHI_G], abs=1e-10)
+        assert pose.body_heading_rad[k] == pytest.approx(xk[model.PSI], abs=1e-10)
+        assert pose.gimbal_pitch_rad[k] == pytest.approx(xk[model.PHI_G], abs=1e-10)
     # beyond the ends: clamped
     assert np.allclose(traj.at_time(-1.0).position, x[0, model.R])
     assert np.allclose(traj.at_time(99.0).position, x[-1, model.R])
@@ -148,6 +148,6 @@ def test_samples_round_trip():
     x = model.simulate(rng.normal(size=model.NX), u, dt, MASS, INERTIA)
     traj = _trajectory_from(x, u, dt)
     back = Trajectory.from_samples(traj.to_samples(), MASS, INERTIA)
-    for name in ("t", "position", "velocity", "body_heading", "gimbal_yaw", "gimbal_pitch", "force",
+    for name in ("t", "position", "velocity", "body_heading_rad", "gimbal_yaw_rad", "gimbal_pitch_rad", "force",
                  "yaw_torque", "gimbal_rates"):
         assert np.allclose(getattr(back, name), getattr(traj, name), atol=1e-8), name

@@ -66,6 +66,6 @@ def test_the_drag_of_a_sideways_flight_is_a_bank_the_pan_answers():
     n = 3
     sp = Setpoints(np.arange(n) * 0.1, np.zeros((n, 3)), np.tile([5.0, 0.0, 0.0], (n, 1)), np.zeros((n, 3)),
                    np.zeros(n), np.full(n, math.radians(-20.0)), np.zeros(n))
-    assert np.allclose(levelled(sp).gimbal_yaw, 0.0)  # unaccelerated, without drag: level
+    assert np.allclose(levelled(sp).gimbal_yaw_rad, 0.0)  # unaccelerated, without drag: level
     # facing north while flying east at 5 m/s against 0.45/s of drag: the thrust leans 13 deg right
-    assert math.degrees(levelled(sp, 0.45).gimbal_yaw[0]) > 4.0
+    assert math.degrees(levelled(sp, 0.45).gimbal_yaw_rad[0]) > 4.0

@@ -151,8 +151,8 @@ def _consistent_detour(data):
     u = np.column_stack([traj.force, traj.yaw_torque, traj.gimbal_rates])
     u[30:50, 0] += 0.3
     u[50:70, 0] -= 0.3
-    x0 = np.concatenate([traj.position[0], [traj.body_heading[0]], traj.velocity[0],
-                         [traj.body_yaw_rate[0], traj.gimbal_yaw[0], traj.gimbal_pitch[0]]])
+    x0 = np.concatenate([traj.position[0], [traj.body_heading_rad[0]], traj.velocity[0],
+                         [traj.body_yaw_rate[0], traj.gimbal_yaw_rad[0], traj.gimbal_pitch_rad[0]]])
     x = model.simulate(x0, u, traj.dt, traj.mass, traj.yaw_inertia)
     traj.position, traj.velocity = x[:, model.R], x[:, model.V]
     traj.force = u[:, model.F]

@@ -441,8 +441,8 @@ def test_plan_file_read_back_is_the_same_trajectory(reveal_plan):
     t = np.linspace(0, 20, 1501)
     a, b = back.trajectory.at_time(t), fresh.trajectory.at_time(t)
     assert np.abs(a.position - b.position).max() < 1e-6
-    assert np.abs(a.heading - b.heading).max() < 1e-8
-    assert np.abs(a.pitch - b.pitch).max() < 1e-8
+    assert np.abs(a.heading_rad - b.heading_rad).max() < 1e-8
+    assert np.abs(a.pitch_rad - b.pitch_rad).max() < 1e-8
     figure = "max_position_error_m"
     assert back.summary[figure] == pytest.approx(fresh.summary[figure], abs=1e-6)
     # and a shot path goes through the planner

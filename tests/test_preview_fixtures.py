@@ -58,15 +58,15 @@ def fly_keyframes(shot, dt: float = 0.05) -> Trajectory:
         s, _, _ = _min_jerk(np.clip((t - times[bseg]) / (times[bseg + 1] - times[bseg]), 0, 1))
         return values[bseg] + (values[bseg + 1] - values[bseg]) * s
 
-    heading = angle(np.array([k.heading for k in shot.keyframes]))
-    pitch = angle(np.array([k.pitch for k in shot.keyframes]))
+    heading = angle(np.array([k.heading_rad for k in shot.keyframes]))
+    pitch = angle(np.array([k.pitch_rad for k in shot.keyframes]))
     rates = np.column_stack([np.zeros(n), np.diff(pitch) / dt])
     veh = shot.vehicle
     return Trajectory(
         t=t, position=position, velocity=vel,
         # Body yaw as a ZOH of constant rate per stage: the torque is zero, the rate jumps.
-        body_heading=heading, body_yaw_rate=np.concatenate([np.diff(heading) / dt, [0.0]]),
-        gimbal_yaw=np.zeros(n + 1), gimbal_pitch=pitch,
+        body_heading_rad=heading, body_yaw_rate=np.concatenate([np.diff(heading) / dt, [0.0]]),
+        gimbal_yaw_rad=np.zeros(n + 1), gimbal_pitch_rad=pitch,
         force=veh.mass * (acc - GRAVITY), yaw_torque=np.zeros(n), gimbal_rates=rates,
         mass=veh.mass, yaw_inertia=1e9,
         keyframe_times=times, keyframe_names=[k.name for k in shot.keyframes],

@@ -52,7 +52,7 @@ def test_look_at_keyframe_view_has_the_target_at_the_centre_pixel(result):
 def test_delivered_frame_shows_a_missed_keyframe(tmp_path):
     r = make_result(tmp_path)
     # Turn the flown camera 10 degrees right of what k2 asked for.
-    r.trajectory.body_heading = r.trajectory.body_heading + math.radians(10)
+    r.trajectory.body_heading_rad = r.trajectory.body_heading_rad + math.radians(10)
     asked, delivered = contact.render_keyframes(r, width=301)[1]
     h, w = asked.shape[:2]
     assert tuple(delivered[h // 2, w // 2]) != TARGET

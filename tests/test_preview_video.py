@@ -28,7 +28,7 @@ def test_frames_cover_the_shot_at_the_frame_rate(result):
     # The last frame is the view at the shot's end.
     end = result.trajectory.at_time(result.trajectory.duration)
     renderer = SceneRenderer.for_shot(result.shot, WIDTH, extent=60.0)
-    last = renderer.render(View(end.position, float(end.heading), float(end.pitch)))
+    last = renderer.render(View(end.position, float(end.heading_rad), float(end.pitch_rad)))
     # Below the time caption, the frame is exactly that view.
     assert np.array_equal(frames[-1][32:], last[32:])
     assert not np.array_equal(frames[-1][:32], last[:32])

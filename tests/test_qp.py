@@ -110,13 +110,13 @@ def test_the_bound_checker_catches_a_violation(stress):
 def test_written_states_follow_the_dynamics_exactly():
     result = planned("reveal")
     traj, shot = result.trajectory, result.shot
-    x0 = np.concatenate([traj.position[0], [traj.body_heading[0]], traj.velocity[0], [traj.body_yaw_rate[0]],
-                         [traj.gimbal_yaw[0], traj.gimbal_pitch[0]]])
+    x0 = np.concatenate([traj.position[0], [traj.body_heading_rad[0]], traj.velocity[0], [traj.body_yaw_rate[0]],
+                         [traj.gimbal_yaw_rad[0], traj.gimbal_pitch_rad[0]]])
     u = np.column_stack([traj.force, traj.yaw_torque, traj.gimbal_rates])
     x = model.simulate(x0, u, traj.dt, shot.vehicle.mass, shot.vehicle.yaw_inertia)
     assert np.allclose(x[:, model.R], traj.position, atol=1e-9)
     assert np.allclose(x[:, model.V], traj.velocity, atol=1e-9)
-    assert np.allclose(x[:, model.PHI_G], traj.gimbal_pitch, atol=1e-12)
+    assert np.allclose(x[:, model.PHI_G], traj.gimbal_pitch_rad, atol=1e-12)
 
 
 # ------------------------------------------------------------------------------------------ missed keyframes
@@ -154,7 +154,7 @@ keyframes:
     (missed,) = [w for w in result.warnings if "missed" in w]
     assert missed.startswith("keyframes[1] (up) missed by 0.00 m, heading 0.0 deg, pitch 25.0 deg")
     assert missed.endswith("held back by the gimbal pitch range limit")
-    assert math.degrees(result.trajectory.gimbal_pitch.max()) == pytest.approx(35, abs=0.12)
+    assert math.degrees(result.trajectory.gimbal_pitch_rad.max()) == pytest.approx(35, abs=0.12)
 
 
 # ------------------------------------------------------------------------------------------ infeasible limits
@@ -215,7 +215,7 @@ def test_the_plan_converges_in_dt(name):
     t = np.linspace(0, shot.duration, 997)
     gap = np.linalg.norm(coarse.trajectory.at_time(t).position - fine.trajectory.at_time(t).position, axis=1)
     assert gap.max() < 0.10
-    head = np.abs(coarse.trajectory.at_time(t).heading - fine.trajectory.at_time(t).heading)
+    head = np.abs(coarse.trajectory.at_time(t).heading_rad - fine.trajectory.at_time(t).heading_rad)
     assert np.degrees(head).max() < 1.0
 
 
@@ -260,8 +260,8 @@ def test_the_vehicle_is_still_during_a_hold(name, keyframe):
     pose = result.trajectory.at_time(t)
     assert np.abs(pose.velocity).max() < 1e-6
     assert np.linalg.norm(pose.position - k.position, axis=1).max() < 0.05
-    assert np.ptp(pose.heading) < 1e-6 and np.ptp(pose.pitch) < 1e-6
-    assert abs(math.degrees(pose.pitch[0] - k.pitch)) < 0.5
+    assert np.ptp(pose.heading_rad) < 1e-6 and np.ptp(pose.pitch_rad) < 1e-6
+    assert abs(math.degrees(pose.pitch_rad[0] - k.pitch_rad)) < 0.5
     # and it moves before and after
     assert np.linalg.norm(result.trajectory.at_time(k.time - 1.0).velocity) > 0.1
     assert np.linalg.norm(result.trajectory.at_time(k.time + k.hold + 1.0).velocity) > 0.1
@@ -321,8 +321,8 @@ def test_objective_is_the_quadratic_form_near_the_origin():
 def test_dynamics_rows_hold_for_the_simulated_states():
     result = planned("uneven_coast")
     qp, traj = result.qp, result.trajectory
-    x = np.column_stack([traj.position, traj.body_heading, traj.velocity, traj.body_yaw_rate, traj.gimbal_yaw,
-                         traj.gimbal_pitch]).ravel()
+    x = np.column_stack([traj.position, traj.body_heading_rad, traj.velocity, traj.body_yaw_rate, traj.gimbal_yaw_rad,
+                         traj.gimbal_pitch_rad]).ravel()
     u = np.column_stack([traj.force, traj.yaw_torque, traj.gimbal_rates]).ravel()
     ax = qp.A @ np.concatenate([x, u])
     rows = qp.row_group == qp.groups.index("dynamics")

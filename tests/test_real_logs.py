@@ -100,7 +100,7 @@ def test_the_camera_pitch_is_the_commanded_earth_frame_pitch(log):
     mnt = _mount_log(log)
     commanded = np.interp(track.t, mnt[:, 0], mnt[:, 1])
     body_frame = np.interp(track.t, mnt[:, 0], mnt[:, 2])
-    err = np.degrees(track.pitch) - commanded
+    err = np.degrees(track.pitch_rad) - commanded
     assert np.sqrt(np.mean(err**2)) < 0.4 and np.abs(err).max() < 1.5
     assert np.sqrt(np.mean((body_frame - commanded) ** 2)) > 2.0  # what reading MNT.Pitch as the camera's gave
 

@@ -65,8 +65,8 @@ def assert_matches(rec, truth: rf.Poses, pos_tol=0.02, ang_tol_deg=0.1):
     sl = slice(first, first + len(rec.t))
     np.testing.assert_allclose(rec.t, truth.t[sl] - truth.t[first], atol=1e-3)
     np.testing.assert_allclose(rec.position, truth.position[sl], atol=pos_tol)
-    assert wrapped_deg(rec.heading - truth.heading[sl]).max() < ang_tol_deg
-    assert np.degrees(np.abs(rec.pitch - truth.pitch[sl])).max() < ang_tol_deg
+    assert wrapped_deg(rec.heading_rad - truth.heading_rad[sl]).max() < ang_tol_deg
+    assert np.degrees(np.abs(rec.pitch_rad - truth.pitch_rad[sl])).max() < ang_tol_deg
 
 
 def test_earth_studio_real_frame_is_nadir_heading_north(tmp_path):
@@ -74,8 +74,8 @@ def test_earth_studio_real_frame_is_nadir_heading_north(tmp_path):
     path.write_text(json.dumps(REAL_FRAME))
     track = read_track(str(path))
     assert track.format == "earth-studio"
-    assert wrapped_deg(track.heading[0]) < 0.1
-    assert abs(math.degrees(track.pitch[0]) + 90.0) < 0.1
+    assert wrapped_deg(track.heading_rad[0]) < 0.1
+    assert abs(math.degrees(track.pitch_rad[0]) + 90.0) < 0.1
     lat, lon, alt = track.geodetic[0]
     c = REAL_FRAME["cameraFrames"][0]["coordinate"]
     assert (
@@ -98,8 +98,8 @@ def test_earth_studio_angles_of_level_and_tilted_cameras():
     lat = np.array([f["coordinate"]["latitude"] for f in frames])
     lon = np.array([f["coordinate"]["longitude"] for f in frames])
     heading, pitch = camera_angles(rot, lat, lon)
-    assert wrapped_deg(heading - poses.heading).max() < 1e-6
-    np.testing.assert_allclose(np.degrees(pitch), np.degrees(poses.pitch), atol=1e-6)
+    assert wrapped_deg(heading - poses.heading_rad).max() < 1e-6
+    np.testing.assert_allclose(np.degrees(pitch), np.degrees(poses.pitch_rad), atol=1e-6)
 
 
 @pytest.mark.parametrize("fmt", list(WRITERS))
@@ -153,9 +153,9 @@ def test_servo_mount_angles_are_composed_with_the_vehicle_attitude(tmp_path, fmt
     servo = truth.servo_angles()
     # The data tell the readings apart: read as earth-frame, or added to the vehicle's angles, the
     # servo's angles would be off by degrees.
-    assert np.degrees(np.abs(servo[:, 1] - truth.pitch)).max() > 5.0
-    added = servo[:, 0] + truth.body_heading
-    assert wrapped_deg(added - truth.heading).max() > 2.0
+    assert np.degrees(np.abs(servo[:, 1] - truth.pitch_rad)).max() > 5.0
+    added = servo[:, 0] + truth.body_heading_rad
+    assert wrapped_deg(added - truth.heading_rad).max() > 2.0
     rec = load_recording(str(_ardupilot_log(tmp_path, fmt, truth, servo=True, mount_type=1)))
     assert_matches(rec, truth, ang_tol_deg=0.05)
     assert "servo mount (MNT1_TYPE 1)" in rec.angle_source and "body-frame" in rec.angle_source
@@ -211,9 +211,9 @@ def test_without_gimbal_heading_from_the_body_and_pitch_as_told(tmp_path, fmt):
     body = rf.Poses(
         truth.t,
         truth.position,
-        truth.body_heading,
+        truth.body_heading_rad,
         np.full(len(truth.t), math.radians(-20)),
-        truth.body_heading,
+        truth.body_heading_rad,
     )
     assert_matches(rec, body)
 
@@ -223,7 +223,7 @@ def test_csv_without_pitch_column_or_origin(tmp_path):
     rec = load_recording(str(rf.write_csv(tmp_path / "p.csv", truth, origin=None, pitch=False)), pitch_deg=-5)
     assert rec.origin is None
     assert "no pitch column" in rec.angle_source
-    np.testing.assert_allclose(np.degrees(rec.pitch), -5.0)
+    np.testing.assert_allclose(np.degrees(rec.pitch_rad), -5.0)
 
 
 def test_csv_origin_option_reprojects_positions(tmp_path):
@@ -243,8 +243,8 @@ def test_litchi_waypoints_without_times(tmp_path):
     rec = load_recording(str(path), origin=rf.ORIGIN)
     assert not rec.timed
     np.testing.assert_allclose(rec.position, enu, atol=0.02)
-    np.testing.assert_allclose(np.degrees(rec.heading), [0, 90, 180], atol=1e-6)
-    np.testing.assert_allclose(np.degrees(rec.pitch), [-10, -30, -45], atol=1e-6)
+    np.testing.assert_allclose(np.degrees(rec.heading_rad), [0, 90, 180], atol=1e-6)
+    np.testing.assert_allclose(np.degrees(rec.pitch_rad), [-10, -30, -45], atol=1e-6)
     np.testing.assert_allclose(rec.holds, [0, 2, 0])
 
 
@@ -301,9 +301,9 @@ def test_ground_after_landing_dropped(tmp_path, fmt):
     back = rf.Poses(
         np.concatenate([truth.t, truth.t[-1] + 0.1 + truth.t]),
         np.vstack([truth.position, truth.position[::-1]]),
-        np.concatenate([truth.heading, truth.heading[::-1]]),
-        np.concatenate([truth.pitch, truth.pitch[::-1]]),
-        np.concatenate([truth.body_heading, truth.body_heading[::-1]]),
+        np.concatenate([truth.heading_rad, truth.heading_rad[::-1]]),
+        np.concatenate([truth.pitch_rad, truth.pitch_rad[::-1]]),
+        np.concatenate([truth.body_heading_rad, truth.body_heading_rad[::-1]]),
     )
     rec = load_recording(str(WRITERS[fmt](tmp_path / f"l{SUFFIX[fmt]}", back)))
     assert any("after landing" in n for n in rec.notes)
@@ -372,8 +372,8 @@ def test_plain_csv_round_trip(tmp_path_factory, rows):
     path = rf.write_csv(tmp_path_factory.mktemp("h") / "h.csv", poses)
     track = read_track(str(path))
     np.testing.assert_allclose(track.enu, poses.position, atol=1e-4)
-    assert wrapped_deg(track.heading - poses.heading).max() < 1e-3
-    np.testing.assert_allclose(np.degrees(track.pitch), arr[:, 4], atol=1e-3)
+    assert wrapped_deg(track.heading_rad - poses.heading_rad).max() < 1e-3
+    np.testing.assert_allclose(np.degrees(track.pitch_rad), arr[:, 4], atol=1e-3)
 
 
 def test_damaged_timestamp_dropped(tmp_path):
@@ -423,7 +423,7 @@ def test_tlog_gimbal_on_its_own_boot_clock_is_timed_by_the_autopilot(tmp_path):
     ap, gimbal = ardupilotmega.MAVLink(_Sink(), 1, 1), ardupilotmega.MAVLink(_Sink(), 1, 154)
     poses = rf.orbit_flight(duration=20.0)
     lat, lon, alt = geo.enu_to_geodetic(poses.position, rf.ORIGIN)
-    q = rf._quat_wxyz(poses.heading, poses.pitch)
+    q = rf._quat_wxyz(poses.heading_rad, poses.pitch_rad)
     out = bytearray()
     for i, t in enumerate(poses.t):
         ms = int(round(t * 1000))
@@ -435,9 +435,9 @@ def test_tlog_gimbal_on_its_own_boot_clock_is_timed_by_the_autopilot(tmp_path):
     (tmp_path / "g.tlog").write_bytes(bytes(out))
     rec = load_recording(str(tmp_path / "g.tlog"))
     k = int(round(rec.log_start * 10))
-    turned = np.degrees(rec.heading - poses.heading[k : k + len(rec.t)])
+    turned = np.degrees(rec.heading_rad - poses.heading_rad[k : k + len(rec.t)])
     np.testing.assert_allclose(turned - 360.0 * np.round(turned / 360.0), 0.0, atol=0.1)
-    np.testing.assert_allclose(np.degrees(rec.pitch), np.degrees(poses.pitch[k : k + len(rec.t)]), atol=0.1)
+    np.testing.assert_allclose(np.degrees(rec.pitch_rad), np.degrees(poses.pitch_rad[k : k + len(rec.t)]), atol=0.1)
 
 
 def test_ulog_ekf_origin_reset_is_converted_into_the_first_frame(tmp_path):
@@ -457,7 +457,7 @@ def test_ulog_ekf_origin_reset_is_converted_into_the_first_frame(tmp_path):
     for i, (t, ned) in enumerate(zip(poses.t, geo.enu_to_ned(enu), strict=True)):
         ref = rf.ORIGIN if i < half else moved
         us = rf.BOOT_US + int(round(t * 1e6))
-        row = code.pack(0, us, *ned, float(poses.body_heading[i]), ref.lat, ref.lon, ref.alt)
+        row = code.pack(0, us, *ned, float(poses.body_heading_rad[i]), ref.lat, ref.lon, ref.alt)
         out += rf._ulog_msg("D", row)
     (tmp_path / "reset.ulg").write_bytes(bytes(out))
     rec = load_recording(str(tmp_path / "reset.ulg"))

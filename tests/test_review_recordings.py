@@ -55,7 +55,7 @@ def tlog_with_no_fix_start(path: Path, poses: rf.Poses, seconds: float = 2.0) ->
                 mav.attitude_encode(ms, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0),
             ],
         )
-    later = rf.Poses(poses.t + seconds, poses.position, poses.heading, poses.pitch, poses.body_heading)
+    later = rf.Poses(poses.t + seconds, poses.position, poses.heading_rad, poses.pitch_rad, poses.body_heading_rad)
     body = rf.write_tlog(path, later, t0=rf.T0_UNIX - seconds).read_bytes()
     path.write_bytes(bytes(pre) + body)
     return path
@@ -72,12 +72,12 @@ def write_ulog_refs(path: Path, poses: rf.Poses, ref: np.ndarray) -> Path:
     for i, name in enumerate(topics):
         out += rf._ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
     ned = geo.enu_to_ned(poses.position)
-    q = rf._quat_wxyz(poses.body_heading, np.zeros(len(poses.t)))
+    q = rf._quat_wxyz(poses.body_heading_rad, np.zeros(len(poses.t)))
     codes = {n: struct.Struct("<H" + "".join(rf._ULOG_CODES[t] for t, _ in f)) for n, f in topics.items()}
     for i, t in enumerate(poses.t):
         us = rf.BOOT_US + int(round(t * 1e6))
         out += rf._ulog_msg(
-            "D", codes["vehicle_local_position"].pack(0, us, *ned[i], float(poses.body_heading[i]), *ref[i])
+            "D", codes["vehicle_local_position"].pack(0, us, *ned[i], float(poses.body_heading_rad[i]), *ref[i])
         )
         out += rf._ulog_msg("D", codes["vehicle_attitude"].pack(1, us, *q[i]))
     path.write_bytes(bytes(out))
@@ -174,7 +174,7 @@ def test_earth_studio_across_the_antimeridian(tmp_path):
     log = rf.write_earth_studio(tmp_path / "fiji.json", poses, origin=where)
     rec = load_recording(str(log), origin=where)
     np.testing.assert_allclose(rec.position, poses.position, atol=0.01)
-    turned = np.degrees(rec.heading - poses.heading)
+    turned = np.degrees(rec.heading_rad - poses.heading_rad)
     np.testing.assert_allclose(turned - 360.0 * np.round(turned[0] / 360.0), 0.0, atol=0.1)
     assert math.isclose(rec.origin.lon, 179.9995)
 
@@ -274,7 +274,7 @@ def test_litchi_metric_altitudes_are_above_the_take_off_point(tmp_path):
     take_off = Origin(rf.ORIGIN.lat, rf.ORIGIN.lon, 488.0)
     rec = load_recording(str(log), origin=take_off)
     np.testing.assert_allclose(rec.position, enu, atol=0.01)
-    np.testing.assert_allclose(np.degrees(rec.pitch), [-10, -20, -30], atol=0.01)
+    np.testing.assert_allclose(np.degrees(rec.pitch_rad), [-10, -20, -30], atol=0.01)
 
 
 def test_start_inside_the_flight_keeps_the_window(tmp_path):
@@ -352,10 +352,10 @@ def _hover_trajectory(heading_deg: float, duration: float = 10.0, dt: float = 0.
         t=t,
         position=np.tile([5.0, -3.0, 20.0], (n + 1, 1)),
         velocity=np.zeros((n + 1, 3)),
-        body_heading=np.full(n + 1, math.radians(heading_deg)),
+        body_heading_rad=np.full(n + 1, math.radians(heading_deg)),
         body_yaw_rate=np.zeros(n + 1),
-        gimbal_yaw=np.zeros(n + 1),
-        gimbal_pitch=np.full(n + 1, math.radians(-30.0)),
+        gimbal_yaw_rad=np.zeros(n + 1),
+        gimbal_pitch_rad=np.full(n + 1, math.radians(-30.0)),
         force=np.tile([0.0, 0.0, G], (n, 1)),
         yaw_torque=np.zeros(n),
         gimbal_rates=np.zeros((n, 2)),
@@ -421,7 +421,7 @@ def test_mavlink1_tlog_reads_back(tmp_path):
     mav = v1.MAVLink(_Sink(), 1, 1)
     poses = rf.orbit_flight(duration=20.0)
     lat, lon, alt = geo.enu_to_geodetic(poses.position, rf.ORIGIN)
-    yaw = (poses.body_heading + np.pi) % (2 * np.pi) - np.pi
+    yaw = (poses.body_heading_rad + np.pi) % (2 * np.pi) - np.pi
     out = bytearray()
     for i, t in enumerate(poses.t):
         ms = int(t * 1000)
@@ -440,7 +440,7 @@ def test_mavlink1_tlog_reads_back(tmp_path):
     rec = load_recording(str(tmp_path / "v1.tlog"))
     k = int(round(rec.log_start * 10))
     np.testing.assert_allclose(rec.position, poses.position[k : k + len(rec.t)], atol=0.01)
-    turned = np.degrees(rec.heading - poses.body_heading[k : k + len(rec.t)])
+    turned = np.degrees(rec.heading_rad - poses.body_heading_rad[k : k + len(rec.t)])
     np.testing.assert_allclose(turned - 360.0 * np.round(turned / 360.0), 0.0, atol=0.1)
     assert "no gimbal" in rec.angle_source
 
@@ -474,7 +474,7 @@ def test_litchi_focus_poi_gimbal_points_at_the_poi(tmp_path):
     log.write_text("\n".join(lines) + "\n")
     rec = load_recording(str(log))
     want = [-45.0, -math.degrees(math.atan2(30.0, math.hypot(30.0, 30.0)))]
-    np.testing.assert_allclose(np.degrees(rec.pitch), want, atol=0.05)
+    np.testing.assert_allclose(np.degrees(rec.pitch_rad), want, atol=0.05)
     assert not rec.timed
 
 
@@ -507,7 +507,7 @@ def test_indoor_tlog_is_not_imported_at_null_island(tmp_path):
     poses = rf.orbit_flight(duration=30.0)
     ned = geo.enu_to_ned(poses.position)
     mav, out = _mav(), bytearray()
-    yaw = (poses.body_heading + np.pi) % (2 * np.pi) - np.pi
+    yaw = (poses.body_heading_rad + np.pi) % (2 * np.pi) - np.pi
     for i, t in enumerate(poses.t):
         ms = int(t * 1000)
         out += tlog_records(
@@ -636,8 +636,8 @@ def test_compare_a_tlog_with_its_take_off_offset_fitted_or_given(tmp_path):
 
 def _nadir_flight() -> rf.Poses:
     poses = rf.orbit_flight(duration=30.0)
-    poses.pitch[:] = -math.pi / 2
-    poses.heading[:] = math.radians(30.0) + 0.02 * poses.t  # the image top turns slowly
+    poses.pitch_rad[:] = -math.pi / 2
+    poses.heading_rad[:] = math.radians(30.0) + 0.02 * poses.t  # the image top turns slowly
     return poses
 
 
@@ -664,7 +664,7 @@ def test_nadir_gimbal_keeps_the_image_top_heading(tmp_path, writer):
     poses = _nadir_flight()
     rec = load_recording(str(writer(tmp_path / "nadir", poses)))
     k = int(round(rec.log_start * 10))
-    err = np.degrees(rec.heading - poses.heading[k : k + len(rec.t)])
+    err = np.degrees(rec.heading_rad - poses.heading_rad[k : k + len(rec.t)])
     assert np.abs((err + 180.0) % 360.0 - 180.0).max() < 0.1
 
 
@@ -689,7 +689,7 @@ def test_ulog_with_only_global_positions(tmp_path):
         out += rf._ulog_msg("F", f"{name}:{f}".encode())
     for i, name in enumerate(fields):
         out += rf._ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
-    q = rf._quat_wxyz(poses.body_heading, np.zeros(len(poses.t)))
+    q = rf._quat_wxyz(poses.body_heading_rad, np.zeros(len(poses.t)))
     for i, t in enumerate(poses.t):
         us = rf.BOOT_US + int(round(t * 1e6))
         out += rf._ulog_msg("D", struct.pack("<HQddf", 0, us, lat[i], lon[i], alt[i]))
@@ -715,8 +715,8 @@ def test_earth_studio_nan_positions_are_named_as_positions(tmp_path):
 def test_tlog_over_a_reboot_keeps_the_flights_apart(tmp_path):
     poses = rf.orbit_flight(duration=30.0)
     first = rf.write_tlog(tmp_path / "a.tlog", poses).read_bytes()
-    moved = rf.Poses(poses.t + 0.05, poses.position + [100.0, 0.0, 0.0], poses.heading, poses.pitch,
-                     poses.body_heading)
+    moved = rf.Poses(poses.t + 0.05, poses.position + [100.0, 0.0, 0.0], poses.heading_rad, poses.pitch_rad,
+                     poses.body_heading_rad)
     second = rf.write_tlog(tmp_path / "b.tlog", moved, t0=rf.T0_UNIX + 300.0).read_bytes()
     (tmp_path / "two.tlog").write_bytes(first + second)
     rec = load_recording(str(tmp_path / "two.tlog"))
@@ -739,13 +739,13 @@ def _ulog_banked(path: Path, poses: rf.Poses, pitch_deg: float, roll_deg: float)
         out += rf._ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
     ned = geo.enu_to_ned(poses.position)
     tilt = np.full(n, math.radians(pitch_deg)), np.full(n, math.radians(roll_deg))
-    ypr = np.column_stack([poses.body_heading, *tilt])
+    ypr = np.column_stack([poses.body_heading_rad, *tilt])
     q = Rotation.from_euler("ZYX", ypr).as_quat()[:, [3, 0, 1, 2]]
     codes = {k: struct.Struct("<H" + "".join(rf._ULOG_CODES[t] for t, _ in f)) for k, f in topics.items()}
     o = rf.ORIGIN
     for i, t in enumerate(poses.t):
         us = rf.BOOT_US + int(round(t * 1e6))
-        yaw = float(poses.body_heading[i])
+        yaw = float(poses.body_heading_rad[i])
         local = codes["vehicle_local_position"].pack(0, us, *ned[i], yaw, o.lat, o.lon, o.alt)
         out += rf._ulog_msg("D", local)
         out += rf._ulog_msg("D", codes["vehicle_attitude"].pack(1, us, *q[i]))
@@ -757,7 +757,7 @@ def test_banked_body_heading_is_its_yaw(tmp_path):
     poses = rf.orbit_flight(duration=20.0)
     rec = load_recording(str(_ulog_banked(tmp_path / "bank.ulg", poses, -15.0, 20.0)))
     k = int(round(rec.log_start * 10))
-    err = np.degrees(rec.heading - poses.body_heading[k : k + len(rec.t)])
+    err = np.degrees(rec.heading_rad - poses.body_heading_rad[k : k + len(rec.t)])
     assert np.abs((err + 180.0) % 360.0 - 180.0).max() < 0.1
 
 
@@ -814,7 +814,7 @@ def test_dataflash_text_with_a_damaged_number_is_not_an_internal_error(tmp_path)
 def test_indoor_px4_tlog_with_only_local_positions(tmp_path):
     poses = rf.orbit_flight(duration=30.0)
     ned = geo.enu_to_ned(poses.position)
-    yaw = (poses.body_heading + np.pi) % (2 * np.pi) - np.pi
+    yaw = (poses.body_heading_rad + np.pi) % (2 * np.pi) - np.pi
     mav, out = _mav(), bytearray()
     for i, t in enumerate(poses.t):
         ms = int(t * 1000)
@@ -847,7 +847,7 @@ def test_fit_offset_memory_is_bounded_for_long_flights():
     lead = 123.4
     s = lt - lead
     pos = np.column_stack([20 * np.sin(s / 30), 20 * np.cos(s / 45), np.full(len(lt), 25.0)])
-    rec = Recording(file="x", format="csv", t=lt, position=pos, heading=0 * lt, pitch=0 * lt, origin=None,
+    rec = Recording(file="x", format="csv", t=lt, position=pos, heading_rad=0 * lt, pitch_rad=0 * lt, origin=None,
                     angle_source="")
     tracemalloc.start()
     try:

@@ -23,7 +23,7 @@ def _load(text: str, file: str = "s.yaml"):
 
 
 def _headings_deg(text: str) -> list[float]:
-    return [round(math.degrees(k.heading), 9) for k in _load(text).keyframes]
+    return [round(math.degrees(k.heading_rad), 9) for k in _load(text).keyframes]
 
 
 # ------------------------------------------------------------------------------------------ headings
@@ -75,12 +75,12 @@ def test_headings_unwrap_along_a_whole_shot():
 
 def test_orbit_look_at_headings_go_round_once():
     shot = load_shot(next(p for p in BUNDLED if p.stem == "orbit"))
-    h = np.degrees([k.heading for k in shot.keyframes])
+    h = np.degrees([k.heading_rad for k in shot.keyframes])
     # from the south looking north (0), anticlockwise round the lighthouse, back south: -360
     assert h[0] == pytest.approx(0, abs=1e-9)
     assert np.all(np.diff(h) < 0)
     assert h[-1] == pytest.approx(-360, abs=0.1)
-    pitch = np.degrees([k.pitch for k in shot.keyframes])
+    pitch = np.degrees([k.pitch_rad for k in shot.keyframes])
     # 40 m out, 10 m above the target: atan(10 / 40)
     assert pitch[0] == pytest.approx(-math.degrees(math.atan2(10, 40)), abs=1e-9)
 
@@ -98,8 +98,8 @@ def test_look_at_gives_heading_and_pitch_of_the_geometry(target, heading, pitch)
     text = _shot(f"  - {{position: [0, 0, 10], look_at: {target}}}\n"
                  "  - {position: [0, 10, 10], heading: 0}\n")
     k = _load(text).keyframes[0]
-    assert math.degrees(k.heading) == pytest.approx(heading)
-    assert math.degrees(k.pitch) == pytest.approx(pitch)
+    assert math.degrees(k.heading_rad) == pytest.approx(heading)
+    assert math.degrees(k.pitch_rad) == pytest.approx(pitch)
     assert k.look_at.tolist() == target
 
 
@@ -115,7 +115,7 @@ def test_nadir_look_at_inherits_the_previous_heading():
                  "  - {position: [0, 20, 20], heading: 100}\n")
     shot = _load(text)
     assert _headings_deg(text) == pytest.approx([40, 40, 100])
-    assert math.degrees(shot.keyframes[1].pitch) == pytest.approx(-90)
+    assert math.degrees(shot.keyframes[1].pitch_rad) == pytest.approx(-90)
 
 
 def test_nadir_look_at_first_keyframe_takes_the_next_heading():
@@ -284,8 +284,8 @@ def test_to_dict_is_a_valid_shot_that_parses_to_the_same_shot(path):
     for a, b in zip(again.keyframes, shot.keyframes, strict=True):
         assert a.name == b.name
         assert np.allclose(a.position, b.position)
-        assert a.heading == pytest.approx(b.heading, abs=1e-12)
-        assert a.pitch == pytest.approx(b.pitch, abs=1e-12)
+        assert a.heading_rad == pytest.approx(b.heading_rad, abs=1e-12)
+        assert a.pitch_rad == pytest.approx(b.pitch_rad, abs=1e-12)
         assert (a.hold, a.weight) == (b.hold, b.weight)
     assert [o.kind for o in again.scene] == [o.kind for o in shot.scene]
 
@@ -298,7 +298,7 @@ def test_defaults():
     assert shot.limits.fence is None and shot.limits.max_distance is None
     assert (shot.timing.dt, shot.timing.start, shot.timing.end) == (0.05, "rest", "rest")
     assert [k.name for k in shot.keyframes] == ["k1", "k2"]
-    assert shot.keyframes[1].pitch == 0 and shot.keyframes[1].hold == 0 and shot.keyframes[1].weight == 1
+    assert shot.keyframes[1].pitch_rad == 0 and shot.keyframes[1].hold == 0 and shot.keyframes[1].weight == 1
     assert shot.origin is None
 
 
@@ -332,7 +332,7 @@ def test_exponent_numbers_are_numbers():
     text = _shot("  - {position: [0, 0, 1e1], heading: 0}\n  - {position: [0, 10, 10], heading: 1e2}\n")
     shot = _load(text)
     assert shot.keyframes[0].position[2] == 10
-    assert math.degrees(shot.keyframes[1].heading) == pytest.approx(100)
+    assert math.degrees(shot.keyframes[1].heading_rad) == pytest.approx(100)
 
 
 def test_nested_aliases_are_not_expanded_while_marking_positions():

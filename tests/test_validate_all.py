@@ -53,7 +53,7 @@ keyframes:
     ]
 
 
-# Found in the order weights (line 9), keyframes[1].heading (6), the first keyframe's time (4).
+# Found in the order weights (line 9), keyframes[1].heading_rad (6), the first keyframe's time (4).
 FOUND_9_6_4 = """version: 1
 keyframes:
   - heading: 0

@@ -17,12 +17,12 @@ def keyframe_errors(traj: Trajectory, shot: Shot, times=None) -> dict[str, np.nd
     pose = traj.at_time(times)
     pose_end = traj.at_time(times + holds)
     target_p = np.array([k.position for k in shot.keyframes])
-    target_h = np.array([k.heading for k in shot.keyframes])
-    target_pitch = np.array([k.pitch for k in shot.keyframes])
+    target_h = np.array([k.heading_rad for k in shot.keyframes])
+    target_pitch = np.array([k.pitch_rad for k in shot.keyframes])
     pos = np.maximum(np.linalg.norm(pose.position - target_p, axis=1),
                      np.linalg.norm(pose_end.position - target_p, axis=1))
-    head = np.maximum(np.abs(pose.heading - target_h), np.abs(pose_end.heading - target_h))
-    pitch = np.maximum(np.abs(pose.pitch - target_pitch), np.abs(pose_end.pitch - target_pitch))
+    head = np.maximum(np.abs(pose.heading_rad - target_h), np.abs(pose_end.heading_rad - target_h))
+    pitch = np.maximum(np.abs(pose.pitch_rad - target_pitch), np.abs(pose_end.pitch_rad - target_pitch))
     return {"position_m": pos, "heading_rad": head, "pitch_rad": pitch}
 
 
@@ -35,7 +35,7 @@ def mean_jerk(traj: Trajectory) -> float:
 
 def mean_angular_jerk_deg(traj: Trajectory) -> float:
     """(1/T) sum over stages of |third difference of (heading, pitch)| / dt^3, deg/s^3."""
-    ang = np.degrees(np.column_stack([traj.heading, traj.pitch]))
+    ang = np.degrees(np.column_stack([traj.heading_rad, traj.pitch_rad]))
     if len(ang) < 4:
         return 0.0
     d3 = np.diff(ang, n=3, axis=0) / traj.dt**3

@@ -29,10 +29,10 @@ def plan_to_dict(result: PlanResult) -> dict:
             "name": k.name,
             "time_s": float(k.time),
             "hold_s": float(k.hold),
-            "target": {"position": [float(x) for x in k.position], "heading": math.degrees(k.heading),
-                       "pitch": math.degrees(k.pitch)},
+            "target": {"position": [float(x) for x in k.position], "heading": math.degrees(k.heading_rad),
+                       "pitch": math.degrees(k.pitch_rad)},
             "pose": {"position": [float(x) for x in pose.position[i]],
-                     "heading": float(np.degrees(pose.heading[i])), "pitch": float(np.degrees(pose.pitch[i]))},
+                     "heading": float(np.degrees(pose.heading_rad[i])), "pitch": float(np.degrees(pose.pitch_rad[i]))},
         }
         for i, k in enumerate(shot.keyframes)
     ]

@@ -45,8 +45,8 @@ def trajectory_from_solution(qp: QP, sol: Solution, shot: Shot, times=None, simu
     times = shot.times if times is None else times
     return Trajectory(
         t=np.arange(n + 1) * qp.dt,
-        position=x[:, model.R], velocity=x[:, model.V], body_heading=x[:, model.PSI],
-        body_yaw_rate=x[:, model.OMEGA], gimbal_yaw=x[:, model.PSI_G], gimbal_pitch=x[:, model.PHI_G],
+        position=x[:, model.R], velocity=x[:, model.V], body_heading_rad=x[:, model.PSI],
+        body_yaw_rate=x[:, model.OMEGA], gimbal_yaw_rad=x[:, model.PSI_G], gimbal_pitch_rad=x[:, model.PHI_G],
         force=u[:, model.F], yaw_torque=u[:, model.M], gimbal_rates=u[:, [model.UG_PSI, model.UG_PHI]],
         mass=veh.mass, yaw_inertia=veh.yaw_inertia,
         keyframe_times=np.asarray(times, float), keyframe_names=[k.name for k in shot.keyframes],
@@ -54,8 +54,8 @@ def trajectory_from_solution(qp: QP, sol: Solution, shot: Shot, times=None, simu
 
 
 def stacked(traj: Trajectory) -> np.ndarray:
-    x = np.column_stack([traj.position[:, 0], traj.position[:, 1], traj.position[:, 2], traj.body_heading,
-                         traj.velocity, traj.body_yaw_rate, traj.gimbal_yaw, traj.gimbal_pitch])
+    x = np.column_stack([traj.position[:, 0], traj.position[:, 1], traj.position[:, 2], traj.body_heading_rad,
+                         traj.velocity, traj.body_yaw_rate, traj.gimbal_yaw_rad, traj.gimbal_pitch_rad])
     u = np.column_stack([traj.force, traj.yaw_torque, traj.gimbal_rates])
     return np.concatenate([x.ravel(), u.ravel()])
 

@@ -215,7 +215,7 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
                 limit = cap[param]
                 check(peak <= limit * (1 + 1e-3), f"{kind} jerk {peak:.1f} {'<=' if peak <= limit else '>'} "
                                                   f"{limit:.1f} m/s^3 ({param})")
-    pitch, yaw = sp.gimbal_pitch, sp.gimbal_yaw
+    pitch, yaw = sp.gimbal_pitch_rad, sp.gimbal_yaw_rad
     moves = len(pitch) and (np.ptp(pitch) > 1e-3 or np.max(np.abs(pitch)) > 1e-3 or np.max(np.abs(yaw)) > 1e-3)
     if cap.get("MNT1_TYPE") == 0:
         check(not moves, "no gimbal (MNT1_TYPE 0)" + (", and the plan moves one" if moves else ""))

@@ -62,8 +62,8 @@ class Target:
     t: float
     keyframe: int
     position: np.ndarray
-    heading: float
-    pitch: float
+    heading_rad: float
+    pitch_rad: float
     weight: float
 
 
@@ -154,7 +154,7 @@ def targets_for(shot: Shot, times: np.ndarray) -> list[Target]:
     out = []
     for k, t in zip(shot.keyframes, times, strict=True):
         for tt in ((t, t + k.hold) if k.hold > 0 else (t,)):
-            out.append(Target(float(tt), k.index, k.position, k.heading, k.pitch, k.weight))
+            out.append(Target(float(tt), k.index, k.position, k.heading_rad, k.pitch_rad, k.weight))
     return out
 
 
@@ -194,10 +194,10 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
     cols = np.column_stack([lay.x(ti, model.PSI), lay.x(ti, model.OMEGA), lay.u(ti, model.M),
                             lay.x(ti, model.PSI_G), lay.u(ti, model.UG_PSI)])
     vals = np.column_stack([np.ones(nt), tau, tau**2 / (2 * inertia), np.ones(nt), tau])
-    cost.add(np.repeat(np.arange(nt), 5), cols, vals, nt, [tg.heading for tg in targets], w.orientation * kw)
+    cost.add(np.repeat(np.arange(nt), 5), cols, vals, nt, [tg.heading_rad for tg in targets], w.orientation * kw)
     cols = np.column_stack([lay.x(ti, model.PHI_G), lay.u(ti, model.UG_PHI)])
     vals = np.column_stack([np.ones(nt), tau])
-    cost.add(np.repeat(np.arange(nt), 2), cols, vals, nt, [tg.pitch for tg in targets], w.orientation * kw)
+    cost.add(np.repeat(np.arange(nt), 2), cols, vals, nt, [tg.pitch_rad for tg in targets], w.orientation * kw)
 
     # Jerk, weight lambda_d dt each: position (F[i+1] - F[i]) / (m dt); body yaw (M[i+1] - M[i]) / (I dt);
     # gimbal yaw and pitch: second differences of their rates / dt^2. At a rest end the sequences
@@ -376,7 +376,7 @@ def reference(shot: Shot, targets: list[Target], lay: Layout, dt: float) -> np.n
     keep = np.concatenate([[True], np.diff(tt) > 1e-9])
     tt = tt[keep]
     pos = np.array([tg.position for tg in targets])[keep]
-    ang = np.array([[tg.heading, tg.pitch] for tg in targets])[keep]
+    ang = np.array([[tg.heading_rad, tg.pitch_rad] for tg in targets])[keep]
     t_node = np.clip(np.arange(n + 1) * dt, tt[0], tt[-1])
     x = np.zeros((n + 1, model.NX))
     u = np.zeros((n, model.NU))

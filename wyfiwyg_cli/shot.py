@@ -105,8 +105,8 @@ class Keyframe:
     index: int
     name: str
     position: np.ndarray  # (3,) ENU m
-    heading: float  # rad, clockwise from north, unwrapped along the shot
-    pitch: float  # rad
+    heading_rad: float  # clockwise from north, unwrapped along the shot
+    pitch_rad: float  # negative down
     time: float  # s, filled in when the file has none
     time_given: bool
     hold: float = 0.0
@@ -166,8 +166,8 @@ class Shot:
             d = {
                 "name": k.name,
                 "position": [float(x) for x in k.position],
-                "heading": math.degrees(k.heading),
-                "pitch": math.degrees(k.pitch),
+                "heading": math.degrees(k.heading_rad),
+                "pitch": math.degrees(k.pitch_rad),
                 "time": k.time,
                 "hold": k.hold,
                 "weight": k.weight,
@@ -751,7 +751,7 @@ def _keyframe(ch: _Checker, i: int, raw) -> Keyframe | None:
 
     return Keyframe(index=i, name=f"k{i + 1}" if name is None else name,
                     position=pos if pos is not None else np.full(3, math.nan),
-                    heading=rad(heading), pitch=rad(pitch), time=time if time is not None else math.nan,
+                    heading_rad=rad(heading), pitch_rad=rad(pitch), time=time if time is not None else math.nan,
                     time_given=time is not None, hold=hold if hold is not None else math.nan,
                     weight=weight if weight is not None else math.nan, turn=turn, look_at=look_at)
 
@@ -774,10 +774,10 @@ def _resolve_angles(shot: Shot) -> None:
     for k in shot.keyframes:
         if k.look_at is not None:
             h, p = look_at_angles(k.position, k.look_at)
-            k.pitch = p
+            k.pitch_rad = p
             raw_headings.append(h)
         else:
-            raw_headings.append(k.heading)
+            raw_headings.append(k.heading_rad)
     # Nadir look_at: heading from the previous keyframe, the next one for the first, 0 if none.
     filled = list(raw_headings)
     for i, h in enumerate(filled):
@@ -787,7 +787,7 @@ def _resolve_angles(shot: Shot) -> None:
             filled[i] = prev if prev is not None else (nxt if nxt is not None else 0.0)
     unwrapped = unwrap_headings(np.array(filled, dtype=float), [k.turn for k in shot.keyframes])
     for k, h in zip(shot.keyframes, unwrapped, strict=True):
-        k.heading = float(h)
+        k.heading_rad = float(h)
 
 
 def unwrap_headings(headings: np.ndarray, turns: list[str | None]) -> np.ndarray:
@@ -811,8 +811,8 @@ def unwrap_headings(headings: np.ndarray, turns: list[str | None]) -> np.ndarray
 def segment_nominal_durations(shot: Shot) -> np.ndarray:
     """Cruise-pace duration of each segment, at least the minimum gap (the shot format's rule)."""
     p = np.array([k.position for k in shot.keyframes])
-    h = np.array([k.heading for k in shot.keyframes])
-    pit = np.array([k.pitch for k in shot.keyframes])
+    h = np.array([k.heading_rad for k in shot.keyframes])
+    pit = np.array([k.pitch_rad for k in shot.keyframes])
     v = shot.vehicle
     d = np.linalg.norm(np.diff(p, axis=0), axis=1) / v.cruise_speed
     dh = np.abs(np.diff(h)) / v.cruise_yaw_rate

@@ -196,8 +196,8 @@ def _target_rate_gradient(shot: Shot, solved: Solved, times: np.ndarray) -> np.n
         head_rate = pose.body_yaw_rate[n] + raw.gimbal_rates[i, 0]
         pitch_rate = raw.gimbal_rates[i, 1]
         g[tg.keyframe] += 2 * kw * (w.position * (pose.position[n] - tg.position) @ vel
-                                    + w.orientation * ((pose.heading[n] - tg.heading) * head_rate
-                                                       + (pose.pitch[n] - tg.pitch) * pitch_rate))
+                                    + w.orientation * ((pose.heading_rad[n] - tg.heading_rad) * head_rate
+                                                       + (pose.pitch_rad[n] - tg.pitch_rad) * pitch_rate))
     return g
 
 

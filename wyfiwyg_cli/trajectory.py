@@ -26,19 +26,19 @@ class Pose:
     position: np.ndarray  # (..., 3)
     velocity: np.ndarray  # (..., 3)
     acceleration: np.ndarray  # (..., 3)
-    body_heading: np.ndarray
+    body_heading_rad: np.ndarray
     body_yaw_rate: np.ndarray
-    gimbal_yaw: np.ndarray
-    gimbal_pitch: np.ndarray
+    gimbal_yaw_rad: np.ndarray
+    gimbal_pitch_rad: np.ndarray
 
     @property
-    def heading(self) -> np.ndarray:
+    def heading_rad(self) -> np.ndarray:
         """Camera heading = body heading + gimbal yaw (relative to the body)."""
-        return self.body_heading + self.gimbal_yaw
+        return self.body_heading_rad + self.gimbal_yaw_rad
 
     @property
-    def pitch(self) -> np.ndarray:
-        return self.gimbal_pitch
+    def pitch_rad(self) -> np.ndarray:
+        return self.gimbal_pitch_rad
 
 
 @dataclass
@@ -46,10 +46,10 @@ class Trajectory:
     t: np.ndarray  # (N+1,) s, stage boundaries, t[0] = 0, t[-1] = duration
     position: np.ndarray  # (N+1, 3) m ENU
     velocity: np.ndarray  # (N+1, 3) m/s
-    body_heading: np.ndarray  # (N+1,) rad
+    body_heading_rad: np.ndarray  # (N+1,) rad
     body_yaw_rate: np.ndarray  # (N+1,) rad/s
-    gimbal_yaw: np.ndarray  # (N+1,) rad, relative to the body
-    gimbal_pitch: np.ndarray  # (N+1,) rad
+    gimbal_yaw_rad: np.ndarray  # (N+1,) rad, relative to the body
+    gimbal_pitch_rad: np.ndarray  # (N+1,) rad
     force: np.ndarray  # (N, 3) N, the commanded force (gravity not included)
     yaw_torque: np.ndarray  # (N,) N m
     gimbal_rates: np.ndarray  # (N, 2) rad/s, (yaw rate, pitch rate)
@@ -82,13 +82,13 @@ class Trajectory:
         return self.yaw_torque / self.yaw_inertia
 
     @property
-    def heading(self) -> np.ndarray:
+    def heading_rad(self) -> np.ndarray:
         """(N+1,) camera heading at the stage boundaries."""
-        return self.body_heading + self.gimbal_yaw
+        return self.body_heading_rad + self.gimbal_yaw_rad
 
     @property
-    def pitch(self) -> np.ndarray:
-        return self.gimbal_pitch
+    def pitch_rad(self) -> np.ndarray:
+        return self.gimbal_pitch_rad
 
     @property
     def speed(self) -> np.ndarray:
@@ -113,10 +113,10 @@ class Trajectory:
         pos = self.position[i] + self.velocity[i] * tau3 + 0.5 * acc * tau3**2
         vel = self.velocity[i] + acc * tau3
         yaw_acc = self.yaw_acceleration[i]
-        body = self.body_heading[i] + self.body_yaw_rate[i] * tau + 0.5 * yaw_acc * tau**2
+        body = self.body_heading_rad[i] + self.body_yaw_rate[i] * tau + 0.5 * yaw_acc * tau**2
         body_rate = self.body_yaw_rate[i] + yaw_acc * tau
-        gy = self.gimbal_yaw[i] + self.gimbal_rates[i, 0] * tau
-        gp = self.gimbal_pitch[i] + self.gimbal_rates[i, 1] * tau
+        gy = self.gimbal_yaw_rad[i] + self.gimbal_rates[i, 0] * tau
+        gp = self.gimbal_pitch_rad[i] + self.gimbal_rates[i, 1] * tau
         return Pose(tt, pos, vel, acc, body, body_rate, gy, gp)
 
     def sample(self, rate_hz: float) -> Pose:
@@ -141,10 +141,10 @@ class Trajectory:
             "east": self.position[:, 0], "north": self.position[:, 1], "up": self.position[:, 2],
             "v_east": self.velocity[:, 0], "v_north": self.velocity[:, 1], "v_up": self.velocity[:, 2],
             "a_east": acc[:, 0], "a_north": acc[:, 1], "a_up": acc[:, 2],
-            "heading": np.degrees(self.heading), "pitch": np.degrees(self.pitch),
-            "body_heading": np.degrees(self.body_heading),
+            "heading": np.degrees(self.heading_rad), "pitch": np.degrees(self.pitch_rad),
+            "body_heading": np.degrees(self.body_heading_rad),
             "body_yaw_rate": np.degrees(self.body_yaw_rate),
-            "gimbal_yaw": np.degrees(self.gimbal_yaw), "gimbal_pitch": np.degrees(self.gimbal_pitch),
+            "gimbal_yaw": np.degrees(self.gimbal_yaw_rad), "gimbal_pitch": np.degrees(self.gimbal_pitch_rad),
             "force_east": pad(self.force[:, 0]), "force_north": pad(self.force[:, 1]),
             "force_up": pad(self.force[:, 2]),
             "yaw_torque": pad(self.yaw_torque),
@@ -163,10 +163,10 @@ class Trajectory:
             t=s["t"],
             position=np.column_stack([s["east"], s["north"], s["up"]]),
             velocity=np.column_stack([s["v_east"], s["v_north"], s["v_up"]]),
-            body_heading=rad(s["body_heading"]),
+            body_heading_rad=rad(s["body_heading"]),
             body_yaw_rate=rad(s["body_yaw_rate"]),
-            gimbal_yaw=rad(s["gimbal_yaw"]),
-            gimbal_pitch=rad(s["gimbal_pitch"]),
+            gimbal_yaw_rad=rad(s["gimbal_yaw"]),
+            gimbal_pitch_rad=rad(s["gimbal_pitch"]),
             force=np.column_stack([s["force_east"], s["force_north"], s["force_up"]])[:-1],
             yaw_torque=s["yaw_torque"][:-1],
             gimbal_rates=rad(np.column_stack([s["gimbal_yaw_rate"], s["gimbal_pitch_rate"]]))[:-1],

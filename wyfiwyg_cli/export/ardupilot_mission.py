@@ -208,8 +208,8 @@ def predict(plan: WaypointPlan, flight, traj) -> Prediction:
     turned = np.minimum(np.abs(change[leg]), np.abs(change[leg]) / plan_leg[leg] * (tau - depart[leg]))
     heading = head[leg] + np.sign(change[leg]) * turned
     gimbal = np.where(tau > 0, pitch[leg + 1], pitch[0])
-    d_head = np.abs(_wrap180(heading - np.degrees(sample.heading)))
-    d_pitch = np.abs(gimbal - np.degrees(sample.pitch))
+    d_head = np.abs(_wrap180(heading - np.degrees(sample.heading_rad)))
+    d_pitch = np.abs(gimbal - np.degrees(sample.pitch_rad))
     duration = float(flight.arrival[-1] + shift - t0)
 
     def rms(x):

@@ -115,7 +115,7 @@ def require_finite(name: str, what: str, t, values: np.ndarray, origin=None) -> 
 
 def require_finite_trajectory(traj: Trajectory, origin, name: str) -> None:
     require_finite(name, "trajectory", traj.t,
-                   np.column_stack([traj.position, traj.velocity, traj.heading, traj.pitch]), origin)
+                   np.column_stack([traj.position, traj.velocity, traj.heading_rad, traj.pitch_rad]), origin)
 
 
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,

@@ -56,8 +56,8 @@ def kml_document(
 def _tour(traj: Trajectory, origin, title: str, rate_hz: float) -> list[str]:
     pose = traj.sample(rate_hz)
     lat, lon, alt = enu_to_geodetic(pose.position, origin)
-    heading = wrap_deg_360(np.degrees(pose.heading))
-    tilt = np.clip(90.0 + np.degrees(pose.pitch), 0.0, 180.0)
+    heading = wrap_deg_360(np.degrees(pose.heading_rad))
+    tilt = np.clip(90.0 + np.degrees(pose.pitch_rad), 0.0, 180.0)
     durations = np.diff(pose.t, prepend=pose.t[0])
     out = ["<gx:Tour>", f"<name>{title} camera</name>", "<gx:Playlist>"]
     for d, a, b, c, h, ti in zip(durations, lat, lon, alt, heading, tilt, strict=True):

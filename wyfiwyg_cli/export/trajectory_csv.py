@@ -21,9 +21,9 @@ def trajectory_columns(traj: Trajectory, origin=None) -> dict[str, np.ndarray]:
         "v_up_mps": traj.velocity[:, 2],
         "a_east_mps2": acc[:, 0], "a_north_mps2": acc[:, 1], "a_up_mps2": acc[:, 2],
         "speed_mps": traj.speed,
-        "heading_deg": np.degrees(traj.heading), "pitch_deg": np.degrees(traj.pitch),
-        "body_heading_deg": np.degrees(traj.body_heading), "gimbal_yaw_deg": np.degrees(traj.gimbal_yaw),
-        "gimbal_pitch_deg": np.degrees(traj.gimbal_pitch),
+        "heading_deg": np.degrees(traj.heading_rad), "pitch_deg": np.degrees(traj.pitch_rad),
+        "body_heading_deg": np.degrees(traj.body_heading_rad), "gimbal_yaw_deg": np.degrees(traj.gimbal_yaw_rad),
+        "gimbal_pitch_deg": np.degrees(traj.gimbal_pitch_rad),
     }
     if origin is not None:
         lat, lon, alt = enu_to_geodetic(traj.position, origin)

@@ -133,8 +133,8 @@ def choose_waypoints(
         raise InputError(f"--max-waypoints: expected at least 2, found {max_waypoints}")
     t = traj.t
     pos = traj.position
-    head = np.degrees(traj.heading)
-    pitch = np.degrees(traj.pitch)
+    head = np.degrees(traj.heading_rad)
+    pitch = np.degrees(traj.pitch_rad)
     n = len(t)
     zero = np.zeros(n)
 

@@ -102,7 +102,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
 
     shot, traj = result.shot, result.trajectory
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
-    yaw_now = float(traj.body_heading[0])
+    yaw_now = float(traj.body_heading_rad[0])
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), start, yaw_now, traj, options.rate_hz)
     wp = items = prediction = None
     params: dict[str, float] = {}
@@ -159,8 +159,8 @@ def setpoint_rows(sp, origin, every_s: float = 1.0) -> list[dict]:
             "v_north_mps": round(float(vn), 3), "v_east_mps": round(float(ve), 3),
             "v_down_mps": round(-float(vu), 3),
             "yaw_deg": round(math.degrees(float(sp.yaw[k])), 2) % 360.0,
-            "gimbal_pitch_deg": round(math.degrees(float(sp.gimbal_pitch[k])), 2),
-            "gimbal_yaw_deg": round(math.degrees(float(sp.gimbal_yaw[k])), 2),
+            "gimbal_pitch_deg": round(math.degrees(float(sp.gimbal_pitch_rad[k])), 2),
+            "gimbal_yaw_deg": round(math.degrees(float(sp.gimbal_yaw_rad[k])), 2),
         })
     return rows
 

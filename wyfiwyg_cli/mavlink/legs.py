@@ -34,8 +34,8 @@ class Setpoints:
     velocity: np.ndarray  # (M, 3)
     acceleration: np.ndarray  # (M, 3)
     yaw: np.ndarray  # (M,) body heading, rad clockwise from north
-    gimbal_pitch: np.ndarray  # (M,) rad, + up
-    gimbal_yaw: np.ndarray  # (M,) rad relative to the body, + right
+    gimbal_pitch_rad: np.ndarray  # (M,) rad, + up
+    gimbal_yaw_rad: np.ndarray  # (M,) rad relative to the body, + right
     phases: list[tuple[str, float, float]] = field(default_factory=list)  # (name, start s, end s)
 
     @classmethod
@@ -65,15 +65,15 @@ class Setpoints:
         return Setpoints(
             np.concatenate([self.t, other.t + shift]),
             *(np.concatenate([getattr(self, k), getattr(other, k)]) for k in
-              ("position", "velocity", "acceleration", "yaw", "gimbal_pitch", "gimbal_yaw")),
+              ("position", "velocity", "acceleration", "yaw", "gimbal_pitch_rad", "gimbal_yaw_rad")),
             phases=self.phases + [(n, a + shift, b + shift) for n, a, b in other.phases],
         )
 
 
 def from_trajectory(traj: Trajectory, rate_hz: float, name: str = "shot") -> Setpoints:
     pose = traj.sample(rate_hz)
-    return Setpoints(pose.t, pose.position, pose.velocity, pose.acceleration, pose.body_heading,
-                     pose.gimbal_pitch, pose.gimbal_yaw, [(name, 0.0, float(pose.t[-1]))])
+    return Setpoints(pose.t, pose.position, pose.velocity, pose.acceleration, pose.body_heading_rad,
+                     pose.gimbal_pitch_rad, pose.gimbal_yaw_rad, [(name, 0.0, float(pose.t[-1]))])
 
 
 def leg_duration(distance: float, speed: float, accel: float, turn: float = 0.0,
@@ -107,10 +107,10 @@ def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rat
     """From `start` (ENU, shot frame) to the plan's first pose: vertical, then horizontal."""
     first = traj.at_time(0.0)
     target = np.asarray(first.position, float)
-    yaw1 = float(first.body_heading)
+    yaw1 = float(first.body_heading_rad)
     # Turn the short way, then land on the plan's unwrapped heading so the join is continuous.
     yaw0 = yaw1 + (start_yaw - yaw1 + math.pi) % (2 * math.pi) - math.pi
-    gimbal1 = (float(first.gimbal_pitch), float(first.gimbal_yaw))
+    gimbal1 = (float(first.gimbal_pitch_rad), float(first.gimbal_yaw_rad))
     accel = 0.5 * vehicle.max_horizontal_force / vehicle.mass
     start = np.asarray(start, float)
     above = np.array([start[0], start[1], target[2]])

@@ -76,5 +76,5 @@ def levelled(sp, drag: float = 0.0):
     import dataclasses
 
     lean = sp.acceleration + drag * np.column_stack([sp.velocity[:, :2], np.zeros(len(sp.t))])
-    pitch, pan = servo_targets(lean, sp.yaw, sp.gimbal_pitch, sp.gimbal_yaw)
-    return dataclasses.replace(sp, gimbal_pitch=pitch, gimbal_yaw=pan)
+    pitch, pan = servo_targets(lean, sp.yaw, sp.gimbal_pitch_rad, sp.gimbal_yaw_rad)
+    return dataclasses.replace(sp, gimbal_pitch_rad=pitch, gimbal_yaw_rad=pan)

@@ -105,8 +105,8 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
-        mav.gimbal_manager_set_pitchyaw_send(ts, tc, GIMBAL_FLAGS, 0, float(sp.gimbal_pitch[k]),
-                                             float(sp.gimbal_yaw[k]), math.nan, math.nan)
+        mav.gimbal_manager_set_pitchyaw_send(ts, tc, GIMBAL_FLAGS, 0, float(sp.gimbal_pitch_rad[k]),
+                                             float(sp.gimbal_yaw_rad[k]), math.nan, math.nan)
         sent += 1
         link.send_gcs_heartbeat()
         link.drain()
@@ -212,11 +212,11 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
     if frame is None or info.position_enu is None:
         raise LinkError("the vehicle reports neither its EKF origin nor its home and position: cannot place "
                         "the plan in its frame")
-    yaw_now = link.latest["ATTITUDE"].yaw if "ATTITUDE" in link.latest else float(traj.body_heading[0])
+    yaw_now = link.latest["ATTITUDE"].yaw if "ATTITUDE" in link.latest else float(traj.body_heading_rad[0])
     start = np.asarray(info.position_enu, float)
     if link.firmware == "px4":
         def hold_here(duration: float) -> legs.Setpoints:
-            gimbal = (traj.gimbal_pitch[0], 0.0)
+            gimbal = (traj.gimbal_pitch_rad[0], 0.0)
             return legs.quintic_leg(start, start, yaw_now, yaw_now, gimbal, gimbal, duration, options.rate_hz,
                                     "settle")
 

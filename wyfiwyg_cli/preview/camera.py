@@ -38,8 +38,8 @@ class View:
     """A camera pose: where it is and where it looks."""
 
     position: np.ndarray  # (3,) ENU m
-    heading: float  # rad, clockwise from north
-    pitch: float  # rad, negative down
+    heading_rad: float  # rad, clockwise from north
+    pitch_rad: float  # rad, negative down
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ def camera_axes(heading: float, pitch: float) -> np.ndarray:
 
 def to_camera(points: np.ndarray, view: View) -> np.ndarray:
     """(..., 3) ENU points -> (..., 3) camera coordinates (x right, y down, z along the axis)."""
-    return (np.asarray(points, float) - view.position) @ camera_axes(view.heading, view.pitch).T
+    return (np.asarray(points, float) - view.position) @ camera_axes(view.heading_rad, view.pitch_rad).T
 
 
 def project(points: np.ndarray, view: View, intr: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +96,7 @@ def _pixels(cam: np.ndarray, intr: Intrinsics) -> np.ndarray:
 
 def horizon_row(view: View, intr: Intrinsics) -> float:
     """Image row of the horizon (the ground plane's vanishing line; horizontal since there is no roll)."""
-    row = intr.centre[1] + intr.focal * math.tan(view.pitch)
+    row = intr.centre[1] + intr.focal * math.tan(view.pitch_rad)
     return float(np.clip(row, -_MAX_HORIZON_PIXELS, _MAX_HORIZON_PIXELS))
 
 
@@ -237,7 +237,7 @@ class SceneRenderer:
     def _box_items(self, view: View) -> list:
         items = []
         cam_pos = view.position
-        axes = camera_axes(view.heading, view.pitch)
+        axes = camera_axes(view.heading_rad, view.pitch_rad)
         for box in self.boxes:
             depth = float(np.linalg.norm(np.clip(cam_pos, box.lo, box.hi) - cam_pos))
             faces = box.corners[_BOX_FACES]  # (6, 4, 3)

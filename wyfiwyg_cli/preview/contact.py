@@ -19,8 +19,8 @@ def keyframe_views(result) -> list[tuple[View, View, tuple[Marker, ...]]]:
     pose = traj.at_time(np.asarray(traj.keyframe_times, float))
     out = []
     for i, k in enumerate(result.shot.keyframes):
-        asked = View(np.asarray(k.position, float), float(k.heading), float(k.pitch))
-        delivered = View(pose.position[i], float(pose.heading[i]), float(pose.pitch[i]))
+        asked = View(np.asarray(k.position, float), float(k.heading_rad), float(k.pitch_rad))
+        delivered = View(pose.position[i], float(pose.heading_rad[i]), float(pose.pitch_rad[i]))
         markers = (Marker("look_at", np.asarray(k.look_at, float), TARGET),) if k.look_at is not None else ()
         out.append((asked, delivered, markers))
     return out
@@ -63,8 +63,8 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
                 ax.imshow(image, interpolation="none")
                 # The optical axis, to compare framing where no look_at target is marked.
                 ax.plot([w / 2 - 0.5], [h / 2 - 0.5], marker="+", markersize=14, color="white", mew=1.2)
-            a_ax.set_title(f"{k.name} asked: heading {compass_text(math.degrees(k.heading))}°, "
-                           f"pitch {math.degrees(k.pitch):.0f}°\nat {_xyz(k.position)}", fontsize=8)
+            a_ax.set_title(f"{k.name} asked: heading {compass_text(math.degrees(k.heading_rad))}°, "
+                           f"pitch {math.degrees(k.pitch_rad):.0f}°\nat {_xyz(k.position)}", fontsize=8)
             d_ax.set_title(f"delivered at t = {traj.keyframe_times[i]:.2f} s\n"
                            f"off by {errs['position_m'][i]:.2f} m, "
                            f"heading {math.degrees(errs['heading_rad'][i]):.1f}°, "

@@ -125,12 +125,12 @@ def _map(ax, r, colour, vmax: float, first: bool):
     extent = float(np.ptp(en, axis=0).max()) or 10.0
     length = 0.035 * extent
     pose = traj.at_time(np.linspace(0.0, traj.duration, 41))
-    tips = pose.position[:, :2] + length * np.column_stack([np.sin(pose.heading), np.cos(pose.heading)])
+    tips = pose.position[:, :2] + length * np.column_stack([np.sin(pose.heading_rad), np.cos(pose.heading_rad)])
     ax.add_collection(LineCollection(np.stack([pose.position[:, :2], tips], axis=1), colors=colour,
                                      linewidths=1.0, alpha=0.8, zorder=4))
 
     kp = np.array([k.position[:2] for k in shot.keyframes])
-    kh = np.array([k.heading for k in shot.keyframes])
+    kh = np.array([k.heading_rad for k in shot.keyframes])
     ax.quiver(kp[:, 0], kp[:, 1], np.sin(kh), np.cos(kh), color="black", angles="xy", scale_units="xy",
               scale=1 / (2 * length), width=0.003, zorder=5)
     ax.scatter(kp[:, 0], kp[:, 1], s=40, color=colour, edgecolors="black", zorder=6)
@@ -278,11 +278,11 @@ def _kinematics(ax_v, ax_a, ax_j, r, colour) -> None:
 def _angles(ax_h, ax_g, ax_p, r, colour) -> None:
     traj, veh = r.trajectory, r.shot.vehicle
     deg = np.degrees
-    ax_h.plot(traj.t, deg(traj.heading), color=colour)
-    ax_h.plot(traj.t, deg(traj.body_heading), color=colour, linestyle=":")
-    ax_h.scatter(traj.keyframe_times, deg([k.heading for k in r.shot.keyframes]), s=16, color=colour,
+    ax_h.plot(traj.t, deg(traj.heading_rad), color=colour)
+    ax_h.plot(traj.t, deg(traj.body_heading_rad), color=colour, linestyle=":")
+    ax_h.scatter(traj.keyframe_times, deg([k.heading_rad for k in r.shot.keyframes]), s=16, color=colour,
                  edgecolors="black", zorder=4)
-    gimbal_yaw = deg(traj.gimbal_yaw)
+    gimbal_yaw = deg(traj.gimbal_yaw_rad)
     ax_g.plot(traj.t, gimbal_yaw, color=colour)
     lo, hi = np.degrees(veh.gimbal_yaw_range)
     if lo == hi:
@@ -294,8 +294,8 @@ def _angles(ax_h, ax_g, ax_p, r, colour) -> None:
     # (the current limits hold the plans drawn before).
     bottom, top = ax_g.get_ylim()
     ax_g.set_ylim(min(lo, gimbal_yaw.min(), bottom) - 5, max(hi, gimbal_yaw.max(), top) + 5)
-    ax_p.plot(traj.t, deg(traj.pitch), color=colour)
-    ax_p.scatter(traj.keyframe_times, deg([k.pitch for k in r.shot.keyframes]), s=16, color=colour,
+    ax_p.plot(traj.t, deg(traj.pitch_rad), color=colour)
+    ax_p.scatter(traj.keyframe_times, deg([k.pitch_rad for k in r.shot.keyframes]), s=16, color=colour,
                  edgecolors="black", zorder=4)
     lo, hi = np.degrees(veh.gimbal_pitch_range)
     _limit(ax_p, lo, f"gimbal pitch min {lo:.0f}°")

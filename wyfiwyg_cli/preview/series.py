@@ -34,7 +34,7 @@ def path_progress(traj) -> np.ndarray:
 
 def turn_progress(traj) -> np.ndarray:
     """(N+1,) fraction of the camera's total turn (distance in heading, pitch) done at each boundary."""
-    return _fraction(np.hypot(np.diff(traj.heading), np.diff(traj.pitch)))
+    return _fraction(np.hypot(np.diff(traj.heading_rad), np.diff(traj.pitch_rad)))
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]
     renderer = SceneRenderer.for_shot(result.shot, width, extent=float(np.abs(traj.position[:, :2]).max()),
                                       supersample=1 if width >= 960 else 2)
     size = max(8, width // 40)
-    for t, p, h, pitch in zip(pose.t, pose.position, pose.heading, pose.pitch, strict=True):
+    for t, p, h, pitch in zip(pose.t, pose.position, pose.heading_rad, pose.pitch_rad, strict=True):
         img = Image.fromarray(renderer.render(View(p, float(h), float(pitch))))
         caption = f"{result.shot.name}  t = {t:5.2f} s"
         ImageDraw.Draw(img).text((size // 2, size // 2), caption, fill=(20, 20, 20), font=font(size))

@@ -51,14 +51,14 @@ def prepare(
             f"{'--start' if start is not None else '--end'}: {track.file} is a mission without times, "
             "which cannot be cut by time"
         )
-    if len(track.heading) and not np.isfinite(track.heading).any():
+    if len(track.heading_rad) and not np.isfinite(track.heading_rad).any():
         raise InputError(f"{track.file}: no camera or body heading in the log ({track.angle_source})")
     position, frame = localise(track, origin)
     notes = list(track.notes)
     n_read = len(position)
     t = np.asarray(track.t, float)
-    heading = np.asarray(track.heading, float)
-    pitch = np.asarray(track.pitch, float)
+    heading = np.asarray(track.heading_rad, float)
+    pitch = np.asarray(track.pitch_rad, float)
     holds = track.holds
 
     keep = np.all(np.isfinite(position), axis=1) & np.isfinite(heading) & np.isfinite(pitch)
@@ -145,8 +145,8 @@ def prepare(
         format=track.format,
         t=t,
         position=position,
-        heading=heading,
-        pitch=pitch,
+        heading_rad=heading,
+        pitch_rad=pitch,
         origin=frame,
         angle_source=track.angle_source,
         timed=track.timed,

@@ -244,7 +244,7 @@ def deviation(traj: Trajectory, rec: Recording, offset: float | None = None, rat
     duration = flown_duration(traj, rec, offset, match[1])
     shot = (rec.t >= offset) & (rec.t <= offset + (traj.duration if duration is None else duration))
     dist, nearest, nearest_t = path_distance(traj, rec.position[shot])
-    heading_error, pitch_error = angle_errors(heading, pitch, pose.heading, pose.pitch)
+    heading_error, pitch_error = angle_errors(heading, pitch, pose.heading_rad, pose.pitch_rad)
     return Deviation(
         t=t,
         position_error=np.linalg.norm(pos - pose.position, axis=1),

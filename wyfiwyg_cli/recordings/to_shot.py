@@ -131,8 +131,8 @@ def _bends(rec: Recording, must: np.ndarray, budget: int, gap: float) -> np.ndar
     feats = np.column_stack(
         [
             rec.position / ADAPTIVE_POSITION_SCALE,
-            rec.heading / ADAPTIVE_ANGLE_SCALE,
-            rec.pitch / ADAPTIVE_ANGLE_SCALE,
+            rec.heading_rad / ADAPTIVE_ANGLE_SCALE,
+            rec.pitch_rad / ADAPTIVE_ANGLE_SCALE,
         ]
     )
     t = rec.t
@@ -212,7 +212,7 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
         pos, heading, pitch = rec.interpolate(times)
         holds = np.zeros(len(times))
     else:
-        times, pos, heading, pitch = None, rec.position, rec.heading, rec.pitch
+        times, pos, heading, pitch = None, rec.position, rec.heading_rad, rec.pitch_rad
         holds = rec.holds if rec.holds is not None else np.zeros(len(pos))
     if len(pos) < 2:
         raise InputError(

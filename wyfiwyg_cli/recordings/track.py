@@ -20,8 +20,8 @@ class Track:
     file: str
     format: str  # a FORMATS key
     t: np.ndarray  # (M,) s, as the file counts them (NaN everywhere when `timed` is False)
-    heading: np.ndarray  # (M,) rad, camera
-    pitch: np.ndarray  # (M,) rad, camera
+    heading_rad: np.ndarray  # (M,) rad, camera
+    pitch_rad: np.ndarray  # (M,) rad, camera
     angle_source: str  # told to the user: where the camera angles came from
     enu: np.ndarray | None = None  # (M, 3) m in the frame of `origin` (None: an unknown place)
     geodetic: np.ndarray | None = None  # (M, 3) lat deg, lon deg, alt m AMSL (or above `origin` if relative)
@@ -42,8 +42,8 @@ class Recording:
     format: str
     t: np.ndarray  # (M,) s from the first kept sample (NaN when untimed)
     position: np.ndarray  # (M, 3) ENU m from `origin`
-    heading: np.ndarray  # (M,) rad, unwrapped along the samples
-    pitch: np.ndarray  # (M,) rad
+    heading_rad: np.ndarray  # (M,) rad, unwrapped along the samples
+    pitch_rad: np.ndarray  # (M,) rad
     origin: Origin | None
     angle_source: str
     timed: bool = True
@@ -62,4 +62,4 @@ class Recording:
         """Position, heading and pitch at `times` (s, recording time), linear between samples."""
         times = np.asarray(times, float)
         pos = np.column_stack([np.interp(times, self.t, self.position[:, i]) for i in range(3)])
-        return pos, np.interp(times, self.t, self.heading), np.interp(times, self.t, self.pitch)
+        return pos, np.interp(times, self.t, self.heading_rad), np.interp(times, self.t, self.pitch_rad)
