@@ -35,7 +35,8 @@ class PlanFrames:
         """PNG of the camera's view at time `t` of the plan (clamped to the shot)."""
         traj = self.result.trajectory
         pose = traj.at_time(float(np.clip(t, 0.0, traj.duration)))
-        return png(self._renderer(FRAME_WIDTH).render(View(pose.position, float(pose.heading), float(pose.pitch))))
+        view = View(pose.position, float(pose.heading_rad), float(pose.pitch_rad))
+        return png(self._renderer(FRAME_WIDTH).render(view))
 
     def keyframe(self, index: int, delivered: bool) -> bytes:
         """PNG of keyframe `index` as asked, or as the plan delivers it (a look_at target marked); made

@@ -29,17 +29,17 @@ def plan_payload(result, table: str) -> dict:
     series = {
         "t": _r(traj.t[at]), "east": _r(traj.position[at, 0], 2), "north": _r(traj.position[at, 1], 2),
         "up": _r(traj.position[at, 2], 2), "speed": _r(traj.speed[at], 2),
-        "heading_deg": _r(np.degrees(traj.heading[at]), 1),
+        "heading_deg": _r(np.degrees(traj.heading_rad[at]), 1),
         "path": _r(path_progress(traj)[at], 4), "turn": _r(turn_progress(traj)[at], 4),
     }
     pose = traj.at_time(np.asarray(traj.keyframe_times, float))
     errs = keyframe_errors(traj, shot, traj.keyframe_times)
     keyframes = [{"name": k.name, "time_s": float(t), "hold_s": float(k.hold),
-                  "asked": _r(k.position, 2), "asked_heading_deg": round(math.degrees(k.heading), 1),
-                  "asked_pitch_deg": round(math.degrees(k.pitch), 1),
+                  "asked": _r(k.position, 2), "asked_heading_deg": round(math.degrees(k.heading_rad), 1),
+                  "asked_pitch_deg": round(math.degrees(k.pitch_rad), 1),
                   "delivered": _r(pose.position[i], 2),
-                  "delivered_heading_deg": round(float(np.degrees(pose.heading[i])), 1),
-                  "delivered_pitch_deg": round(float(np.degrees(pose.pitch[i])), 1),
+                  "delivered_heading_deg": round(float(np.degrees(pose.heading_rad[i])), 1),
+                  "delivered_pitch_deg": round(float(np.degrees(pose.pitch_rad[i])), 1),
                   "error_m": round(float(errs["position_m"][i]), 3),
                   "error_heading_deg": round(float(np.degrees(errs["heading_rad"][i])), 2),
                   "error_pitch_deg": round(float(np.degrees(errs["pitch_rad"][i])), 2)}
