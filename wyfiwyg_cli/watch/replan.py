@@ -197,8 +197,10 @@ class Replanner:
         with self.hub.cond:
             if self._retimes.get(section.index) is proc:
                 del self._retimes[section.index]
-            if answer is None or generation != section.generation or self.hub.closed:
-                return  # killed by a newer save or by the end, or it failed: the plain plan stays
+            if generation != section.generation or self.hub.closed:
+                return  # killed by a newer save or by the end
+            if answer is None:  # it died by itself (memory?): the plain plan stays, and the page says so
+                answer = {"error": [f"the re-timing process ended without an answer (exit {proc.returncode})"]}
             self._pending[section.index] = ("retimed", generation, shot, answer)
             self.hub.cond.notify_all()
 

@@ -19,6 +19,8 @@ def main(argv: list[str]) -> int:
         answer = {"times": retimed.shot.times.tolist(), "change": retimed.change()}
     except WyfiwygError as exc:
         answer = {"error": exc.lines()}
+    except Exception as exc:  # noqa: BLE001 - said on the page, as any other command's internal error
+        answer = {"error": [f"internal error: {type(exc).__name__}: {exc}"]}
     sys.stdout.write(json.dumps(answer))
     return 0
 
