@@ -96,9 +96,9 @@ def unreachable(shot: Shot, tolerance_deg: float) -> None:
     """InputError naming each keyframe that no timing can reach, and the limit."""
     lo, hi = shot.vehicle.gimbal_pitch_range
     tol = math.radians(tolerance_deg)
-    bad = [f"{k.label}: pitch {math.degrees(k.pitch):g} deg is beyond the gimbal's range "
+    bad = [f"{k.label}: pitch {math.degrees(k.pitch_rad):g} deg is beyond the gimbal's range "
            f"(vehicle.gimbal_pitch_range {math.degrees(lo):g}..{math.degrees(hi):g} deg)"
-           for k in shot.keyframes if not lo - tol <= k.pitch <= hi + tol]
+           for k in shot.keyframes if not lo - tol <= k.pitch_rad <= hi + tol]
     if bad:
         raise InputError(f"{shot.file}: no timing reaches every keyframe: {'; '.join(bad)}")
 

@@ -57,8 +57,8 @@ def segment_bounds(shot: Shot) -> list[tuple[float, str]]:
              "horizontal speed" if flat >= speed**2 / accel else "horizontal force"),
             (rest_to_rest(abs(rise), veh.max_ascent_speed if rise > 0 else veh.max_descent_speed, climb_accel,
                           veh.max_vertical_jerk), "vertical speed"),
-            (rest_to_rest(abs(b.heading - a.heading), veh.max_yaw_rate, yaw_accel), "body yaw rate"),
-            (rest_to_rest(abs(b.pitch - a.pitch), veh.gimbal_pitch_rate, math.inf), "gimbal pitch rate"),
+            (rest_to_rest(abs(b.heading_rad - a.heading_rad), veh.max_yaw_rate, yaw_accel), "body yaw rate"),
+            (rest_to_rest(abs(b.pitch_rad - a.pitch_rad), veh.gimbal_pitch_rate, math.inf), "gimbal pitch rate"),
         ]
         time, why = max(candidates, key=lambda c: c[0])
         out.append((MARGIN * time, why))

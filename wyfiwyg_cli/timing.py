@@ -255,9 +255,9 @@ def _target_rate_gradient(shot: Shot, solved: Solved, times: np.ndarray, blend: 
         i = min(int(math.floor(tg.t / raw.dt + 1e-9)), raw.stages - 1)
         head_rate = pose.body_yaw_rate[n] + raw.gimbal_rates[i, 0]
         pitch_rate = raw.gimbal_rates[i, 1]
+        turn = (pose.heading_rad[n] - tg.heading_rad) * head_rate + (pose.pitch_rad[n] - tg.pitch_rad) * pitch_rate
         g[tg.keyframe] += 2 * kw * (blend.position * w.position * (pose.position[n] - tg.position) @ vel
-                                    + blend.camera * w.orientation * ((pose.heading[n] - tg.heading) * head_rate
-                                                                      + (pose.pitch[n] - tg.pitch) * pitch_rate))
+                                    + blend.camera * w.orientation * turn)
     return g
 
 
