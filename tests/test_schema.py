@@ -38,7 +38,10 @@ def test_key_sets_equal_the_validators():
     for key, value in shot_mod.DEFAULT_WEIGHTS.items():
         assert props["weights"]["properties"][key]["default"] == value
     assert set(props["timing"]["properties"]) == set(shot_mod.DEFAULT_TIMING)
-    assert set(props["limits"]["properties"]) == {"min_altitude", "max_altitude", "fence", "max_distance"}
+    assert set(props["limits"]["properties"]) == {"min_altitude", "max_altitude", "fence", "max_distance",
+                                                  "clearance"}
+    scene_item = props["scene"]["items"]
+    assert set(scene_item["properties"]) == {"name", "clearance", "keep_out", *shot_mod.SCENE_KINDS}
 
 
 @pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
@@ -72,8 +75,19 @@ def _with(**changes):
     return data
 
 
+TOWER = {"name": "tower", "cylinder": {"center": [0, 20, 10], "radius": 3, "height": 20}}
+
+
 @pytest.mark.parametrize("data", [
-    _with(version=2),
+    _with(version=3),
+    _with(scene=[TOWER]),  # version 1 has no cylinders
+    _with(limits={"clearance": 3}),  # nor clearances
+    _with(scene=[{"box": {"center": [0, 20, 5], "size": [2, 2, 10]}, "keep_out": False}]),
+    _with(scene=[{"box": {"center": [0, 20, 5], "size": [2, 2, 10], "heading": 30}}]),
+    _with(version=2, scene=[{"point": [0, 20, 5], "clearance": 1}]),
+    _with(version=2, scene=[{"box": {"center": [0, 20, 5], "size": [2, 0, 10]}}]),
+    _with(version=2, scene=[{**TOWER, "keep_out": "no"}]),
+    _with(version=2, scene=[{"name": "both", "box": {"center": [0, 20, 5], "size": [2, 2, 2]}, "point": [0, 0, 0]}]),
     _with(limit={"max_altitude": 50}),
     _with(keyframes__1__pitchh=3),
     _with(keyframes__1__position=[0, 10]),
@@ -94,6 +108,18 @@ def test_schema_rejects_what_the_validator_rejects(validator, data, tmp_path):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(shot_mod.InputError):
         load_shot(path)
+
+
+@pytest.mark.parametrize("data", [
+    _with(version=2, scene=[TOWER, {"box": {"center": [0, -20, 5], "size": [2, 2, 10], "heading": 30},
+                                    "clearance": 1, "keep_out": False}], limits={"clearance": 3}),
+    _with(scene=[{"box": {"center": [0, 20, 5], "size": [2, 2, 10]}}, {"point": [0, 0, 0]}]),
+])
+def test_schema_accepts_what_the_validator_accepts(validator, data, tmp_path):
+    assert [e.message for e in validator.iter_errors(data)] == []
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    load_shot(path)
 
 
 def test_minimal_shot_is_valid_for_both(validator, tmp_path):

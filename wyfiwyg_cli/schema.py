@@ -1,6 +1,6 @@
 """JSON Schema (draft 2020-12) of shot files, for editors' YAML language servers.
 
-Built from the same key lists the validator uses (shot.TOP_KEYS, shot.KEYFRAME_KEYS,
+Built from the same key lists the validator uses (shot.TOP_KEYS, shot.KEYFRAME_KEYS, shot.SCENE_KINDS,
 vehicle.FILE_KEYS, the default weights); tests check that the key sets agree and that every
 bundled shot validates against it.
 """
@@ -11,6 +11,8 @@ from wyfiwyg_cli import shot as shot_mod
 from wyfiwyg_cli import vehicle as vehicle_mod
 
 NUM = {"type": "number"}
+POSITIVE = {**NUM, "exclusiveMinimum": 0}
+_CLEARANCE = {**NUM, "minimum": 0}
 
 
 def _vec(n: int, description: str, mag: float | None = None) -> dict:
@@ -62,7 +64,8 @@ def shot_schema() -> dict:
         "not": {"required": ["look_at", "heading"]},
     }
     props = {
-        "version": {"const": 1},
+        "version": {"enum": list(shot_mod.VERSIONS),
+                    "description": "2: scene boxes and cylinders are keep-out volumes; 1: scenes for previews only"},
         "name": {"type": "string"},
         "origin": {
             "type": "object", "additionalProperties": False, "required": ["lat", "lon"],
@@ -81,6 +84,8 @@ def shot_schema() -> dict:
                 "fence": {"type": "array", "minItems": 3, "items": _vec(2, "[east, north]", m),
                           "description": "convex polygon the trajectory stays inside"},
                 "max_distance": {**NUM, "exclusiveMinimum": 0, "description": "m from the origin (16-gon)"},
+                "clearance": {**_CLEARANCE, "default": shot_mod.DEFAULT_CLEARANCE,
+                              "description": "version 2: m the path keeps from every keep-out object"},
             },
         },
         "timing": {
@@ -111,18 +116,44 @@ def shot_schema() -> dict:
             "properties": {
                 "name": {"type": "string"},
                 "box": {"type": "object", "additionalProperties": False, "required": ["center", "size"],
-                        "properties": {"center": _vec(3, "[east, north, up]"), "size": _vec(3, "[x, y, z] metres")}},
+                        "properties": {"center": _vec(3, "[east, north, up]", m),
+                                       "size": {**_vec(3, "[x, y, z] metres", m), "items": POSITIVE},
+                                       "heading": {**NUM, "description": "version 2: the box's y axis, degrees "
+                                                   "clockwise from north"}}},
+                "cylinder": {"type": "object", "additionalProperties": False,
+                             "required": ["center", "radius", "height"],
+                             "description": "version 2: a vertical cylinder",
+                             "properties": {"center": _vec(3, "[east, north, up] of its centre", m),
+                                            "radius": POSITIVE, "height": POSITIVE}},
                 "point": _vec(3, "[east, north, up]"),
                 "ground": {"type": ["object", "null"], "properties": {"size": NUM}},
+                "clearance": {**_CLEARANCE, "description": "version 2, boxes and cylinders: m the path keeps "
+                              "from this object (default limits.clearance)"},
+                "keep_out": {"type": "boolean", "default": True,
+                             "description": "version 2, boxes and cylinders: false for previews only"},
             },
+            "oneOf": [{"required": [kind]} for kind in shot_mod.SCENE_KINDS],
+            "if": {"anyOf": [{"required": ["point"]}, {"required": ["ground"]}]},
+            "then": {"not": {"anyOf": [{"required": ["clearance"]}, {"required": ["keep_out"]}]}},
         }},
+    }
+    version_1 = {  # scenes for previews only: none of version 2's keep-out keys
+        "properties": {
+            "limits": {"not": {"required": ["clearance"]}},
+            "scene": {"items": {
+                "not": {"anyOf": [{"required": ["cylinder"]}, {"required": ["clearance"]},
+                                  {"required": ["keep_out"]}, {"properties": {"box": {"required": ["heading"]}},
+                                                               "required": ["box"]}]}}},
+        },
     }
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
-        "$id": "https://wyfiwyg.invalid/schema/shot-v1.json",
-        "title": "wyfiwyg shot file, version 1",
+        "$id": "https://wyfiwyg.invalid/schema/shot-v2.json",
+        "title": "wyfiwyg shot file, version 2 (or 1)",
         "type": "object",
         "additionalProperties": False,
         "required": ["version", "keyframes"],
         "properties": props,
+        "if": {"properties": {"version": {"const": 1}}},
+        "then": version_1,
     }

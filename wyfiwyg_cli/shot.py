@@ -1,4 +1,4 @@
-"""Shot files (format version 1, docs/shot-format.md is the contract): types, loading with
+"""Shot files (format versions 1 and 2, docs/shot-format.md is the contract): types, loading with
 file:line marks, validation with one message per problem, keyframe times and angle resolution.
 
 Degrees exist only in the file; a loaded `Shot` holds SI units and radians.
@@ -25,6 +25,8 @@ POLYGON_SIDES = 16  # horizontal force, speed and distance bounds: inscribed reg
 # reach are hit within 5 cm and 0.5 deg on every bundled shot.
 DEFAULT_WEIGHTS = {"position": 1000.0, "orientation": 1000.0, "smoothness": 1.0, "time": 1.0}
 DEFAULT_LIMITS = {"min_altitude": 0.0, "max_altitude": 120.0}
+DEFAULT_CLEARANCE = 2.0  # m, version 2: how far the path keeps from every keep-out object
+VERSIONS = (1, 2)  # version 2: scene boxes and cylinders are keep-out volumes
 DEFAULT_TIMING = {"dt": 0.05, "start": "rest", "end": "rest"}
 
 # Magnitudes a shot's numbers may have: far beyond any real shot, small enough that no product, square
@@ -50,6 +52,7 @@ class Limits:
     max_altitude: float = 120.0
     fence: np.ndarray | None = None  # (K, 2) east/north, counter-clockwise
     max_distance: float | None = None
+    clearance: float = DEFAULT_CLEARANCE  # m, version 2: the scene objects' clearance unless they set one
 
     def halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
         """Horizontal envelope as G @ [e, n] <= h: the fence's edges and the distance 16-gon."""
@@ -94,10 +97,22 @@ class Camera:
 
 @dataclass(frozen=True)
 class SceneObject:
-    kind: str  # box | point | ground
+    """One scene object. Boxes and cylinders of a version 2 shot are keep-out volumes (unless the file
+    says `keep_out: false`): the path keeps `clearance` metres from them (wyfiwyg_cli/scene.py is
+    their geometry). Points and the ground are for previews only."""
+
+    kind: str  # box | cylinder | point | ground
     name: str
     center: np.ndarray | None = None
-    size: np.ndarray | None = None  # box extents, or ground size as a 1-vector
+    size: np.ndarray | None = None  # extents in the object's frame (a cylinder's: 2r, 2r, height); ground: 1-vector
+    heading: float = 0.0  # rad, a box's y axis clockwise from north (0: x east, y north)
+    radius: float = 0.0  # m, a cylinder's
+    clearance: float = 0.0  # m, the object's own or the shot's (limits.clearance)
+    keep_out: bool = False  # resolved: a version 2 box or cylinder that did not opt out
+
+    @property
+    def solid(self) -> bool:
+        return self.kind in SOLID_KINDS
 
 
 @dataclass
@@ -131,6 +146,7 @@ class Shot:
     keyframes: list[Keyframe]
     origin: Origin | None = None
     scene: list[SceneObject] = field(default_factory=list)
+    version: int = 2
     raw: dict = field(default_factory=dict)
     marks: Marks | None = None
     warnings: list[str] = field(default_factory=list)  # about the file as read (plan and validate show them)
@@ -176,7 +192,7 @@ class Shot:
                 d["turn"] = k.turn
             kfs.append(d)
         out = {
-            "version": 1,
+            "version": self.version,
             "name": self.name,
             "vehicle": self.vehicle.to_file_dict(),
             "limits": {
@@ -184,21 +200,31 @@ class Shot:
                 "max_altitude": self.limits.max_altitude,
                 **({"fence": self.limits.fence.tolist()} if self.limits.fence is not None else {}),
                 **({"max_distance": self.limits.max_distance} if self.limits.max_distance is not None else {}),
+                **({"clearance": self.limits.clearance} if self.version >= 2 else {}),
             },
             "timing": {"dt": self.timing.dt, "start": self.timing.start, "end": self.timing.end},
             "weights": vars(self.weights).copy(),
             "camera": {"hfov": math.degrees(self.camera.hfov), "aspect": self.camera.aspect},
             "keyframes": kfs,
-            "scene": [_scene_to_dict(o) for o in self.scene],
+            "scene": [_scene_to_dict(o, self.version) for o in self.scene],
         }
         if self.origin is not None:
             out["origin"] = {"lat": self.origin.lat, "lon": self.origin.lon, "alt": self.origin.alt}
         return out
 
 
-def _scene_to_dict(o: SceneObject) -> dict:
-    if o.kind == "box":
-        return {"name": o.name, "box": {"center": o.center.tolist(), "size": o.size.tolist()}}
+def _scene_to_dict(o: SceneObject, version: int) -> dict:
+    if o.solid:
+        if o.kind == "box":
+            body = {"center": o.center.tolist(), "size": o.size.tolist()}
+            if version >= 2:
+                body["heading"] = math.degrees(o.heading)
+        else:
+            body = {"center": o.center.tolist(), "radius": o.radius, "height": float(o.size[2])}
+        out = {"name": o.name, o.kind: body}
+        if version >= 2:
+            out.update(clearance=o.clearance, keep_out=o.keep_out)
+        return out
     if o.kind == "point":
         return {"name": o.name, "point": o.center.tolist()}
     return {"name": o.name, "ground": {"size": float(o.size[0])}}
@@ -402,6 +428,12 @@ class _Checker:
             return None
         return value
 
+    def boolean(self, path, value):
+        if not isinstance(value, bool):
+            self.p.add(path, f"expected true or false, found {found_text(value)}")
+            return None
+        return value
+
     def text(self, path, value):
         if not isinstance(value, (str, int, float)) or isinstance(value, bool):
             self.p.add(path, f"expected a text, found {found_text(value)}")
@@ -475,13 +507,16 @@ def _vehicle(ch: _Checker, value) -> vehicle_mod.Vehicle | None:
     return veh
 
 
-def _limits(ch: _Checker, value) -> Limits | None:
+def _limits(ch: _Checker, value, version: int) -> Limits | None:
     path = ("limits",)
     if value is None:
         return Limits()
-    m = ch.mapping(path, value, {"min_altitude", "max_altitude", "fence", "max_distance"})
+    m = ch.mapping(path, value, {"min_altitude", "max_altitude", "fence", "max_distance", "clearance"})
     if m is None:
         return None
+    clearance = DEFAULT_CLEARANCE
+    if "clearance" in m:
+        clearance = _clearance(ch, path + ("clearance",), m["clearance"], version)
     lo = ch.number(path + ("min_altitude",), m.get("min_altitude", 0.0), **_COORD)
     hi = ch.number(path + ("max_altitude",), m.get("max_altitude", 120.0), **_COORD)
     if lo is not None and hi is not None and lo >= hi:
@@ -522,9 +557,39 @@ def _limits(ch: _Checker, value) -> Limits | None:
             ch.p.add(path + ("fence",), f"expected a simple convex polygon, found one that crosses itself: the "
                      f"edge fence[{a}]-fence[{b}] meets fence[{c}]-fence[{d}] (a star, or a ring wound twice)")
             return None
-    if lo is None or hi is None or lo >= hi or (dist is None and "max_distance" in m):
+    if lo is None or hi is None or lo >= hi or (dist is None and "max_distance" in m) or clearance is None:
         return None
-    return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist)
+    return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist, clearance=clearance)
+
+
+def _needs_version_2(ch: _Checker, path, version: int, what: str) -> bool:
+    """False (and a problem reported) when a version 1 file uses a version 2 key."""
+    if version >= 2:
+        return True
+    ch.p.add(path, f"{what} needs version: 2 (version 1 scenes are for previews only and have no {what})", key=True)
+    return False
+
+
+def _clearance(ch: _Checker, path, value, version: int) -> float | None:
+    if not _needs_version_2(ch, path, version, "clearance"):
+        return None
+    return ch.number(path, value, lo=0, **_COORD)
+
+
+def _inside_object(scene: list[SceneObject], p: np.ndarray) -> str | None:
+    """Which keep-out object holds a position (None when none does): the optimiser can only pull a
+    keyframe out of an object's clearance, not out of the object itself."""
+    from wyfiwyg_cli import scene as scene_mod
+
+    objects = scene_mod.keep_out(scene)
+    if not objects:
+        return None
+    d = scene_mod.signed_distance(p[None], objects)[0]
+    inside = int(np.argmin(d))
+    if d[inside] >= 0:
+        return None
+    return (f"inside scene {objects[inside].kind} '{_short(objects[inside].name)}' ({-d[inside]:.3g} m deep), a "
+            f"keep-out volume (move the keyframe out, or give the object keep_out: false)")
 
 
 def _simplified_fence(limits: Limits, keyframes: list[Keyframe]) -> tuple[Limits, list[str]]:
@@ -584,8 +649,10 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     if top is None:
         problems.raise_if_any()
     version = top.get("version", 1)
-    if version != 1 or isinstance(version, bool):
-        problems.add(("version",), f"expected the integer 1 (the version this tool reads), found {found_text(version)}")
+    if version not in VERSIONS or isinstance(version, bool):
+        problems.add(("version",), f"expected the integer 1 or 2 (the versions this tool reads), found "
+                     f"{found_text(version)}")
+        version = max(VERSIONS)
 
     file = marks.file
     name = Path(file).stem if file not in ("-", "<string>") else "shot"
@@ -605,7 +672,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     veh = _vehicle(ch, top.get("vehicle"))
     if vehicle is not None:
         veh = vehicle_mod.profile(vehicle)
-    limits = _limits(ch, top.get("limits"))
+    limits = _limits(ch, top.get("limits"), version)
 
     timing = Timing()
     if "timing" in top:
@@ -643,7 +710,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
                 camera = Camera(math.radians(hfov) if hfov is not None else camera.hfov,
                                 aspect if aspect is not None else camera.aspect)
 
-    scene = _scene(ch, top.get("scene"))
+    scene = _scene(ch, top.get("scene"), version, limits.clearance if limits is not None else DEFAULT_CLEARANCE)
 
     # One slot per keyframe in the file: None where it is not a mapping, NaN in what failed, so that the
     # checks across keyframes run on what is there (a shot with any problem is never built).
@@ -660,13 +727,17 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             why = _inside_envelope(limits, k.position)
             if why:
                 problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+        if k is not None and np.all(np.isfinite(k.position)):
+            why = _inside_object(scene, k.position)
+            if why:
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
     if resolve_times and slots:
         check_times(slots, timing.min_gap if timing is not None else None, problems)
     problems.raise_if_any()
     limits, warnings = _simplified_fence(limits, slots)
 
     shot = Shot(name=name, file=file, vehicle=veh, limits=limits, timing=timing, weights=weights,
-                camera=camera, keyframes=slots, origin=origin, scene=scene, raw=top, marks=marks,
+                camera=camera, keyframes=slots, origin=origin, scene=scene, version=version, raw=top, marks=marks,
                 warnings=warnings)
     _resolve_angles(shot)
     if resolve_times:
@@ -674,7 +745,11 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     return shot
 
 
-def _scene(ch: _Checker, value) -> list[SceneObject]:
+SOLID_KINDS = ("box", "cylinder")  # keep-out volumes in version 2
+SCENE_KINDS = ("box", "cylinder", "point", "ground")
+
+
+def _scene(ch: _Checker, value, version: int, clearance: float) -> list[SceneObject]:
     if value is None:
         return []
     if not isinstance(value, list):
@@ -683,26 +758,52 @@ def _scene(ch: _Checker, value) -> list[SceneObject]:
     out = []
     for i, obj in enumerate(value):
         path = ("scene", i)
-        m = ch.mapping(path, obj, {"name", "box", "point", "ground"})
+        m = ch.mapping(path, obj, {"name", "clearance", "keep_out", *SCENE_KINDS})
         if m is None:
             continue
-        kinds = [k for k in ("box", "point", "ground") if k in obj]  # `ground: ~` is a ground of default size
+        kinds = [k for k in SCENE_KINDS if k in obj]  # `ground: ~` is a ground of default size
         if len(kinds) != 1:
-            ch.p.add(path, f"expected exactly one of box, point, ground, found {len(kinds)}")
+            ch.p.add(path, f"expected exactly one of {', '.join(SCENE_KINDS)}, found {len(kinds)}")
             continue
         kind = kinds[0]
         name = ch.text(path + ("name",), m["name"]) if "name" in m else f"{kind}{i + 1}"
+        own = {}
+        for key in ("clearance", "keep_out"):
+            if key in m and kind not in SOLID_KINDS:
+                ch.p.add(path + (key,), f"expected no {key} on a {kind} (points and the ground are for previews "
+                         f"only; limits.min_altitude keeps the path off the ground)", key=True)
+            elif key in m and _needs_version_2(ch, path + (key,), version, key):
+                own[key] = ch.number(path + (key,), m[key], lo=0, **_COORD) if key == "clearance" else \
+                    ch.boolean(path + (key,), m[key])
+        if any(v is None for v in own.values()):
+            continue
+        solid = {"clearance": own.get("clearance", clearance), "keep_out": version >= 2 and own.get("keep_out", True)}
         if kind == "box":
-            b = ch.mapping(path + ("box",), obj["box"], {"center", "size"}, required=("center", "size"))
+            b = ch.mapping(path + ("box",), obj["box"], {"center", "size", "heading"}, required=("center", "size"))
             if b is None or "center" not in b or "size" not in b:
                 continue
             c = ch.vector(path + ("box", "center"), b["center"], 3, "[east, north, up]", **_COORD)
             s = ch.vector(path + ("box", "size"), b["size"], 3, "[x, y, z] sizes", **_COORD)
+            heading = 0.0
+            if "heading" in b and _needs_version_2(ch, path + ("box", "heading"), version, "box heading"):
+                heading = ch.number(path + ("box", "heading"), b["heading"])
             if s is not None and np.any(s <= 0):
                 ch.p.add(path + ("box", "size"), f"expected positive sizes, found {s.tolist()}")
                 continue
-            if c is not None and s is not None:
-                out.append(SceneObject("box", name, c, s))
+            if c is not None and s is not None and heading is not None:
+                out.append(SceneObject("box", name, c, s, heading=math.radians(heading), **solid))
+        elif kind == "cylinder":
+            if not _needs_version_2(ch, path + ("cylinder",), version, "cylinder"):
+                continue
+            cy = ch.mapping(path + ("cylinder",), obj["cylinder"], {"center", "radius", "height"},
+                            required=("center", "radius", "height"))
+            if cy is None or not {"center", "radius", "height"} <= set(cy):
+                continue
+            c = ch.vector(path + ("cylinder", "center"), cy["center"], 3, "[east, north, up]", **_COORD)
+            r = ch.number(path + ("cylinder", "radius"), cy["radius"], lo=0, lo_open=True, **_COORD)
+            h = ch.number(path + ("cylinder", "height"), cy["height"], lo=0, lo_open=True, **_COORD)
+            if c is not None and r is not None and h is not None:
+                out.append(SceneObject("cylinder", name, c, np.array([2 * r, 2 * r, h]), radius=r, **solid))
         elif kind == "point":
             c = ch.vector(path + ("point",), obj["point"], 3, "[east, north, up]", **_COORD)
             if c is not None:
