@@ -12,6 +12,7 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,10 @@ def table(title: str, header: list[str], rows: list[list]) -> str:
 
 
 def synthetic_shot(duration: float, dt: float, seed: int = 1, every: float = 5.0):
+    return parse_shot(synthetic_data(duration, dt, seed, every), Marks(file=f"<synthetic {duration:g}s>"))
+
+
+def synthetic_data(duration: float, dt: float, seed: int = 1, every: float = 5.0) -> dict:
     """A wandering camera path with a keyframe every `every` seconds, headings following the path."""
     rng = np.random.default_rng(seed)
     m = max(2, int(round(duration / every)) + 1)
@@ -56,9 +61,34 @@ def synthetic_shot(duration: float, dt: float, seed: int = 1, every: float = 5.0
     kfs = [{"position": [round(float(x), 2) for x in p], "heading": round(float(heading_i), 1),
             "pitch": round(float(rng.uniform(-30, 0)), 1), "time": round(float(t), 3)}
            for p, heading_i, t in zip(pos, np.cumsum(rng.uniform(-20, 20, m)), times, strict=True)]
-    data = {"version": 1, "name": f"synthetic {duration:g}s", "timing": {"dt": dt},
+    return {"version": 1, "name": f"synthetic {duration:g}s", "timing": {"dt": dt},
             "limits": {"max_altitude": 120}, "keyframes": kfs}
-    return parse_shot(data, Marks(file=f"<synthetic {duration:g}s>"))
+
+
+def scene_shot(duration: float = 20.0, keep_out: bool = True):
+    """The synthetic shot with three objects near its path (version 2): beside it at a quarter, half
+    and three quarters of the way, on the outside of its turn, each reaching 1 m into the path's 2 m
+    clearance (a tower, a block turned along the path, a tower), so that every one moves the plan."""
+    data = synthetic_data(duration, 0.05)
+    traj = solve_checked(parse_shot(data, Marks(file="<synthetic>"))).trajectory
+    scene = []
+    for frac, kind in zip((0.25, 0.5, 0.75), ("cylinder", "box", "cylinder"), strict=True):
+        pose = traj.at_time(frac * traj.duration)
+        v = pose.velocity[:2] / np.linalg.norm(pose.velocity[:2])
+        side = np.array([v[1], -v[0]])  # to the right
+        if side @ pose.acceleration[:2] > 0:  # turning right: the outside is on the left
+            side = -side
+        reach = 3.0 if kind == "cylinder" else 2.0  # radius, or half the block's width
+        c = pose.position[:2] + side * (reach + 2.0 - 1.0)
+        height = float(pose.position[2]) + 10
+        if kind == "cylinder":
+            body = {"center": [*c.round(3).tolist(), height / 2], "radius": reach, "height": height}
+        else:
+            body = {"center": [*c.round(3).tolist(), height / 2], "size": [4.0, 8.0, height],
+                    "heading": float(np.degrees(np.arctan2(v[0], v[1])))}
+        scene.append({"name": f"{kind} {frac:g}", kind: body, "keep_out": keep_out})
+    data.update(version=2, name=f"synthetic {duration:g}s, 3 objects", scene=scene)
+    return parse_shot(data, Marks(file="<synthetic scene>"))
 
 
 def median_time(fn, repeats: int) -> tuple[float, object]:
@@ -155,6 +185,30 @@ def bench_timing() -> str:
                   "pos err m", "stop"], rows) + "\n" + "\n".join(ratios)
 
 
+def bench_keepout() -> str:
+    """Keep-out rounds against the same shot without them (its objects keep_out: false)."""
+    from wyfiwyg_cli import keepout, scene
+
+    cases = [("synthetic 20 s, 3 objects", scene_shot(), scene_shot(keep_out=False))]
+    for path in sorted((ROOT / "shots").glob("*.yaml")):
+        shot = load_shot(path)
+        if scene.keep_out(shot.scene):
+            off = load_shot(path)
+            off.scene = [replace(o, keep_out=False) for o in off.scene]
+            cases.append((path.name, shot, off))
+    rows = []
+    for name, shot, off in cases:
+        t_on, solved = median_time(lambda s=shot: solve_checked(s), 7)
+        t_off, _ = median_time(lambda s=off: solve_checked(s), 7)
+        near, _ = keepout.closest(solved.trajectory, scene.keep_out(shot.scene))
+        rows.append([name, solved.qp.layout.stages, len(scene.keep_out(shot.scene)), solved.keep_out.rounds,
+                     f"{t_off * 1e3:.1f}", f"{t_on * 1e3:.1f}", f"{t_on / t_off:.1f}x",
+                     f"{near.distance:.2f} ({near.object.name})"])
+    return table("Keep-out: plan with the scene's objects kept out against without (ms, median of 7); "
+                 "targets: at most 4x, the synthetic 20 s shot at most 100 ms",
+                 ["shot", "stages", "objects", "rounds", "without", "with", "ratio", "closest m"], rows)
+
+
 def bench_startup() -> str:
     exe = ROOT / ".venv" / "bin" / "wyfiwyg"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "wyfiwyg_cli"]
@@ -185,10 +239,11 @@ def bench_areas() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="skip the 30 000-stage problems")
-    parser.add_argument("--only", choices=["solver", "bundled", "timing", "startup", "areas"], action="append")
+    parser.add_argument("--only", choices=["solver", "bundled", "keepout", "timing", "startup", "areas"],
+                        action="append")
     args = parser.parse_args()
-    parts = {"solver": lambda: bench_solver(args.quick), "bundled": bench_bundled, "timing": bench_timing,
-             "startup": bench_startup, "areas": bench_areas}
+    parts = {"solver": lambda: bench_solver(args.quick), "bundled": bench_bundled, "keepout": bench_keepout,
+             "timing": bench_timing, "startup": bench_startup, "areas": bench_areas}
     print(f"# wyfiwyg benchmarks ({time.strftime('%Y-%m-%d %H:%M')}, {sys.platform}, "
           f"python {sys.version.split()[0]})")
     for name, fn in parts.items():

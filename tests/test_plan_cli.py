@@ -18,7 +18,7 @@ COAST = str(SHOTS_DIR / "uneven_coast.yaml")
 SUMMARY_KEYS = {  # shared/spec/cli.md, "Summary of a plan"
     "name", "file", "duration_s", "dt_s", "stages", "keyframe_times_s", "max_position_error_m",
     "max_heading_error_deg", "max_pitch_error_deg", "mean_jerk_mps3", "mean_angular_jerk_dps3",
-    "max_speed_mps", "max_force_use", "solve_time_s", "solver", "warnings",
+    "max_speed_mps", "max_force_use", "min_clearance_m", "clearance_object", "solve_time_s", "solver", "warnings",
 }
 SAMPLE_COLUMNS = {"t", "east", "north", "up", "v_east", "v_north", "v_up", "heading", "pitch", "body_heading",
                   "gimbal_yaw", "gimbal_pitch"}
@@ -74,9 +74,9 @@ BAD_INPUTS = {
             "bad.yaml:4:20: keyframes[1] (k2).position[1]: expected a finite number, found inf"),
     "-inf": (GOOD.replace("heading: 0}", "heading: 0, hold: -.inf}"),
              "bad.yaml:3:46: keyframes[0] (k1).hold: expected a finite number, found -inf"),
-    "wrong version": (GOOD.replace("version: 1", "version: 2"),
-                      "bad.yaml:1:10: version: expected the integer 1 (the version this tool reads), "
-                      "found 2"),
+    "wrong version": (GOOD.replace("version: 1", "version: 3"),
+                      "bad.yaml:1:10: version: expected the integer 1 or 2 (the versions this tool reads), "
+                      "found 3"),
     "unknown profile": ("version: 1\nvehicle: mavic\n" + _BODY,
                         "bad.yaml:2:10: vehicle: expected a profile name (default, bebop2, mavic3, "
                         "inspire3, sitl-copter), found 'mavic' (did you mean 'mavic3'?)"),
@@ -336,8 +336,8 @@ def test_several_shots_one_failing_the_others_are_written(cwd):
     listing = _strict_json(result.stdout)
     assert [e.get("file") for e in listing] == ["good.yaml", "bad.yaml", "fast.yaml"]
     assert listing[1] == {"file": "bad.yaml", "exit_code": 2,
-                          "error": "bad.yaml:1:10: version: expected the integer 1 (the version this tool "
-                                   "reads), found 3"}
+                          "error": "bad.yaml:1:10: version: expected the integer 1 or 2 (the versions this "
+                                   "tool reads), found 3"}
     assert set(listing[0]) >= SUMMARY_KEYS and set(listing[2]) >= SUMMARY_KEYS
     assert sorted(p.name for p in (cwd / "out").iterdir()) == ["fast.plan.json", "good.plan.json"]
     assert run_cli("plan", good, fast, "--out-dir", "out", "--jobs", "1", "--strict").exit_code == 3

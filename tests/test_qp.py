@@ -354,7 +354,7 @@ keyframes:
     assert kept.trajectory.at_time(4.0).position[0] == pytest.approx(6, abs=0.05)
 
 
-def test_scene_boxes_warn_but_never_constrain():
+def test_version_1_scene_boxes_warn_but_never_constrain():
     base = """version: 1
 keyframes:
   - {position: [0, 0, 10], heading: 0, time: 0}
@@ -367,7 +367,9 @@ keyframes:
     assert np.allclose(plain.trajectory.position, boxed.trajectory.position, atol=1e-6)
     (tower,) = [w for w in boxed.warnings if "scene box" in w]
     assert tower.startswith("the path passes through scene box 'tower' between t = ")
-    t0, t1 = (float(x) for x in tower.split("t = ")[1].removesuffix(" s").split(" and "))
+    times, why = tower.split("t = ")[1].split(" s (")
+    t0, t1 = (float(x) for x in times.split(" and "))
+    assert why.startswith("version 1 scenes are for previews only: with `version: 2` the plan keeps 2 m clear")
     # inside |north - 20| <= 2: symmetric about the middle of the shot
     assert t0 < 5 < t1 and t0 + t1 == pytest.approx(10, abs=0.1)
     assert not [w for w in plain.warnings if "scene" in w]

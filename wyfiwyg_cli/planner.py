@@ -13,7 +13,7 @@ from wyfiwyg_cli.errors import InfeasibleError, SolverError
 from wyfiwyg_cli.plannable import precheck
 from wyfiwyg_cli.qp import QP, build_qp
 from wyfiwyg_cli.shot import Shot
-from wyfiwyg_cli.solver import PiqpSolver, Solution, Solver
+from wyfiwyg_cli.solver import PIQP_ROUNDS, PiqpSolver, Solution, Solver
 from wyfiwyg_cli.trajectory import Trajectory
 
 BOUND_TOLERANCE = 1e-3  # of each bound's range, on the forward-simulated states (CLI contract)
@@ -135,19 +135,6 @@ def episodes(times: np.ndarray, dt: float) -> list[tuple[float, float]]:
     return [(float(a), float(b)) for a, b in zip(np.r_[t[0], t[breaks + 1]], np.r_[t[breaks], t[-1]], strict=True)]
 
 
-def scene_warnings(traj: Trajectory, shot: Shot) -> list[str]:
-    out = []
-    for obj in shot.scene:
-        if obj.kind != "box":
-            continue
-        inside = np.all(np.abs(traj.position - obj.center) <= obj.size / 2, axis=1)
-        if np.any(inside):
-            t_in = traj.t[inside]
-            out.append(f"the path passes through scene box '{obj.name}' between t = {t_in.min():.2f} "
-                       f"and {t_in.max():.2f} s")
-    return out
-
-
 def _limits_in_force(shot: Shot) -> list[str]:
     lim, veh = shot.limits, shot.vehicle
     out = [f"limits.min_altitude {lim.min_altitude:g} m", f"limits.max_altitude {lim.max_altitude:g} m"]
@@ -171,21 +158,52 @@ class Solved:
     slack: np.ndarray  # per constraint row, distance past the bound as a fraction of its range
     build_time: float
     solver: object  # kept for warm-started re-solves with the same sparsity
+    keep_out: object = None  # keepout.Clear: the rounds that kept the scene's objects out, when it has any
+
+    @property
+    def elapsed(self) -> float:
+        """Assembly, setup and solve, with the keep-out rounds before the last."""
+        earlier = self.keep_out.time if self.keep_out is not None else 0.0
+        return earlier + self.build_time + self.solution.setup_time + self.solution.solve_time
 
 
 def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: str = "auto",
                   previous: Solved | None = None) -> Solved:
-    """Assemble, solve and verify. With "auto", OSQP first (updated in place and warm-started from
-    `previous` when the sparsity pattern is unchanged), PIQP when OSQP does not converge within its
-    iteration cap or its solution fails the bound check."""
+    """Assemble, solve and verify; with keep-out objects in the scene, in rounds (wyfiwyg_cli.keepout)."""
+    from wyfiwyg_cli import scene
+
     t0 = time.perf_counter()
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
+    objects = scene.keep_out(shot.scene)
+    if not objects:
+        return solve_qp(qp, shot, times, backend, previous, build_time=build_time)
+    from wyfiwyg_cli import keepout
+
+    # Keep-out rows that hold the plan off an object take OSQP hundreds or thousands of iterations,
+    # warm-started or not, and leave its polish failing (as a fence the plan leans on does); PIQP
+    # solves them in 15-20.
+    rounds_backend = "piqp" if backend == "auto" else backend
+
+    def solve(q, last, warm):
+        if q is qp:
+            return solve_qp(q, shot, times, backend, last, warm, build_time)
+        return solve_qp(q, shot, times, rounds_backend, last, warm, piqp_settings=PIQP_ROUNDS)
+
+    return keepout.solve_clear(shot, objects, qp, solve, previous)
+
+
+def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved | None = None,
+             warm: Solution | None = None, build_time: float = 0.0, piqp_settings: dict | None = None) -> Solved:
+    """Solve an assembled QP and verify. With "auto", OSQP first (updated in place and warm-started from
+    `previous`, or from `warm`, when the sparsity pattern is unchanged), PIQP when OSQP does not converge
+    within its iteration cap or its solution fails the bound check."""
     if backend in ("auto", "osqp"):
         try:
             solver = previous.solver if previous is not None else None
-            warm = previous.solution if previous is not None else None
+            if warm is None and previous is not None:
+                warm = previous.solution
             if isinstance(solver, Solver) and solver.can_update(qp):
                 solver.update(qp)
                 solver.setup_time = 0.0
@@ -203,7 +221,11 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
             if backend == "osqp":
                 raise
     try:
-        solver = PiqpSolver(qp)
+        solver = previous.solver if previous is not None else None
+        if isinstance(solver, PiqpSolver) and solver.can_update(qp):
+            solver.update(qp)  # (keep-out rounds: the same rows with new planes)
+        else:
+            solver = PiqpSolver(qp, piqp_settings)
         sol = solver.solve()
     except SolverError:
         # Badly conditioned problems (keyframes far out of reach in little time) can exhaust PIQP's
@@ -216,6 +238,8 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
 
 
 def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, backend: str = "auto") -> PlanResult:
+    from wyfiwyg_cli import keepout
+
     precheck(shot)
     try:
         solved = solve_checked(shot, backend=backend)
@@ -224,8 +248,9 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
             from None
     qp, sol, traj = solved.qp, solved.solution, solved.trajectory
     errs = metrics.keyframe_errors(traj, shot)
-    warnings = shot.warnings + _limit_warnings(qp, sol, traj, shot, errs, tolerance_m, tolerance_deg, solved.slack)
-    warnings += scene_warnings(traj, shot)
+    warnings = shot.warnings + keepout.keyframe_warnings(shot, errs)
+    warnings += _limit_warnings(qp, sol, traj, shot, errs, tolerance_m, tolerance_deg, solved.slack)
+    warnings += keepout.crossing_warnings(traj, shot)
     if sol.status != "solved":
         warnings.append(f"the solver reported '{sol.status}'")
     summary = {
@@ -236,7 +261,8 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
         "stages": qp.layout.stages,
         "keyframe_times_s": [float(t) for t in shot.times],
         **metrics.summary_figures(traj, shot),
-        "solve_time_s": solved.build_time + sol.setup_time + sol.solve_time,
+        **keepout.summary_figures(traj, shot),
+        "solve_time_s": solved.elapsed,
         "solver": {"name": solved.solver.name, "status": sol.status, "iterations": sol.iterations},
         "objective": sol.objective,
         "warnings": warnings,

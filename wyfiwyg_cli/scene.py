@@ -112,6 +112,15 @@ def nearest(points, objects: list[SceneObject]) -> Nearest:
     return Nearest(np.stack(dist, axis=-1), np.stack(point, axis=-2), np.stack(normal, axis=-2))
 
 
+def support(obj: SceneObject, direction) -> float:
+    """max over the object of direction . x: {x: d . x >= support} holds no part of it."""
+    d = np.asarray(direction, dtype=float)
+    if obj.kind == "cylinder":
+        return float(d @ obj.center + obj.radius * math.hypot(d[0], d[1]) + obj.size[2] / 2 * abs(d[2]))
+    along = np.concatenate([_axes(obj) @ d[:2], d[2:]])
+    return float(d @ obj.center + np.abs(along) @ (obj.size / 2))
+
+
 def signed_distance(points, objects: list[SceneObject], grown: bool = True) -> np.ndarray:
     """(..., K) signed distance from (..., 3) points to each object, grown by its clearance unless
     `grown` is false (negative inside)."""

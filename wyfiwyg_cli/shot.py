@@ -584,7 +584,7 @@ def _inside_object(scene: list[SceneObject], p: np.ndarray) -> str | None:
     objects = scene_mod.keep_out(scene)
     if not objects:
         return None
-    d = scene_mod.signed_distance(p[None], objects)[0]
+    d = scene_mod.signed_distance(p[None], objects, grown=False)[0]
     inside = int(np.argmin(d))
     if d[inside] >= 0:
         return None
