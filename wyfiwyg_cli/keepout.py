@@ -41,6 +41,7 @@ BAND = 3.0  # m beyond the clearance within which a stage gets rows
 MAX_ROUNDS = 8
 SETTLED = 0.02  # of the cost: a plan that planes taken again would improve by less is the last
 PARTIAL = 0.3  # of the way a round asks for again when the full rows leave no plan
+FACING = 0.8  # cosine above which a box's side faces a stretch's direction of travel
 
 
 @dataclass
@@ -129,25 +130,30 @@ def _directions(objects, run: np.ndarray, shot: Shot) -> np.ndarray:
     if lo >= shot.limits.min_altitude:
         out.append([0.0, 0.0, -1.0])
     chord = run[-1, :2] - run[0, :2]
-    if np.linalg.norm(chord) > 1e-9:
-        side = np.array([-chord[1], chord[0]]) / np.linalg.norm(chord)
+    length = np.linalg.norm(chord)
+    if length > 1e-9:
+        side = np.array([-chord[1], chord[0]]) / length
         out += [[*side, 0.0], [*(-side), 0.0]]
     for o in objects:
         if o.kind == "box":
             axes = scene._axes(o)
-            out += [[*a, 0.0] for a in (axes[0], -axes[0], axes[1], -axes[1])]
+            # Not the faces it comes in by or goes out by: those would need it ahead of (or behind)
+            # where the plan just before (or after) is held.
+            out += [[*a, 0.0] for a in (axes[0], -axes[0], axes[1], -axes[1])
+                    if length <= 1e-9 or abs(a @ chord) <= FACING * length]
     return np.array(out).reshape(-1, 3)
 
 
-def _stretches(seen: _Sampled, objects, clear: np.ndarray):
-    """Stretches of the sampled plan that nearest-point planes may not lead out: inside an object
-    (whose nearest faces flip, in at the front and out at the back), or inside two clearances whose
-    planes push opposite ways. Yields each one's samples and its objects' indices."""
+def _stretches(seen: _Sampled, objects, clear: np.ndarray, every: bool = False):
+    """Stretches of the sampled plan inside a clearance that nearest-point planes may not lead out
+    (all of them with `every`): inside an object (whose nearest faces flip, in at the front and out at
+    the back), or inside two clearances whose planes push opposite ways. Yields each one's samples
+    and its objects' indices."""
     m = seen.margin
     inside = m < 0
     edges = np.flatnonzero(np.diff(np.r_[0, inside.any(axis=1).astype(int), 0]))
     for a, b in zip(edges[::2], edges[1::2], strict=True):
-        deep = np.any(m[a:b] + clear < 0)
+        deep = every or np.any(m[a:b] + clear < 0)
         if not deep and np.any(inside[a:b].sum(axis=1) >= 2):
             both = inside[a:b].sum(axis=1) >= 2
             normals = scene.nearest(seen.position[a:b][both], objects).normal  # (S, K, 3)
@@ -158,9 +164,11 @@ def _stretches(seen: _Sampled, objects, clear: np.ndarray):
             yield slice(a, b), np.flatnonzero(inside[a:b].any(axis=0))
 
 
-def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot,
+            every: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per slot: the normal, the plane's offset (n . x >= offset keeps the clearance) and the slot's
-    current n . p - offset (negative: short of the clearance)."""
+    current n . p - offset (negative: short of the clearance). With `every`, each stretch inside a
+    clearance leaves by one plane, not only those that need it."""
     when = slots.stage * seen.traj.dt + slots.tau
     p = seen.traj.at_time(when).position
     near = scene.nearest(p, objects)
@@ -168,7 +176,7 @@ def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot) -> tuple[np.ndarr
     normal = near.normal[k, slots.obj]
     base = np.einsum("si,si->s", normal, near.point[k, slots.obj])
     clear = scene.clearances(objects)
-    for run, objs in _stretches(seen, objects, clear):
+    for run, objs in _stretches(seen, objects, clear, every):
         # One normal for the whole stretch and its objects: the one that needs the least push.
         pos = seen.position[run]
         normals = _directions([objects[j] for j in objs], pos, shot)
@@ -252,15 +260,19 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
     for rounds in range(1, MAX_ROUNDS + 1):
         round_start = time.perf_counter()
         slots = _slots_near(seen, objects, dt, n, earlier)
-        normal, offset, now = _planes(seen, objects, slots, shot)
-        try:
-            solved = attempt(slots, normal, offset)
-        except (InfeasibleError, SolverError):
-            # The last plan meets n . p >= offset + now: ask for part of the way, to find a way round.
+        solved = None
+        # Rows no plan meets (planes that hold one stage back and the next over the top, in a shot too
+        # short for both): then part of the way (the last plan meets n . p >= offset + now), then with
+        # one plane for each stretch, then part of that way.
+        for every, part in ((False, 1.0), (False, PARTIAL), (True, 1.0), (True, PARTIAL)):
+            normal, offset, now = _planes(seen, objects, slots, shot, every)
             try:
-                solved = attempt(slots, normal, np.where(now < 0, offset + (1 - PARTIAL) * now, offset))
+                solved = attempt(slots, normal, np.where(now < 0, offset - (1 - part) * now, offset))
+                break
             except (InfeasibleError, SolverError):
-                raise _blocked(shot, objects, seen) from None
+                continue
+        if solved is None:
+            raise _blocked(shot, objects, seen)
         solved.keep_out = Clear(rounds, slots, round_start - t0)
         seen, earlier, last = _Sampled.of(solved.trajectory, objects), slots, solved
         if seen.margin.min() >= -TOLERANCE and _settled(seen, objects, slots, shot, solved):
