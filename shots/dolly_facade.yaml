@@ -1,5 +1,5 @@
 # Dolly along a facade: the drone slides east at constant height, camera square to the building.
-version: 1
+version: 2
 name: facade dolly
 origin: {lat: 52.3731, lon: 4.8926, alt: 2}
 vehicle: inspire3

@@ -1,5 +1,5 @@
 # Fly-through: low and fast between two warehouses, camera straight ahead, then rise and look back.
-version: 1
+version: 2
 name: warehouse fly-through
 vehicle: default
 limits: {min_altitude: 2, max_altitude: 50, fence: [[-30, -80], [30, -80], [30, 90], [-30, 90]]}

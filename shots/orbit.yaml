@@ -1,6 +1,6 @@
 # Orbit: a full circle around a lighthouse, the camera kept on it.
 # look_at sets heading and pitch at each keyframe only; between keyframes the camera turns by its angles.
-version: 1
+version: 2
 name: lighthouse orbit
 origin: {lat: 50.7245, lon: -1.8650, alt: 12}
 vehicle: mavic3
@@ -16,6 +16,6 @@ keyframes:
   - {name: south-west, position: [-28.3, -28.3, 32], look_at: [0, 0, 15]}
   - {name: south again, position: [0, -40, 33], look_at: [0, 0, 15]}
 scene:
-  - {name: lighthouse, box: {center: [0, 0, 11], size: [6, 6, 22]}}
+  - {name: lighthouse, cylinder: {center: [0, 0, 11], radius: 3, height: 22}}
   - {name: lamp, point: [0, 0, 20]}
   - {ground: {size: 200}}

@@ -1,5 +1,5 @@
 # Top-down: camera at nadir sliding over a pier, the image turning slowly (heading is the image top).
-version: 1
+version: 2
 name: pier top-down
 origin: {lat: 43.7696, lon: 11.2558, alt: 50}
 vehicle: mavic3

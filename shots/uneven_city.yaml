@@ -1,5 +1,5 @@
 # Even times, uneven distances over a city block: 13 keyframes at 5 s each, legs from 6 to 35 m.
-version: 1
+version: 2
 name: uneven city
 vehicle: default
 limits: {max_altitude: 90}

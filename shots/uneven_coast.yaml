@@ -1,7 +1,7 @@
 # Even times, uneven distances (for optimize-time): 4 s per segment, but legs of 4 to 25 m, as a user
 # places keyframes by eye. Fixed-time planning gives fast and slow stretches; time optimisation
 # evens them out.
-version: 1
+version: 2
 name: uneven coast
 vehicle: default
 keyframes:

@@ -1,6 +1,6 @@
 # Long valley shot: three minutes following a river down a valley, low over the water, climbing
 # over a bridge and out over the lake, the camera leading and looking back at the end.
-version: 1
+version: 2
 name: valley run
 origin: {lat: 46.5480, lon: 8.0360, alt: 1050}
 vehicle: inspire3

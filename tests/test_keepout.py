@@ -173,7 +173,7 @@ def scenes_near_paths(draw):
     return shot_text(keyframes, objects, "version: 2\ntiming: {dt: 0.1}\n")
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes_near_paths())
 def test_random_objects_near_random_paths_keep_their_clearance_at_every_time(text):
     try:

@@ -41,7 +41,7 @@ BAND = 3.0  # m beyond the clearance within which a stage gets rows
 MAX_ROUNDS = 8
 SETTLED = 0.02  # of the cost: a plan that planes taken again would improve by less is the last
 PARTIAL = 0.3  # of the way a round asks for again when the full rows leave no plan
-FACING = 0.8  # cosine above which a box's side faces a stretch's direction of travel
+FACING = 0.5  # a box side whose normal is within 60 deg of a stretch's direction of travel faces it
 
 
 @dataclass
@@ -140,7 +140,7 @@ def _directions(objects, run: np.ndarray, shot: Shot) -> np.ndarray:
             # Not the faces it comes in by or goes out by: those would need it ahead of (or behind)
             # where the plan just before (or after) is held.
             out += [[*a, 0.0] for a in (axes[0], -axes[0], axes[1], -axes[1])
-                    if length <= 1e-9 or abs(a @ chord) <= FACING * length]
+                    if length <= 1e-9 or abs(a @ chord) < FACING * length]
     return np.array(out).reshape(-1, 3)
 
 
@@ -152,6 +152,13 @@ def _stretches(seen: _Sampled, objects, clear: np.ndarray, every: bool = False):
     m = seen.margin
     inside = m < 0
     edges = np.flatnonzero(np.diff(np.r_[0, inside.any(axis=1).astype(int), 0]))
+    if every and len(edges) > 2:
+        # Stretches less than a second apart leave by one plane together: planes of neighbouring
+        # objects that push opposite ways within a second can leave no plan.
+        gap = (edges[2::2] - edges[1:-1:2]) * (seen.t[1] - seen.t[0]) < 1.0
+        keep = np.ones(len(edges), bool)
+        keep[1:-1:2] = keep[2::2] = ~gap
+        edges = edges[keep]
     for a, b in zip(edges[::2], edges[1::2], strict=True):
         deep = every or np.any(m[a:b] + clear < 0)
         if not deep and np.any(inside[a:b].sum(axis=1) >= 2):
@@ -161,7 +168,8 @@ def _stretches(seen: _Sampled, objects, clear: np.ndarray, every: bool = False):
             # Opposite pushes cancel: their sum is shorter than the longest of them.
             deep = np.any(np.linalg.norm(pushed, axis=1) < 1 - 1e-9)
         if deep:
-            yield slice(a, b), np.flatnonzero(inside[a:b].any(axis=0))
+            # With the objects beside it, so that it does not leave one for another's clearance.
+            yield slice(a, b), np.flatnonzero((m[a:b] < BAND).any(axis=0))
 
 
 def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot,
@@ -183,9 +191,9 @@ def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot,
         if len(normals) == 0:
             continue
         support = np.array([[scene.support(objects[j], nv) for j in objs] for nv in normals])
-        inside = seen.margin[run][:, objs] < 0  # (samples, the stretch's objects)
+        # (normals, samples, objects): how far each plane would move each sample of the stretch
         push = (support + clear[objs])[:, None, :] - (pos @ normals.T).T[:, :, None]
-        best = int(np.argmin(np.where(inside[None], push, -np.inf).max(axis=(1, 2))))
+        best = int(np.argmin(push.max(axis=(1, 2))))
         t0, t1 = seen.t[run][[0, -1]]
         for col, j in enumerate(objs):
             rows = (slots.obj == j) & (when >= t0 - 1e-9) & (when <= t1 + 1e-9)
