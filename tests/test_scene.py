@@ -16,7 +16,7 @@ from wyfiwyg_cli.shot import SceneObject
 
 def box(center, size, heading_deg=0.0, clearance=2.0):
     return SceneObject("box", "box", np.array(center, float), np.array(size, float),
-                       heading=math.radians(heading_deg), clearance=clearance, keep_out=True)
+                       heading_rad=math.radians(heading_deg), clearance=clearance, keep_out=True)
 
 
 def cylinder(center, radius, height, clearance=2.0):

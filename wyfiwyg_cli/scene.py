@@ -31,7 +31,7 @@ def clearances(objects: list[SceneObject]) -> np.ndarray:
 
 def _axes(obj: SceneObject) -> np.ndarray:
     """(2, 2) the box's x and y axes in east/north: heading turns its y axis clockwise from north."""
-    c, s = math.cos(obj.heading), math.sin(obj.heading)
+    c, s = math.cos(obj.heading_rad), math.sin(obj.heading_rad)
     return np.array([[c, -s], [s, c]])
 
 

@@ -105,7 +105,7 @@ class SceneObject:
     name: str
     center: np.ndarray | None = None
     size: np.ndarray | None = None  # extents in the object's frame (a cylinder's: 2r, 2r, height); ground: 1-vector
-    heading: float = 0.0  # rad, a box's y axis clockwise from north (0: x east, y north)
+    heading_rad: float = 0.0  # a box's y axis clockwise from north (0: x east, y north)
     radius: float = 0.0  # m, a cylinder's
     clearance: float = 0.0  # m, the object's own or the shot's (limits.clearance)
     keep_out: bool = False  # resolved: a version 2 box or cylinder that did not opt out
@@ -218,7 +218,7 @@ def _scene_to_dict(o: SceneObject, version: int) -> dict:
         if o.kind == "box":
             body = {"center": o.center.tolist(), "size": o.size.tolist()}
             if version >= 2:
-                body["heading"] = math.degrees(o.heading)
+                body["heading"] = math.degrees(o.heading_rad)
         else:
             body = {"center": o.center.tolist(), "radius": o.radius, "height": float(o.size[2])}
         out = {"name": o.name, o.kind: body}
@@ -791,7 +791,7 @@ def _scene(ch: _Checker, value, version: int, clearance: float) -> list[SceneObj
                 ch.p.add(path + ("box", "size"), f"expected positive sizes, found {s.tolist()}")
                 continue
             if c is not None and s is not None and heading is not None:
-                out.append(SceneObject("box", name, c, s, heading=math.radians(heading), **solid))
+                out.append(SceneObject("box", name, c, s, heading_rad=math.radians(heading), **solid))
         elif kind == "cylinder":
             if not _needs_version_2(ch, path + ("cylinder",), version, "cylinder"):
                 continue
