@@ -185,3 +185,22 @@ def test_random_objects_near_random_paths_keep_their_clearance_at_every_time(tex
     event("planned")
     assert_keeps_clear(result)
     assert_within_bounds(result.trajectory, result.shot)
+
+
+def test_the_sheet_draws_the_grown_volumes_and_marks_the_closest_approach():
+    from matplotlib.patches import Polygon
+
+    from wyfiwyg_cli.preview import plots
+
+    text = shot_text(STRAIGHT, [{"name": "mast", "cylinder": {"center": [0, 0, 20], "radius": 1.5, "height": 40}},
+                                {"name": "sign", "box": {"center": [-20, 0, 2], "size": [4, 1, 4], "heading": 30},
+                                 "keep_out": False}], "version: 2\nlimits: {clearance: 3}\n")
+    result = plan_shot(load_shot("mast.yaml", text))
+    fig = plots.shot_sheet([result])
+    ax_map = fig.axes[0]
+    dashed = [p for p in ax_map.patches if isinstance(p, Polygon) and p.get_linestyle() == "--"]
+    (grown,) = dashed  # the mast's, not the sign's (previews only)
+    radius = np.linalg.norm(grown.get_xy()[:-1], axis=1)
+    assert radius.min() >= 4.5 - 1e-9 and radius.max() <= 4.5 / math.cos(math.pi / 32) + 1e-9
+    (closest,) = [t.get_text() for t in ax_map.texts if t.get_text().startswith("closest")]
+    assert closest.startswith(f"closest {result.summary['min_clearance_m']:.2f} m (mast, ")

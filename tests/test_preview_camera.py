@@ -143,3 +143,22 @@ def test_looking_straight_down_the_heading_is_the_top_of_the_image(heading):
     ahead = np.array([10 * math.sin(heading), 10 * math.cos(heading), 0.0])
     (x, y), _ = project(ahead, view, INTR)
     assert math.isclose(x, INTR.width / 2, abs_tol=1e-6) and y < INTR.height / 2
+
+
+def _solid_columns(img) -> np.ndarray:
+    """Image columns of the middle row that differ from the empty scene's."""
+    empty = renderer([]).render(View(np.array([0, 0, 10.0]), 0.0, 0.0))
+    return np.flatnonzero(np.any(img[INTR.height // 2] != empty[INTR.height // 2], axis=1))
+
+
+def test_a_cylinder_and_a_turned_box_are_drawn_with_their_own_silhouettes():
+    view = View(np.array([0, 0, 10.0]), 0.0, 0.0)
+    mast = SceneObject("cylinder", "mast", np.array([0, 30, 10.0]), np.array([4, 4, 40.0]), radius=2.0)
+    cols = _solid_columns(renderer([mast]).render(view))
+    # Radius 2 m at 30 m: its silhouette's edges asin(2 / 30) off the axis, centred.
+    expected = 2 * INTR.focal * math.tan(math.asin(2 / 30))
+    assert abs(len(cols) - expected) <= 3 and abs(cols.mean() - INTR.width / 2) <= 1.5
+    slab = box([0, 30, 10], [10, 1, 40])
+    turned = SceneObject("box", "b", slab.center, slab.size, heading_rad=math.radians(90))
+    wide, narrow = (len(_solid_columns(renderer([b]).render(view))) for b in (slab, turned))
+    assert wide > 4 * narrow > 0  # end-on, a 10 m slab turned a quarter shows its 1 m edge

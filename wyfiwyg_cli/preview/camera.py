@@ -3,8 +3,9 @@
 Conventions: camera heading clockwise from north and pitch (negative down) in radians, ENU metres;
 image x to the right, y down, the optical axis through the image centre (W/2, H/2) in pixel
 coordinates where pixel (i, j) covers [i, i+1) x [j, j+1). The scene is drawn with the painter's
-algorithm: boxes far to near by their closest point (axis-aligned boxes that do not intersect each
-other are then ordered correctly), back faces culled, every polygon clipped at the near plane so
+algorithm: solids (boxes, cylinders as 16-sided prisms) far to near by the closest point of their
+bounding boxes (axis-aligned boxes that do not intersect each other are then ordered correctly), back
+faces culled, every polygon clipped at the near plane so
 that what is behind the camera never reaches the image.
 """
 
@@ -31,6 +32,7 @@ BOX_COLOURS = np.array([[198, 160, 120], [150, 160, 190], [200, 190, 150], [170,
 SUN = np.array([0.45, -0.35, 0.82]) / np.linalg.norm([0.45, -0.35, 0.82])
 _BOX_FACES = np.array([[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]])
 _BOX_NORMALS = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]], float)
+CYLINDER_SIDES = 16
 
 
 @dataclass(frozen=True)
@@ -136,12 +138,37 @@ def clip_segments_near(a: np.ndarray, b: np.ndarray, near: float = NEAR) -> tupl
 
 
 @dataclass(frozen=True)
-class Box:
+class Solid:
+    """A box or a cylinder as convex faces, each with its outward normal."""
+
     name: str
-    corners: np.ndarray  # (8, 3), index bits: x, y, z (bit 2 = east, 1 = north, 0 = up)
-    lo: np.ndarray
+    faces: tuple  # (V, 3) polygons
+    normals: np.ndarray  # (F, 3)
+    lo: np.ndarray  # its bounding box
     hi: np.ndarray
     colour: np.ndarray  # (3,) base RGB
+
+    @classmethod
+    def of(cls, obj, colour) -> Solid:
+        from wyfiwyg_cli import scene
+
+        if obj.kind == "box":
+            faces = scene.box_corners(obj)[_BOX_FACES]
+            normals = np.column_stack([_BOX_NORMALS[:, :2] @ scene._axes(obj), _BOX_NORMALS[:, 2]])
+        else:
+            theta = 2 * np.pi * np.arange(CYLINDER_SIDES) / CYLINDER_SIDES
+            ring = obj.center[:2] + obj.radius * np.column_stack([np.cos(theta), np.sin(theta)])
+            lo_z, hi_z = scene.vertical_range(obj)
+            bottom = np.column_stack([ring, np.full(CYLINDER_SIDES, lo_z)])
+            top = np.column_stack([ring, np.full(CYLINDER_SIDES, hi_z)])
+            nxt = np.roll(np.arange(CYLINDER_SIDES), -1)
+            sides = np.stack([bottom, bottom[nxt], top[nxt], top], axis=1)
+            mid = theta + np.pi / CYLINDER_SIDES
+            faces = [*sides, top, bottom[::-1]]
+            normals = np.vstack([np.column_stack([np.cos(mid), np.sin(mid), np.zeros(CYLINDER_SIDES)]),
+                                 [[0, 0, 1.0], [0, 0, -1.0]]])
+        points = np.vstack(list(faces))
+        return cls(obj.name, tuple(faces), normals, points.min(axis=0), points.max(axis=0), colour)
 
 
 @dataclass(frozen=True)
@@ -158,15 +185,11 @@ class SceneRenderer:
         self.intr = intr
         self.supersample = max(1, int(supersample))
         self.draw_intr = Intrinsics(intr.width * self.supersample, intr.height * self.supersample, intr.hfov)
-        self.boxes: list[Box] = []
+        self.solids: list[Solid] = []
         self.points: list[Marker] = []
         for obj in scene:
-            if obj.kind == "box":
-                lo, hi = obj.center - obj.size / 2, obj.center + obj.size / 2
-                bits = (np.arange(8)[:, None] >> np.array([2, 1, 0])) & 1
-                corners = np.where(bits == 1, hi, lo)
-                colour = BOX_COLOURS[len(self.boxes) % len(BOX_COLOURS)]
-                self.boxes.append(Box(obj.name, corners, lo, hi, colour))
+            if obj.solid:
+                self.solids.append(Solid.of(obj, BOX_COLOURS[len(self.solids) % len(BOX_COLOURS)]))
             elif obj.kind == "point":
                 self.points.append(Marker(obj.name, np.asarray(obj.center, float), POINT))
             else:
@@ -200,7 +223,7 @@ class SceneRenderer:
         img = Image.fromarray(self._background(view, intr))
         draw = ImageDraw.Draw(img)
         self._draw_ground(draw, view, intr)
-        items = self._box_items(view) + self._point_items(view, self.points)
+        items = self._solid_items(view) + self._point_items(view, self.points)
         items.sort(key=lambda it: -it[0])
         for _, kind, payload in items:
             if kind == "poly":
@@ -234,20 +257,20 @@ class SceneRenderer:
         for p, q in zip(pa, pb, strict=True):
             draw.line([tuple(p), tuple(q)], fill=GRID, width=width)
 
-    def _box_items(self, view: View) -> list:
+    def _solid_items(self, view: View) -> list:
         items = []
         cam_pos = view.position
         axes = camera_axes(view.heading_rad, view.pitch_rad)
-        for box in self.boxes:
-            depth = float(np.linalg.norm(np.clip(cam_pos, box.lo, box.hi) - cam_pos))
-            faces = box.corners[_BOX_FACES]  # (6, 4, 3)
-            facing = np.einsum("fj,fj->f", _BOX_NORMALS, faces.mean(axis=1) - cam_pos) < 0
-            shade = 0.5 + 0.5 * np.clip(_BOX_NORMALS @ SUN, 0.0, 1.0)
+        for solid in self.solids:
+            depth = float(np.linalg.norm(np.clip(cam_pos, solid.lo, solid.hi) - cam_pos))
+            centres = np.array([f.mean(axis=0) for f in solid.faces])
+            facing = np.einsum("fj,fj->f", solid.normals, centres - cam_pos) < 0
+            shade = 0.5 + 0.5 * np.clip(solid.normals @ SUN, 0.0, 1.0)
             for f in np.flatnonzero(facing):
-                poly = clip_near((faces[f] - cam_pos) @ axes.T)
+                poly = clip_near((solid.faces[f] - cam_pos) @ axes.T)
                 if len(poly) < 3:
                     continue
-                colour = tuple(int(c) for c in np.clip(box.colour * shade[f], 0, 255))
+                colour = tuple(int(c) for c in np.clip(solid.colour * shade[f], 0, 255))
                 items.append((depth, "poly", (_pixels(poly, self.draw_intr), colour)))
         return items
 

@@ -111,6 +111,8 @@ def _map(ax, r, colour, vmax: float, first: bool):
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon, Rectangle
 
+    from wyfiwyg_cli import scene
+
     traj, shot = r.trajectory, r.shot
     en = traj.position[:, :2]
     ax.plot(en[:, 0], en[:, 1], color=colour, linewidth=6, alpha=0.3, solid_capstyle="round",
@@ -134,14 +136,20 @@ def _map(ax, r, colour, vmax: float, first: bool):
     ax.quiver(kp[:, 0], kp[:, 1], np.sin(kh), np.cos(kh), color="black", angles="xy", scale_units="xy",
               scale=1 / (2 * length), width=0.003, zorder=5)
     ax.scatter(kp[:, 0], kp[:, 1], s=40, color=colour, edgecolors="black", zorder=6)
+    drawn = _closest_on_map(ax, r)
     if not first:
-        return lc, []
-    drawn = []
+        return lc, drawn
     for obj in shot.scene:
-        if obj.kind == "box":
-            ax.add_patch(Rectangle(obj.center[:2] - obj.size[:2] / 2, obj.size[0], obj.size[1],
-                                   facecolor="#c8a078", edgecolor="#7a5a3a", alpha=0.6, zorder=1))
-            drawn.append((_map_label(ax, f"{obj.name} ({obj.center[2] + obj.size[2] / 2:g} m)", obj.center,
+        if obj.solid:
+            ax.add_patch(Polygon(scene.outline(obj), closed=True, facecolor="#c8a078", edgecolor="#7a5a3a",
+                                 alpha=0.6, zorder=1))
+            if obj.keep_out and obj.clearance > 0:
+                # The volume the path keeps out of: the object grown by its clearance.
+                grown = "keep-out: objects grown by their clearance"
+                ax.add_patch(Polygon(scene.outline(obj, obj.clearance), closed=True, fill=False, linestyle="--",
+                                     edgecolor="#a0522d", linewidth=1.0, zorder=1,
+                                     label=grown if grown not in ax.get_legend_handles_labels()[1] else None))
+            drawn.append((_map_label(ax, f"{obj.name} ({scene.vertical_range(obj)[1]:g} m)", obj.center,
                                      zorder=2), labels.around(centred=True)))
         elif obj.kind == "point":
             ax.scatter([obj.center[0]], [obj.center[1]], marker="x", color="#7a3a3a", zorder=2)
@@ -156,6 +164,22 @@ def _map(ax, r, colour, vmax: float, first: bool):
     _limits_on_map(ax, shot.limits, Polygon)
     ax.scatter([0], [0], marker="+", s=80, color="black", zorder=6, label="origin (take-off ground)")
     return lc, drawn
+
+
+def _closest_on_map(ax, r) -> list:
+    """The plan's closest approach to a keep-out object: a cross on the path, a line to the object's
+    surface and a label (to be placed with the others)."""
+    from wyfiwyg_cli import keepout, scene
+
+    found = keepout.closest(r.trajectory, scene.keep_out(r.shot.scene))
+    if found is None:
+        return []
+    near, t = found
+    surface = scene.nearest(near.point, [near.object]).point[0]
+    ax.plot([near.point[0], surface[0]], [near.point[1], surface[1]], color="#b22222", linewidth=1.0, zorder=5)
+    ax.scatter([near.point[0]], [near.point[1]], marker="x", s=50, color="#b22222", zorder=7)
+    text = f"closest {near.distance:.2f} m ({near.object.name}, {t:.1f} s)"
+    return [(_map_label(ax, text, near.point, color="#b22222", zorder=7), labels.around(centred=False))]
 
 
 def _map_label(ax, text: str, at, **style):
