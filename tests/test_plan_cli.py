@@ -390,8 +390,11 @@ def test_json_summary_has_the_contract_keys(reveal_plan):
     assert summary["duration_s"] == pytest.approx(20.0)
     assert summary["stages"] == 400 and summary["dt_s"] == pytest.approx(0.05)
     assert len(summary["keyframe_times_s"]) == 5 and summary["keyframe_times_s"][-1] == pytest.approx(20)
-    assert summary["warnings"] == []
-    for key in SUMMARY_KEYS - {"name", "file", "keyframe_times_s", "solver", "warnings", "stages"}:
+    # Over its wall the plan leans on the wall's clearance, climbing as fast as it may.
+    assert all(w.startswith("limit touched: ") for w in summary["warnings"])
+    assert [w for w in summary["warnings"] if w.startswith("limit touched: keep-out 'wall' at t = 2.")]
+    assert summary["clearance_object"] == "wall" and summary["min_clearance_m"] == pytest.approx(2.0, abs=0.03)
+    for key in SUMMARY_KEYS - {"name", "file", "keyframe_times_s", "solver", "warnings", "stages", "clearance_object"}:
         assert isinstance(summary[key], float) and summary[key] >= 0, key
     assert 0 < summary["max_force_use"] <= 1 + 1e-3
 

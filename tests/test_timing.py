@@ -31,20 +31,22 @@ keyframes:
 
 def _gradients(shot, h=1e-4):
     """The envelope gradient of f over every keyframe time but the first (the last one free: the
-    duration too), and central differences of f re-solved with PIQP on the same stages."""
+    duration too), and central differences of f re-solved with PIQP on the same stages (and, for a
+    shot with keep-out objects, the same keep-out rows: f is that convex problem's)."""
     m = len(shot.keyframes)
     anchored = np.zeros(m, bool)
     anchored[0] = True
     obj = _Objective(shot, _Param(shot, anchored), 0.0, "envelope", "piqp")
     times = shot.times.copy()
-    grad = obj.grad_times(times, obj.solve(times))
+    solved = obj.solve(times)
+    grad = obj.grad_times(times, solved)
     fd = np.zeros(m)
     for j in range(1, m):
         values = []
         for sign in (1, -1):
             tt = times.copy()
             tt[j] += sign * h
-            values.append(solve_checked(shot, tt, obj.stages, backend="piqp").solution.objective)
+            values.append(solve_checked(shot, tt, obj.stages, backend="piqp", previous=solved).solution.objective)
         fd[j] = (values[0] - values[1]) / (2 * h)
     return grad, fd
 

@@ -68,6 +68,7 @@ class Clear:
     rounds: int
     slots: Slots
     time: float  # s spent in rounds before the last solve (their builds and solves)
+    planes: tuple = ()  # (normals, offsets) of its rows
 
 
 def sample_times(traj_or_stages, dt: float | None = None) -> np.ndarray:
@@ -245,21 +246,26 @@ def _warm(last, n_base: int, n_rows: int):
 
 def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=None):
     """Rounds of `solve(qp, last_solved, warm_solution)` on the QP `base` with keep-out rows until the
-    plan keeps every clearance and has settled. The first round linearises at `previous`'s plan (a
-    Solved of the same stages, in time optimisation) or at the plan without keep-out rows, which is
-    the answer when it keeps every clearance already."""
+    plan keeps every clearance and has settled. They start from the plan without keep-out rows,
+    which is the answer when it keeps every clearance already, or, given `previous` (a Solved of the
+    same stages: time optimisation) that needed rows, from its rows as they were: near its times the
+    plan is then the same convex problem's, a smooth function of the times (what the envelope gradient
+    and finite differences differentiate), as long as it keeps the clearances and has settled."""
     t0 = time.perf_counter()
     n, dt = base.layout.stages, base.dt
     n_base = len(base.l)
     mass = shot.vehicle.mass
-    last = previous if previous is not None and previous.qp.layout.stages == n else None
-    if last is None:
-        last = solve(base, None, None)
+    same_grid = previous is not None and previous.qp.layout.stages == n
+    reuse = same_grid and previous.keep_out is not None and previous.keep_out.rounds > 0
+    if reuse:
+        last = previous
+    else:
+        last = solve(base, previous if same_grid else None, None)
         last.keep_out = Clear(0, Slots.of(()), 0.0)
     seen = _Sampled.of(last.trajectory, objects)
-    if last.qp is base and seen.margin.min() >= 0:
+    if not reuse and seen.margin.min() >= 0:
         return last
-    earlier = last.keep_out.slots if last.keep_out is not None else None
+    earlier = last.keep_out.slots
 
     def attempt(slots, normal, offset):
         qp = with_rows(base, slots, normal, offset, objects, mass)
@@ -272,16 +278,24 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
         # Rows no plan meets (planes that hold one stage back and the next over the top, in a shot too
         # short for both): then part of the way (the last plan meets n . p >= offset + now), then with
         # one plane for each stretch, then part of that way.
-        for every, part in ((False, 1.0), (False, PARTIAL), (True, 1.0), (True, PARTIAL)):
-            normal, offset, now = _planes(seen, objects, slots, shot, every)
+        tries = [(False, 1.0), (False, PARTIAL), (True, 1.0), (True, PARTIAL)]
+        if reuse and rounds == 1:
+            slots, tries = earlier, [None, *tries]
+        for how in tries:
+            if how is None:
+                normal, offset = previous.keep_out.planes
+            else:
+                normal, offset, now = _planes(seen, objects, slots, shot, how[0])
+                offset = np.where(now < 0, offset + (1 - how[1]) * now, offset)  # (now < 0: less far)
             try:
-                solved = attempt(slots, normal, np.where(now < 0, offset - (1 - part) * now, offset))
+                solved = attempt(slots, normal, offset)
                 break
             except (InfeasibleError, SolverError):
-                continue
+                if how is None:
+                    slots = _slots_near(seen, objects, dt, n, earlier)
         if solved is None:
             raise _blocked(shot, objects, seen)
-        solved.keep_out = Clear(rounds, slots, round_start - t0)
+        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset))
         seen, earlier, last = _Sampled.of(solved.trajectory, objects), slots, solved
         if seen.margin.min() >= -TOLERANCE and _settled(seen, objects, slots, shot, solved):
             break
