@@ -13,11 +13,14 @@ warm-started from the last, and re-using the solver's factorisation while the ne
 same (rows keep their place and sparsity; only their numbers change).
 
 Where the plan runs through an object the nearest faces can flip from sample to sample (in at the
-front, out at the back); a stretch inside one object leaves it by one face, the one that needs the
-least push and is inside the altitude limits. The first round linearises at the QP's smooth
-reference (or the previous solve's plan, in time optimisation), so a shot pays for the rounds only.
-A round whose rows no plan can meet is retried asking for part of the way only; a plan that still
-cannot keep an object's clearance after the rounds is an input error naming it (exit 2).
+front, out at the back), and between two objects their planes can push opposite ways: such a
+stretch leaves all its objects by one plane (over, under, beside, or along a box's side), the one
+that moves it least within the altitude limits. The first round linearises at the plan without
+keep-out (the answer when it keeps every clearance) or, in time optimisation, starts from the
+previous solve's rows. Rounds end when the plan keeps every clearance and planes taken again would
+gain little (SETTLED). A round whose rows no plan can meet is retried asking part of the way, then
+with one plane per stretch; a plan that still cannot keep an object's clearance is an input error
+naming it (exit 2).
 
 The check is the continuous trajectory at SAMPLES times the stage rate.
 """
@@ -71,17 +74,9 @@ class Clear:
     planes: tuple = ()  # (normals, offsets) of its rows
 
 
-def sample_times(traj_or_stages, dt: float | None = None) -> np.ndarray:
+def sample_times(traj) -> np.ndarray:
     """SAMPLES times per stage, both ends included."""
-    n = traj_or_stages if dt is not None else traj_or_stages.stages
-    dt = dt if dt is not None else traj_or_stages.dt
-    return np.arange(n * SAMPLES + 1) * (dt / SAMPLES)
-
-
-def margins(traj, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarray]:
-    """(times, (M, K) distances beyond each object's clearance) of the trajectory sampled finely."""
-    t = sample_times(traj)
-    return t, scene.signed_distance(traj.at_time(t).position, objects)
+    return np.arange(traj.stages * SAMPLES + 1) * (traj.dt / SAMPLES)
 
 
 @dataclass
