@@ -1,7 +1,7 @@
 # Even times, uneven distances, and the speed limit in the way: 4 s per segment along a river bend,
 # legs of 5 to 42 m (the long ones need the default vehicle's 12 m/s), turns of 5 to 40 deg. Fixed-time
 # planning races the long legs and crawls the short ones; optimize-time evens them out.
-version: 1
+version: 2
 name: uneven river
 vehicle: default
 keyframes:
