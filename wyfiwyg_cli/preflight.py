@@ -19,6 +19,7 @@ PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
 FENCE_TOLERANCE_M = 0.01
 ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
+KEEP_OUT_TOLERANCE_M = 0.05  # the optimiser's measure: never closer than the clearance minus this
 JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
 G = 9.80665
 
@@ -41,6 +42,9 @@ class FlightPlan:
     end: str
     mode: str
     arm: bool
+    objects: tuple | list = ()  # the shot's keep-out objects (scene.keep_out)
+    route: object = None  # route.Route of the approach over them
+    firmware: str = "ardupilot"
 
 
 def failures(checks: list[Check]) -> list[Check]:
@@ -57,6 +61,12 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
+    if flight.objects:
+        home = _home_enu(shot, info)
+        checks.append(_keep_out(flight))
+        if flight.end == "rtl":
+            checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
+        checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
     checks.append(_speeds(flight.setpoints, info))
     checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}, shot.vehicle.drag))
     if waypoint_plan is not None:
@@ -116,16 +126,21 @@ def _fence(shot, sp) -> Check:
     return Check("fence", FAIL, f"{worst:.1f} m outside the fence, first at t = {sp.t[first]:.1f} s of the flight")
 
 
+def _home_enu(shot, info) -> np.ndarray:
+    """The vehicle's home in the shot's frame (the origin without a vehicle)."""
+    if info is not None and info.home is not None and shot.origin is not None:
+        return np.asarray(geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin), float)
+    return np.zeros(3)
+
+
 def _endurance(shot, flight, info) -> Check:
     from wyfiwyg_cli.mavlink.legs import exit_duration
 
     sp = flight.setpoints
     vehicle = shot.vehicle
-    approach = sp.phase_duration("climb") + sp.phase_duration("approach")
     plan = sp.phase_duration("shot")
-    home = np.zeros(3)
-    if info is not None and info.home is not None and shot.origin is not None:
-        home = geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin)
+    approach = sum(b - a for phase, a, b in sp.phases if phase != "shot")
+    home = _home_enu(shot, info)
     leave = exit_duration(vehicle, flight.end, sp.position[-1], home)
     total = approach + plan + leave
     detail = (f"approach {approach:.0f} s + shot {plan:.0f} s + {flight.end} {leave:.0f} s = {total:.0f} s "
@@ -150,6 +165,54 @@ def _end_action(shot, end: str, info) -> Check:
     ok = lim.min_altitude <= alt <= lim.max_altitude
     return Check(name, PASS if ok else FAIL, f"returns at {alt:g} m ({param}), band {lim.min_altitude:g} to "
                                               f"{lim.max_altitude:g} m")
+
+
+def _keep_out(flight) -> Check:
+    """The approach's route and the whole flight (approach and plan, as streamed or as the mission's
+    plan) against the keep-out objects, each grown by its clearance."""
+    from wyfiwyg_cli.route import object_words
+    from wyfiwyg_cli.scene import closest_approach
+
+    name = "keep-out"
+    route = flight.route
+    if route is not None and route.blocked:
+        return Check(name, FAIL, route.blocked)
+    sp = flight.setpoints
+    near = closest_approach(sp.position, list(flight.objects), legs=False)
+    if near.margin < -KEEP_OUT_TOLERANCE_M:
+        k = near.index
+        return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                                 f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
+    over = ""
+    if route is not None and route.over:
+        over = (f"the approach crosses at {route.cruise:.1f} m, over "
+                + ", ".join(object_words(o) for o in route.over) + "; ")
+    return Check(name, PASS, f"{over}closest {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                             f"{near.object.clearance:g} m)")
+
+
+def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
+    """An RTL from the shot's end (`sp` None) or, for a failsafe, from any point of the flight, against
+    the keep-out objects: the autopilot flies it at its own RTL altitude."""
+    from wyfiwyg_cli.route import RTL_CONE_SLOPE, RTL_DEFAULTS, object_words, rtl
+
+    firmware = info.firmware if info is not None else flight.firmware
+    default = RTL_DEFAULTS.get(firmware, RTL_DEFAULTS["ardupilot"])
+    param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else default
+    said = "" if info is not None and info.rtl_altitude is not None else f", {firmware}'s default"
+    cone = RTL_CONE_SLOPE if firmware == "ardupilot" else 0.0
+    back = rtl(points, home, list(flight.objects), alt, cone)
+    where = "from the shot's end" if sp is None else "from any point of the flight"
+    if not back.blocked:
+        return Check(name, PASS, f"{param} {alt:g} m{said}: the return {where} clears every keep-out object")
+    at = "" if sp is None else f" from t = {sp.t[back.index]:.1f} s ({sp.phase_at(float(sp.t[back.index]))})"
+    fix = f"{param} >= {back.needed:.1f} m"
+    if param == "RTL_ALT":
+        fix += f" ({math.ceil(back.needed * 100 - 0.01)} cm)"
+    if back.capped:
+        fix += " and RTL_CONE_SLOPE 0 (its cone keeps the return lower near home)"
+    return Check(name, FAIL, f"an RTL{at} at {param} {alt:g} m{said} crosses {object_words(back.object)}: it needs "
+                             f"{fix}")
 
 
 def _speeds(sp, info) -> Check:

@@ -96,20 +96,28 @@ def mission_items(
     end: str = "hold",
     video: bool = True,
     home_alt: float | None = None,
+    route=None,
 ) -> list[MissionItem]:
     """Takeoff, the waypoints with speed, heading and gimbal, video start/stop, then the end action.
-    Relative altitudes are above the vehicle's home: `home_alt` (m AMSL) when it is not the origin's."""
+    Relative altitudes are above the vehicle's home: `home_alt` (m AMSL) when it is not the origin's.
+    With a `route` (route.Route over keep-out objects) the take-off climbs to its crossing altitude
+    and its waypoint above the first one comes before it."""
     check_options(firmware, gimbal, end)
     gimbal_kind = "manager" if gimbal == "auto" else gimbal
     wps = plan.waypoints
-    enu = np.array([w.position for w in wps], dtype=float)
+    via = route.via if route is not None else np.zeros((0, 3))
+    enu = np.array([*via, *(w.position for w in wps)], dtype=float)
     lat, lon, _ = enu_to_geodetic(enu, origin)
     up = enu[:, 2] + (0.0 if home_alt is None else origin.alt - home_alt)
+    takeoff = float(up[0]) if route is None else route.cruise + float(up[0] - enu[0, 2])
     # To a thousandth of a degree, as a ground station shows them (not 359.999995 for a heading of 0).
     headings = [round(float(wrap_deg_360(w.heading_deg)), 3) % 360.0 for w in wps]
 
     items = [MissionItem(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
-                         x=origin.lat, y=origin.lon, z=max(float(up[0]), MIN_TAKEOFF_ALT_M))]
+                         x=origin.lat, y=origin.lon, z=max(takeoff, MIN_TAKEOFF_ALT_M))]
+    items += [MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
+                          x=float(lat[k]), y=float(lon[k]), z=float(up[k])) for k in range(len(via))]
+    lat, lon, up = lat[len(via):], lon[len(via):], up[len(via):]
     speed_now = None
     for i, w in enumerate(wps):
         if i > 0 and (speed_now is None or abs(w.speed - speed_now) > SPEED_STEP):

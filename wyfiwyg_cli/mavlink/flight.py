@@ -70,6 +70,7 @@ class Prepared:
     items: list | None = None  # mission mode: exactly what is uploaded (ArduPilot home at seq 0)
     params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
     prediction: object = None  # ArduPilot missions: ardupilot_mission.Prediction of the engine's flight
+    route: object = None  # route.Route: the approach over the keep-out objects
 
     @property
     def failed(self) -> list:
@@ -98,12 +99,15 @@ def approach_vehicle(vehicle, info):
 
 
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
-    from wyfiwyg_cli.mavlink.stream import flight_setpoints
+    from wyfiwyg_cli.mavlink.stream import approach_route, flight_setpoints
+    from wyfiwyg_cli.scene import keep_out
 
     shot, traj = result.shot, result.trajectory
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
     yaw_now = float(traj.body_heading[0])
-    setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), start, yaw_now, traj, options.rate_hz)
+    objects = keep_out(shot.scene)
+    route = approach_route(start, traj, shot.limits, objects)
+    setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
     wp = items = prediction = None
     params: dict[str, float] = {}
     if options.mode == "mission":
@@ -122,15 +126,15 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
-                              home_alt=home.alt)
+                              home_alt=home.alt, route=route)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
     if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
         params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
-    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
+    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
                            options.accept_timing, options.tolerance_m)
-    return Prepared(firmware, setpoints, checks, wp, items, params, prediction)
+    return Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
 
 
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:
@@ -138,7 +142,7 @@ def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dic
     from wyfiwyg_cli.mavlink.watch import last_nav_seq, mission_path, watch_mission
 
     wps = prepared.waypoint_plan.waypoints
-    path = mission_path(info.position_enu, float(wps[0].position[2]), wps)
+    path = mission_path(info.position_enu, prepared.route.cruise, wps, prepared.route.via)
     return watch_mission(link, info.frame, path, last_nav_seq(prepared.items), prepared.setpoints.duration,
                          options.corridor_m, options.link_timeout_s, progress)
 
@@ -175,6 +179,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
     from wyfiwyg_cli.mavlink.watch import in_mission_mode
+    from wyfiwyg_cli.scene import keep_out
 
     shot = result.shot
     summary: dict = {}
@@ -219,7 +224,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     try:
         with holds_on_failure(link, on_hold):
             report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
-                                stream_options, progress, on_tick)
+                                stream_options, progress, on_tick, keep_out(shot.scene))
     finally:
         # GUIDED has stopped streaming (ended, or told to hold): the gains may go back now.
         if changed:

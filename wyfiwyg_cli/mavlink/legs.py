@@ -4,7 +4,9 @@ the vehicle is to the first pose, then the plan itself.
 The approach is a vertical leg to the first pose's altitude, then a straight horizontal leg, each a
 rest-to-rest minimum-jerk (quintic) profile timed so its peak speed and acceleration stay within the
 vehicle's cruise speed, climb/descent speeds, half its force authority and its jerk bounds. Both legs join points
-that are inside the (convex) fence and altitude band, so they stay inside them as well.
+that are inside the (convex) fence and altitude band, so they stay inside them as well. Over keep-out
+objects (route.py) the horizontal leg is flown higher, above them, and a vertical leg descends onto the
+first pose.
 """
 
 from __future__ import annotations
@@ -103,8 +105,20 @@ def quintic_leg(start: np.ndarray, end: np.ndarray, yaw0: float, yaw1: float, gi
     )
 
 
-def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rate_hz: float) -> Setpoints:
-    """From `start` (ENU, shot frame) to the plan's first pose: vertical, then horizontal."""
+def _vertical_duration(vehicle, dz: float) -> float:
+    speed = vehicle.max_ascent_speed if dz > 0 else vehicle.max_descent_speed
+    accel = 0.5 * min(vehicle.max_thrust - vehicle.hover_thrust, vehicle.hover_thrust - vehicle.min_thrust) \
+        / vehicle.mass
+    return leg_duration(abs(dz), min(speed, vehicle.cruise_speed), accel,
+                        jerk=vehicle.max_vertical_jerk or APPROACH_JERK)
+
+
+def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rate_hz: float,
+             route=None) -> Setpoints:
+    """From `start` (ENU, shot frame) to the plan's first pose along `route` (route.Route: vertical,
+    horizontal, vertical; by default the climb to the first pose's altitude and the straight leg)."""
+    from wyfiwyg_cli.route import over
+
     first = traj.at_time(0.0)
     target = np.asarray(first.position, float)
     yaw1 = float(first.body_heading)
@@ -112,23 +126,18 @@ def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rat
     yaw0 = yaw1 + (start_yaw - yaw1 + math.pi) % (2 * math.pi) - math.pi
     gimbal1 = (float(first.gimbal_pitch), float(first.gimbal_yaw))
     accel = 0.5 * vehicle.max_horizontal_force / vehicle.mass
-    start = np.asarray(start, float)
-    above = np.array([start[0], start[1], target[2]])
-    dz = target[2] - start[2]
-    vertical_speed = vehicle.max_ascent_speed if dz > 0 else vehicle.max_descent_speed
-    vertical_accel = 0.5 * min(vehicle.max_thrust - vehicle.hover_thrust, vehicle.hover_thrust - vehicle.min_thrust) \
-        / vehicle.mass
-    t_up = leg_duration(abs(dz), min(vertical_speed, vehicle.cruise_speed), vertical_accel,
-                        jerk=vehicle.max_vertical_jerk or APPROACH_JERK)
-    dist = float(np.linalg.norm(above[:2] - target[:2]))
-    t_across = leg_duration(dist, vehicle.cruise_speed, accel, yaw1 - yaw0, vehicle.cruise_yaw_rate,
-                            vehicle.max_horizontal_jerk or APPROACH_JERK)
+    route = route if route is not None else over(start, target, [])
+    start, above, across, _ = route.points
+    t_up = _vertical_duration(vehicle, above[2] - start[2])
+    t_across = leg_duration(float(np.linalg.norm(above[:2] - across[:2])), vehicle.cruise_speed, accel, yaw1 - yaw0,
+                            vehicle.cruise_yaw_rate, vehicle.max_horizontal_jerk or APPROACH_JERK)
+    t_down = _vertical_duration(vehicle, target[2] - across[2])
     legs = Setpoints.empty()
-    if t_up > 0:
-        legs = legs.then(quintic_leg(start, above, yaw0, yaw0, gimbal1, gimbal1, t_up, rate_hz, "climb"))
-    if t_across > 0:
-        across = quintic_leg(above, target, yaw0, yaw1, gimbal1, gimbal1, t_across, rate_hz, "approach")
-        legs = legs.then(across)
+    for a, b, y0, y1, duration, name in ((start, above, yaw0, yaw0, t_up, "climb"),
+                                         (above, across, yaw0, yaw1, t_across, "approach"),
+                                         (across, target, yaw1, yaw1, t_down, "descent")):
+        if duration > 0:
+            legs = legs.then(quintic_leg(a, b, y0, y1, gimbal1, gimbal1, duration, rate_hz, name))
     return legs
 
 

@@ -194,9 +194,17 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
     raise LinkError(f"no answer to {what} after {retries + 1} attempts")
 
 
-def flight_setpoints(vehicle, start: np.ndarray, start_yaw: float, traj, rate_hz: float) -> legs.Setpoints:
-    """Approach from `start` (shot ENU) to the first pose, then the plan."""
-    return legs.approach(vehicle, start, start_yaw, traj, rate_hz).then(legs.from_trajectory(traj, rate_hz))
+def approach_route(start: np.ndarray, traj, limits, objects: list):
+    """The approach from `start` (shot ENU) to the plan's first pose, over the keep-out `objects`."""
+    from wyfiwyg_cli.route import over
+
+    return over(start, traj.position[0], objects, limits.max_altitude)
+
+
+def flight_setpoints(vehicle, start_yaw: float, traj, rate_hz: float, route) -> legs.Setpoints:
+    """Approach along `route` (approach_route) to the first pose, then the plan."""
+    return legs.approach(vehicle, route.points[0], start_yaw, traj, rate_hz, route).then(
+        legs.from_trajectory(traj, rate_hz))
 
 
 def takeoff_altitude(traj, limits) -> float:
@@ -205,9 +213,9 @@ def takeoff_altitude(traj, limits) -> float:
 
 
 def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOptions, progress=None,
-               on_tick=None) -> StreamReport:
-    """The whole streamed flight after preflight: mode, optional arm and take-off, approach, plan,
-    end action. The caller wraps it in `abort.holds_on_failure`."""
+               on_tick=None, objects: list = ()) -> StreamReport:
+    """The whole streamed flight after preflight: mode, optional arm and take-off, approach (over the
+    keep-out `objects`), plan, end action. The caller wraps it in `abort.holds_on_failure`."""
     frame = info.frame
     if frame is None or info.position_enu is None:
         raise LinkError("the vehicle reports neither its EKF origin nor its home and position: cannot place "
@@ -238,7 +246,11 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
             _take_off(link, altitude, vehicle.max_ascent_speed)
             climbed = current_position(link, frame)
             start = climbed if climbed is not None else np.array([start[0], start[1], altitude])
-    sp = flight_setpoints(vehicle, start, yaw_now, traj, options.rate_hz)
+    route = approach_route(start, traj, limits, list(objects))
+    if route.blocked:
+        # Preflight found a route from the ground; from where the take-off ended there is none.
+        raise LinkError(f"after the take-off: {route.blocked}")
+    sp = flight_setpoints(vehicle, yaw_now, traj, options.rate_hz, route)
     if info.servo_mount_without_roll:
         sp = mount.levelled(sp, vehicle.drag)
     report = stream(link, sp, frame, options, progress, on_tick, mode=STREAM_MODE[link.firmware])

@@ -24,11 +24,12 @@ OVERRUN_FACTOR, OVERRUN_S = 2.0, 30.0
 NAV_WAYPOINT = 16
 
 
-def mission_path(start_enu: np.ndarray, takeoff_up: float, waypoints) -> np.ndarray:
-    """(K, 3) shot-ENU vertices of the path the engine flies: up from where the vehicle is, then the legs."""
+def mission_path(start_enu: np.ndarray, takeoff_up: float, waypoints, via=()) -> np.ndarray:
+    """(K, 3) shot-ENU vertices of the path the engine flies: up from where the vehicle is, then the
+    legs (through `via` before the first waypoint: the approach over keep-out objects)."""
     start = np.asarray(start_enu, float)
     climb = np.array([start[0], start[1], max(takeoff_up, start[2])])
-    return np.vstack([start, climb, [w.position for w in waypoints]])
+    return np.vstack([start, climb, *np.reshape(via, (-1, 3)), [w.position for w in waypoints]])
 
 
 def distance_to_path(p: np.ndarray, path: np.ndarray) -> float:

@@ -1,0 +1,145 @@
+"""Keep-out objects (format version 2) on the legs `fly` adds to the plan: the approach routed over
+them, the autopilot's RTL checked against them, and exclusion fences."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tests.mav_peer import Peer
+from wyfiwyg_cli import route, scene
+from wyfiwyg_cli.cli import app
+from wyfiwyg_cli.mavlink import legs
+from wyfiwyg_cli.shot import SceneObject
+from wyfiwyg_cli.vehicle import PROFILES
+
+pytestmark = pytest.mark.timeout(60)
+EKF = (47.3977, 8.5456, 488.0)
+VEHICLE = PROFILES["default"]
+
+# Take-off at the origin, a wall 50 m south of it, the shot behind the wall: the straight approach at
+# the first pose's 3 m would cross the wall (10 m high, clearance 2 m: 12 m grown).
+SHOT = """version: 2
+name: behind the wall
+origin: {lat: %(lat).8f, lon: %(lon).8f, alt: %(alt).3f}
+vehicle: {base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}
+limits: {max_altitude: %(ceiling)g}
+keyframes:
+  - {name: low, position: [0, -60, 3], heading: 0, pitch: 0, time: 0}
+  - {name: aside, position: [8, -62, 5], heading: 20, pitch: -10, time: 5}
+scene:
+  - {name: wall, box: {center: [0, -50, 5], size: [40, 1, 10]}}
+  - {name: far tower, cylinder: {center: [60, 30, 15], radius: 3, height: 30}}
+"""
+
+
+def shot_file(tmp_path, ceiling=80.0, name="wall.yaml"):
+    path = tmp_path / name
+    path.write_text(SHOT % {"lat": EKF[0], "lon": EKF[1], "alt": EKF[2], "ceiling": ceiling})
+    return path
+
+
+def run(*args):
+    return CliRunner().invoke(app, ["fly", *map(str, args), "--accept-timing"])
+
+
+def checks_of(report) -> dict:
+    return {c["name"]: c for c in report["checks"]}
+
+
+WALL = SceneObject("box", "wall", np.array([0.0, -50.0, 5.0]), np.array([40.0, 1.0, 10.0]), clearance=2.0,
+                   keep_out=True)
+
+
+def test_the_approach_climbs_over_the_wall_crosses_and_descends_within_the_limits():
+    from tests.test_fly import line
+
+    traj = line(start=(0.0, -60.0, 3.0), vel=(1.0, 0.0, 0.0))
+    r = route.over(np.zeros(3), traj.position[0], [WALL])
+    assert r.blocked is None and r.cruise == pytest.approx(12.0) and r.over == (WALL,)
+    sp = legs.approach(VEHICLE, np.zeros(3), 0.0, traj, 10.0, r)
+    assert [p[0] for p in sp.phases] == ["climb", "approach", "descent"]
+    # Every setpoint, and every straight piece between two of them, keeps the clearance.
+    assert np.min(scene.segment_distance(sp.position[:-1], sp.position[1:], [WALL])[0]) >= -1e-6
+    assert sp.position[-1] == pytest.approx(traj.position[0]) and np.allclose(sp.velocity[[0, -1]], 0.0)
+    assert np.max(np.linalg.norm(sp.velocity[:, :2], axis=1)) <= VEHICLE.cruise_speed + 1e-9
+    assert np.max(sp.velocity[:, 2]) <= VEHICLE.max_ascent_speed + 1e-9
+    assert np.max(-sp.velocity[:, 2]) <= VEHICLE.max_descent_speed + 1e-9
+    # The straight approach of before, at the first pose's altitude, went through it.
+    straight = route.over(np.zeros(3), traj.position[0], [])
+    assert np.min(scene.segment_distance(straight.points[:-1], straight.points[1:], [WALL])[0]) < -2.0
+
+
+def test_a_take_off_beside_a_wall_keeps_the_distance_it_has():
+    start = np.array([0.0, -48.0, 0.0])  # 1.5 m from the wall, inside its clearance
+    r = route.over(start, np.array([0.0, -30.0, 20.0]), [WALL])
+    assert r.blocked is None and r.cruise == pytest.approx(20.0) and r.over == ()
+
+
+def test_dry_run_mission_takes_off_over_the_wall_and_descends_onto_the_first_waypoint(tmp_path):
+    r = run(shot_file(tmp_path), "--dry-run", "--json")
+    assert r.exit_code == 0, r.stderr
+    report = json.loads(r.stdout)
+    keep = checks_of(report)["keep-out"]
+    assert keep["status"] == "pass" and "crosses at 12.0 m, over scene box 'wall'" in keep["detail"]
+    mission = report["would_send"]["mission"]
+    assert mission[1].startswith("NAV_TAKEOFF") and mission[1].endswith(",12.0")
+    assert mission[2].startswith("NAV_WAYPOINT") and mission[2].endswith(",12.0")  # above the first waypoint
+    first = next(m for m in mission[3:] if m.startswith("NAV_WAYPOINT"))
+    def where(item):
+        return item.split(" at ")[1].split(",")[:2]
+
+    assert first.endswith(",3.0") and where(first) == where(mission[2])
+
+
+def test_dry_run_stream_flies_the_route(tmp_path):
+    r = run(shot_file(tmp_path), "--dry-run", "--json", "--mode", "stream")
+    assert r.exit_code == 0, r.stderr
+    report = json.loads(r.stdout)
+    phases = [row["phase"] for row in report["would_send"]["samples"]]
+    assert "descent" in phases and max(row["alt_rel_m"] for row in report["would_send"]["samples"]) >= 11.9
+    assert checks_of(report)["keep-out"]["status"] == "pass"
+
+
+def test_no_route_below_the_ceiling_is_exit_3_naming_the_object(tmp_path):
+    r = run(shot_file(tmp_path, ceiling=11.0), "--dry-run")
+    assert r.exit_code == 3
+    assert ("keep-out: the approach must climb to 12.0 m to pass over scene box 'wall' (its top and clearance), "
+            "above max_altitude 11 m") in r.stderr
+    assert "nothing was sent" in r.stderr
+
+
+def test_rtl_alt_too_low_fails_naming_the_object_and_the_altitude(tmp_path):
+    path = shot_file(tmp_path)
+    with Peer(params={"RTL_ALT": 500.0}) as peer:  # 5 m: below the wall's 12 m
+        r = run(path, "--connect", peer.url, "--end", "rtl")
+    assert r.exit_code == 3
+    assert ("RTL clearance: an RTL at RTL_ALT 5 m crosses scene box 'wall': it needs RTL_ALT >= 12.0 m (1200 cm)"
+            in r.stderr)
+    assert "failsafe RTL: an RTL from t = " in r.stderr
+    assert not peer.missions[0]
+    with Peer() as peer:  # ArduCopter's default 15 m clears it
+        r = run(path, "--connect", peer.url, "--end", "rtl", "--json")
+    assert r.exit_code == 0, r.stderr
+    checks = checks_of(json.loads(r.stdout))
+    assert checks["RTL clearance"]["status"] == "pass" and checks["failsafe RTL"]["status"] == "pass"
+
+
+def test_dry_run_judges_rtl_by_ardupilots_default(tmp_path):
+    r = run(shot_file(tmp_path), "--dry-run", "--json", "--end", "rtl")
+    checks = checks_of(json.loads(r.stdout))
+    assert checks["RTL clearance"]["status"] == "pass"
+    assert "RTL_ALT 15 m, ardupilot's default" in checks["RTL clearance"]["detail"]
+
+
+def test_rtl_from_behind_a_tall_wall_needs_its_top():
+    tall = SceneObject("box", "tall", np.array([0.0, -50.0, 15.0]), np.array([40.0, 1.0, 30.0]), clearance=2.0,
+                       keep_out=True)
+    points = np.array([[0.0, -60.0, 5.0], [0.0, -40.0, 5.0]])  # behind it, and on home's side of it
+    back = route.rtl(points, np.zeros(3), [tall], 15.0)
+    assert back.blocked and back.index == 0 and back.object is tall and back.needed == pytest.approx(32.0)
+    assert not route.rtl(points, np.zeros(3), [tall], back.needed).blocked
+    assert not route.rtl(points[1:], np.zeros(3), [tall], 15.0).blocked
