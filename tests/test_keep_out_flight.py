@@ -33,6 +33,7 @@ keyframes:
 scene:
   - {name: wall, box: {center: [0, -50, 5], size: [40, 1, 10]}}
   - {name: far tower, cylinder: {center: [60, 30, 15], radius: 3, height: 30}}
+  - {name: shed, box: {center: [-40, 20, 2], size: [4, 6, 4], heading: 30}, clearance: 3}
 """
 
 
@@ -143,3 +144,32 @@ def test_rtl_from_behind_a_tall_wall_needs_its_top():
     assert back.blocked and back.index == 0 and back.object is tall and back.needed == pytest.approx(32.0)
     assert not route.rtl(points, np.zeros(3), [tall], back.needed).blocked
     assert not route.rtl(points[1:], np.zeros(3), [tall], 15.0).blocked
+
+
+def test_fence_uploads_the_objects_the_flight_stays_outside_of_as_exclusion_zones(tmp_path):
+    import pymap3d
+
+    path = shot_file(tmp_path)
+    r = run(path, "--dry-run", "--json", "--fence")
+    assert r.exit_code == 0, r.stderr
+    sent = json.loads(r.stdout)["would_send"]
+    # The approach flies over the wall: an exclusion zone has no height, so the wall is none.
+    assert sent["fence_skipped"] == ["scene box 'wall' is no exclusion fence: the flight passes over it (a fence "
+                                     "zone has no height; clearance 2 m)"]
+    with Peer() as peer:
+        r = run(path, "--connect", peer.url, "--fence", "--json")
+        assert r.exit_code == 0, r.stderr
+        items = peer.missions[1]
+    assert json.loads(r.stdout)["fence_skipped"] == sent["fence_skipped"]
+    assert [m.command for m in items] == [5004] + [5002] * 4
+    circle, corners = items[0], items[1:]
+    assert circle.param1 == pytest.approx(4.0) and circle.frame in (0, 5)  # radius 3 + half the clearance
+    e, n, _ = pymap3d.geodetic2enu(circle.x * 1e-7, circle.y * 1e-7, EKF[2], *EKF)
+    assert (e, n) == pytest.approx((60.0, 30.0), abs=0.01)
+    assert all(m.param1 == 4 for m in corners)
+    got = np.array([pymap3d.geodetic2enu(m.x * 1e-7, m.y * 1e-7, EKF[2], *EKF)[:2] for m in corners])
+    shed = SceneObject("box", "shed", np.array([-40.0, 20.0, 2.0]), np.array([4.0, 6.0, 4.0]),
+                       heading=np.radians(30.0))
+    want = scene.box_corners(shed, grow=1.5)[::2, :2]  # grown by half its 3 m clearance
+    assert np.max(np.min(np.linalg.norm(got[:, None] - want[None], axis=2), axis=1)) < 0.02
+    assert int(peer.params["FENCE_TYPE"]) & 4  # the polygon bit: ArduPilot enforces zones only with it

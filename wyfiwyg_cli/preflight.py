@@ -62,7 +62,7 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
     if flight.objects:
-        home = _home_enu(shot, info)
+        home = home_enu(shot, info)
         checks.append(_keep_out(flight))
         if flight.end == "rtl":
             checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
@@ -126,7 +126,7 @@ def _fence(shot, sp) -> Check:
     return Check("fence", FAIL, f"{worst:.1f} m outside the fence, first at t = {sp.t[first]:.1f} s of the flight")
 
 
-def _home_enu(shot, info) -> np.ndarray:
+def home_enu(shot, info) -> np.ndarray:
     """The vehicle's home in the shot's frame (the origin without a vehicle)."""
     if info is not None and info.home is not None and shot.origin is not None:
         return np.asarray(geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin), float)
@@ -140,7 +140,7 @@ def _endurance(shot, flight, info) -> Check:
     vehicle = shot.vehicle
     plan = sp.phase_duration("shot")
     approach = sum(b - a for phase, a, b in sp.phases if phase != "shot")
-    home = _home_enu(shot, info)
+    home = home_enu(shot, info)
     leave = exit_duration(vehicle, flight.end, sp.position[-1], home)
     total = approach + plan + leave
     detail = (f"approach {approach:.0f} s + shot {plan:.0f} s + {flight.end} {leave:.0f} s = {total:.0f} s "

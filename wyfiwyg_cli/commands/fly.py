@@ -215,7 +215,10 @@ def _would_send(result, prepared, options) -> dict:
                            "yaw rate) + GIMBAL_MANAGER_SET_PITCHYAW")
         sent["samples"] = setpoint_rows(sp, result.shot.origin)
     if options.fence:
-        sent["fence"] = [describe(item) for item in fence_items(result.shot.limits, result.shot.origin)]
+        sent["fence"] = [describe(item) for item in fence_items(result.shot.limits, result.shot.origin,
+                                                                 prepared.excluded)]
+        if prepared.fence_notes:
+            sent["fence_skipped"] = prepared.fence_notes
         sent["fence_params"] = altitude_params(result.shot.limits, prepared.firmware)
     return sent
 
@@ -251,6 +254,8 @@ def _print(report: dict, json_out: bool) -> None:
                 f"{r['gimbal_pitch_deg']:6.1f}")
     for seq, line in enumerate(sent.get("fence", [])):
         out(f"  fence {seq:3d} {line}")
+    for line in sent.get("fence_skipped", []):
+        out(f"  fence: {line}")
     for name, value in sent.get("fence_params", {}).items():
         out(f"  param {name} = {value:g}")
 

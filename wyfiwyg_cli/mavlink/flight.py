@@ -71,6 +71,8 @@ class Prepared:
     params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
     prediction: object = None  # ArduPilot missions: ardupilot_mission.Prediction of the engine's flight
     route: object = None  # route.Route: the approach over the keep-out objects
+    excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
+    fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
 
     @property
     def failed(self) -> list:
@@ -131,10 +133,32 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             items = [home_item(home), *items]
     if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
         params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
-    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route)
+    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
                            options.accept_timing, options.tolerance_m)
-    return Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
+    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
+    if options.fence and objects:
+        from wyfiwyg_cli.mavlink.fence import exclusions
+
+        paths = _flown_paths(prepared, options, shot, info, start)
+        prepared.excluded, prepared.fence_notes = exclusions(objects, paths)
+    return prepared
+
+
+def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> list[np.ndarray]:
+    """Polylines of everything the vehicle flies: the setpoints (approach and plan), a mission's
+    straight legs, and an RTL's way home from the last pose."""
+    from wyfiwyg_cli.mavlink.watch import mission_path
+    from wyfiwyg_cli.preflight import home_enu
+
+    sp = prepared.setpoints
+    paths = [sp.position]
+    if prepared.waypoint_plan is not None:
+        paths.append(mission_path(start, prepared.route.cruise, prepared.waypoint_plan.waypoints,
+                                  prepared.route.via))
+    if options.end == "rtl":
+        paths.append(np.vstack([sp.position[-1], home_enu(shot, info)]))
+    return paths
 
 
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:
@@ -184,7 +208,9 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     shot = result.shot
     summary: dict = {}
     if options.fence:
-        summary.update(upload_fence(link, shot.limits, shot.origin))
+        summary.update(upload_fence(link, shot.limits, shot.origin, excluded=prepared.excluded))
+        if prepared.fence_notes:
+            summary["fence_skipped"] = prepared.fence_notes
     record = options.param_record or params.default_record_path()
     if options.mode == "mission":
         changed = params.apply(link, prepared.params, record)
