@@ -16,6 +16,9 @@ import numpy as np
 
 from wyfiwyg_cli.shot import SceneObject
 
+# The keep-out measure (issue 13): a path is clear when it never comes closer to an object than its
+# clearance less this.
+CLEARANCE_TOLERANCE_M = 0.05
 _GOLDEN = (math.sqrt(5) - 1) / 2
 _SEARCH_STEPS = 60  # golden-section steps: the leg's length times 0.618^60 (1e-13 of it)
 
