@@ -19,7 +19,6 @@ PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
 FENCE_TOLERANCE_M = 0.01
 ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
-KEEP_OUT_TOLERANCE_M = 0.05  # the optimiser's measure: never closer than the clearance minus this
 JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
 G = 9.80665
 
@@ -45,6 +44,7 @@ class FlightPlan:
     objects: tuple | list = ()  # the shot's keep-out objects (scene.keep_out)
     route: object = None  # route.Route of the approach over them
     firmware: str = "ardupilot"
+    mission_clearance: object = None  # scene.Approach: a mission's closest to an object, as its engine flies it
 
 
 def failures(checks: list[Check]) -> list[Check]:
@@ -171,7 +171,7 @@ def _keep_out(flight) -> Check:
     """The approach's route and the whole flight (approach and plan, as streamed or as the mission's
     plan) against the keep-out objects, each grown by its clearance."""
     from wyfiwyg_cli.route import object_words
-    from wyfiwyg_cli.scene import closest_approach
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach
 
     name = "keep-out"
     route = flight.route
@@ -179,10 +179,18 @@ def _keep_out(flight) -> Check:
         return Check(name, FAIL, route.blocked)
     sp = flight.setpoints
     near = closest_approach(sp.position, list(flight.objects), legs=False)
-    if near.margin < -KEEP_OUT_TOLERANCE_M:
+    if near.margin < -CLEARANCE_TOLERANCE_M:
         k = near.index
         return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
                                  f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
+    mission = flight.mission_clearance
+    if mission is not None and mission.margin < -CLEARANCE_TOLERANCE_M:
+        from wyfiwyg_cli.export.formats import clearance_words
+
+        return Check(name, FAIL, clearance_words(mission, flight.firmware == "ardupilot")
+                     + ", or fly --mode stream")
+    if mission is not None and mission.margin < near.margin:
+        near = mission
     over = ""
     if route is not None and route.over:
         over = (f"the approach crosses at {route.cruise:.1f} m, over "

@@ -65,6 +65,7 @@ def command(
     from wyfiwyg_cli.fileio import check_outputs, write_atomic
     from wyfiwyg_cli.geo import parse_origin_option
     from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.scene import keep_out
 
     fmt = get_format(format_name)
     check_options(firmware, gimbal, end)
@@ -85,7 +86,8 @@ def command(
     for text in result.notes:
         note(source, text)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
-    exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options)
+    exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options,
+                                 keep_out(shot.scene))
     if exported.within_tolerance:
         # Written before the summary, which must not claim a file that a failed write never produced.
         write_atomic(path, exported.data)
@@ -122,6 +124,9 @@ def _print_table(summary: dict) -> None:
         ]
     if summary["mission_items"] is not None:
         rows.append(("mission items", str(summary["mission_items"])))
+    if "min_clearance_m" in summary:
+        rows.append(("clearance", f"{summary['min_clearance_m']:.2f} m from {summary['clearance_object']} at the "
+                                  "closest (the mission's straight legs)"))
     p = summary.get("predicted")
     if p is not None:
         rows.append(("predicted flight", f"ArduCopter's engine: {p['duration_s']:.1f} s of "

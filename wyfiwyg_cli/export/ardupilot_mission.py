@@ -87,6 +87,7 @@ class TunedMission:
     params: dict[str, float]  # raw ArduPilot parameters to set for the flight (only raised ones)
     prediction: Prediction
     tolerance_factor: float = 1.0  # the waypoints are those of this multiple of the tolerances
+    clearance: object = None  # scene.Approach: the engine's flight's closest to a keep-out object
 
 
 def _peaks(traj) -> tuple[float, float]:
@@ -225,9 +226,25 @@ def score(p: Prediction) -> float:
                p.heading_rms_deg / GOAL_ANGLE_RMS_DEG, p.pitch_rms_deg / GOAL_ANGLE_RMS_DEG)
 
 
+def _clearance(flight, objects: list):
+    """The closest the engine's flight (its s-curves cut the corners of the straight legs) comes to a
+    keep-out object, or None."""
+    from wyfiwyg_cli.scene import closest_approach
+
+    return closest_approach(flight.position, list(objects), legs=False) if flight is not None else None
+
+
+def clips(approach) -> bool:
+    """Whether a flight's closest approach (scene.Approach or None) gives up more of an object's
+    clearance than the keep-out measure allows."""
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M
+
+    return approach is not None and approach.margin < -CLEARANCE_TOLERANCE_M
+
+
 def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoints: int | None = None,
          vehicle_params: dict[str, float] | None = None, raise_limits: bool = True,
-         angle_max_rad: float = math.radians(30.0)) -> TunedMission:
+         angle_max_rad: float = math.radians(30.0), objects: list = ()) -> TunedMission:
     """The waypoints, leg speeds and holds whose engine flight comes closest to the plan's goals, the
     parameters to raise (unless `raise_limits` is off: an exported mission flies with the vehicle's
     parameters as they are), and the prediction. The engine slows for every waypoint it passes, so
@@ -245,20 +262,22 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     ladder = LADDER if traj.duration * (len(LADDER) + FINALISTS) <= LADDER_BUDGET_S else (1.0,)
     for factor in ladder:
         plan = choose_waypoints(traj, factor * tolerance_m, factor * tolerance_deg, max_waypoints,
-                                mission_engine("ardupilot"))
+                                mission_engine("ardupilot"), objects)
         key = tuple(w.t for w in plan.waypoints)
         if key in seen:
             continue
         seen.add(key)
-        fitted, _, prediction = fit_speeds(plan, traj, engine, top, SPEED_FIT_BUDGET_S / (4 * len(LADDER)))
-        screened.append((factor, plan, fitted, prediction))
-    screened.sort(key=lambda c: (c[0] != 1.0, score(c[3])))  # the tolerances' own first, then by score
+        fitted, flight, prediction = fit_speeds(plan, traj, engine, top, SPEED_FIT_BUDGET_S / (4 * len(LADDER)))
+        screened.append((factor, plan, fitted, prediction, _clearance(flight, objects)))
+    # Missions whose flight keeps the keep-out clearance first, then the tolerances' own, then by score.
+    screened.sort(key=lambda c: (clips(c[4]), c[0] != 1.0, score(c[3])))
     best = None
-    for factor, plan, fitted, prediction in screened[:FINALISTS]:
+    for factor, plan, fitted, prediction, clearance in screened[:FINALISTS]:
         budget = SPEED_FIT_BUDGET_S if factor == 1.0 else SPEED_FIT_BUDGET_S / 2
-        refitted, _, better = fit_speeds(plan, traj, engine, top, budget)
-        if score(better) < score(prediction):
-            fitted, prediction = refitted, better
-        if best is None or score(prediction) < score(best.prediction):
-            best = TunedMission(fitted, engine, params, prediction, factor)
+        refitted, flight, better = fit_speeds(plan, traj, engine, top, budget)
+        near = _clearance(flight, objects)
+        if (clips(near), score(better)) < (clips(clearance), score(prediction)):
+            fitted, prediction, clearance = refitted, better, near
+        if best is None or (clips(clearance), score(prediction)) < (clips(best.clearance), score(best.prediction)):
+            best = TunedMission(fitted, engine, params, prediction, factor, clearance)
     return best

@@ -6,6 +6,7 @@ renders; it never writes, so the caller can refuse to write a file that misses i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +15,7 @@ from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.export import litchi
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
 from wyfiwyg_cli.geo import require_origin
+from wyfiwyg_cli.scene import closest_approach
 from wyfiwyg_cli.trajectory import Trajectory
 
 
@@ -59,6 +61,7 @@ class Export:
     limit_problems: tuple[str, ...] = ()  # why the format cannot fly the waypoints as planned
     prediction: object = None  # ardupilot_mission.Prediction: how ArduCopter's AUTO will fly it
     suggested_params: dict | None = None  # what would let it keep the plan's pace (fly sets these itself)
+    clearance: object = None  # scene.Approach: the mission's straight legs' closest to a keep-out object
 
     @property
     def within_tolerance(self) -> bool:
@@ -77,6 +80,8 @@ class Export:
             "within_tolerance": self.within_tolerance,
             "max_waypoints": self.max_waypoints,
             "limit_problems": list(self.limit_problems),
+            **({"min_clearance_m": round(self.clearance.distance, 3), "clearance_object": self.clearance.object.name}
+               if self.clearance is not None else {}),
             **({"predicted": self.prediction.as_dict(), "suggested_params": self.suggested_params}
                if self.prediction is not None else {}),
         }
@@ -118,10 +123,33 @@ def require_finite_trajectory(traj: Trajectory, origin, name: str) -> None:
                    np.column_stack([traj.position, traj.velocity, traj.heading, traj.pitch]), origin)
 
 
+def mission_clearance(path: np.ndarray, objects: list, tuned=None):
+    """The closest a mission comes to a keep-out object (scene.Approach, None without objects): its
+    straight legs along `path` ((K, 3) ENU vertices), or, where it is closer, the flight ArduCopter's
+    engine is predicted to make of it (`tuned`, an ardupilot_mission.TunedMission: its s-curves cut
+    the corners)."""
+    near = closest_approach(path, list(objects))
+    if tuned is not None and tuned.clearance is not None and tuned.clearance.margin < near.margin:
+        return tuned.clearance
+    return near
+
+
+def clearance_words(near, engine: bool) -> str:
+    """Why a mission's flight (scene.Approach of it) is too close to an object; `engine`: as predicted
+    for ArduCopter's waypoint engine."""
+    model = ("as ArduCopter's waypoint engine is predicted to fly it" if engine else
+             "flown straight between its waypoints")
+    return (f"the mission ({model}) comes {near.distance:.2f} m from scene {near.object.kind} "
+            f"'{near.object.name}' (clearance {near.object.clearance:g} m): a smaller --tolerance-m adds waypoints "
+            "near it")
+
+
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,
-                      options: ExportOptions | None = None) -> Export:
-    """Render `traj` in `fmt` (origin may be None only for non-geographic formats)."""
+                      options: ExportOptions | None = None, objects: list = ()) -> Export:
+    """Render `traj` in `fmt` (origin may be None only for non-geographic formats); a waypoint
+    mission's legs, and a MAVLink mission's take-off, keep clear of the keep-out `objects`."""
     from wyfiwyg_cli.export import dji_kmz, geojson, kml, mavlink_items, qgc_plan, trajectory_csv, wpl
+    from wyfiwyg_cli.export.ardupilot_mission import clips
 
     opts = options or ExportOptions()
     if fmt.geographic:
@@ -130,16 +158,17 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     plan = None
     cap = _cap(fmt, opts.max_waypoints)
     mavlink = fmt.name in ("qgc-plan", "wpl")
-    prediction = suggested = None
+    prediction = suggested = tuned = None
     if mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
-        tuned = tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, raise_limits=False)
+        tuned = tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, raise_limits=False,
+                     objects=objects)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
     elif fmt.waypoints:
         engine = mission_engine(opts.firmware) if mavlink else "straight"
-        plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine)
+        plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine, objects)
     items = None
     problems = tuple(litchi.limit_problems(plan)) if fmt.name == "litchi" else ()
     if plan is not None:
@@ -147,7 +176,15 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
                        np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s]
                                  for w in plan.waypoints]), origin if fmt.geographic else None)
     if mavlink:
-        items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video)
+        # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first waypoint.
+        from wyfiwyg_cli.route import over
+
+        route = over(np.zeros(3), plan.waypoints[0].position, list(objects),
+                     limits.max_altitude if limits is not None else math.inf)
+        if route.blocked:
+            problems += (route.blocked,)
+        items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video,
+                                            route=route)
     if fmt.name == "qgc-plan":
         cruise = max((w.speed for w in plan.waypoints), default=0.0)
         data = qgc_plan.qgc_plan(items, origin, opts.firmware, limits, cruise_speed=cruise)
@@ -163,5 +200,10 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         data = geojson.geojson_document(traj, plan, origin, name, limits)
     else:
         data = trajectory_csv.trajectory_csv(traj, origin)
+    # (The take-off's route keeps its own clearance: route.over, blocked when it cannot.)
+    clearance = mission_clearance(np.array([w.position for w in plan.waypoints]), objects, tuned) \
+        if plan is not None else None
+    if clips(clearance):
+        problems += (clearance_words(clearance, tuned is not None),)
     return Export(fmt, data, plan, len(items) if items is not None else None, cap if fmt.waypoints else None,
-                  problems, prediction, suggested)
+                  problems, prediction, suggested, clearance)

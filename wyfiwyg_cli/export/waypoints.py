@@ -11,6 +11,10 @@ the step counts. Waypoints are added greedily at the sample where that flight st
 furthest from the plan (in space-time and in angle, each relative to its tolerance) until the worst
 deviation is within tolerance or the cap is reached. The deviations reported are always those of the
 final waypoint list, measured at every stage boundary of the trajectory.
+
+A version 2 shot's keep-out objects bound the straight legs too: a leg that comes closer to an object
+than its clearance (or than the plan itself comes over that stretch, less the optimiser's 5 cm) is split
+at the plan's sample nearest to where it comes closest, however small its deviation.
 """
 
 from __future__ import annotations
@@ -121,8 +125,10 @@ def choose_waypoints(
     tolerance_deg: float = 3.0,
     max_waypoints: int | None = None,
     engine: str = "straight",
+    objects: list = (),
 ) -> WaypointPlan:
-    """The fewest waypoints (greedy) whose engine flight stays within tolerance of `traj`."""
+    """The fewest waypoints (greedy) whose engine flight stays within tolerance of `traj`, and whose
+    straight legs keep the clearance of the keep-out `objects`."""
     if engine not in ENGINES:
         raise InputError(f"waypoint engine: expected one of {', '.join(ENGINES)}, found {engine!r}")
     steps = ENGINES[engine]
@@ -137,6 +143,7 @@ def choose_waypoints(
     pitch = np.degrees(traj.pitch)
     n = len(t)
     zero = np.zeros(n)
+    too_close = _clearance_error(pos, list(objects), tolerance_m)
 
     def leg_error(a: int, b: int) -> np.ndarray:
         sl = slice(a, b + 1)
@@ -149,7 +156,11 @@ def choose_waypoints(
             jump = max(abs(float(_wrap180(head[b] - head[a]))) if steps[0] else 0.0,
                        abs(float(pitch[b] - pitch[a])) if steps[1] else 0.0)
             da[1] = max(da[1], jump)
-        return np.maximum(dm, da / tolerance_deg)
+        err = np.maximum(dm, da / tolerance_deg)
+        if too_close is not None and b > a + 1:
+            k, e = too_close(a, b)
+            err[k - a] = max(err[k - a], e)
+        return err
 
     seeds = {0, n - 1, *_still_runs(traj, head, pitch)}
     chosen = sorted(seeds)
@@ -183,6 +194,35 @@ def choose_waypoints(
         tolerance_m=tolerance_m,
         tolerance_deg=tolerance_deg,
     )
+
+
+def _clearance_error(pos: np.ndarray, objects: list, tolerance_m: float):
+    """For the keep-out `objects`: a function of a leg from sample a to sample b (b > a + 1) giving the
+    sample to split it at and the error there (above 1 when the leg comes too close, else 0)."""
+    if not objects:
+        return None
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, segment_distance, signed_distance
+
+    own = signed_distance(pos, objects, grown=False)  # (n, K) the plan's distance to each object
+    clearance = np.array([o.clearance for o in objects])
+
+    def error(a: int, b: int) -> tuple[int, float]:
+        allowed = np.minimum(clearance, own[a : b + 1].min(axis=0)) - CLEARANCE_TOLERANCE_M
+        mid, half = (pos[a] + pos[b]) / 2, np.linalg.norm(pos[b] - pos[a]) / 2
+        # The leg lies within `half` of its midpoint: objects farther than that cannot be too close.
+        near = np.flatnonzero(signed_distance(mid, objects, grown=False) - half < allowed)
+        if not len(near):
+            return a + 1, 0.0
+        d, frac = segment_distance(pos[a][None], pos[b][None], [objects[j] for j in near], grown=False)
+        deficit = allowed[near] - d[0]
+        j = int(np.argmax(deficit))
+        if deficit[j] <= 0:
+            return a + 1, 0.0
+        closest = pos[a] + frac[0, j] * (pos[b] - pos[a])
+        k = a + 1 + int(np.argmin(np.linalg.norm(pos[a + 1 : b] - closest, axis=1)))
+        return k, 1.0 + max(deficit[j], CLEARANCE_TOLERANCE_M) / tolerance_m
+
+    return error
 
 
 def _prune(chosen: list[int], keep: set[int], leg_error) -> None:

@@ -110,7 +110,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     objects = keep_out(shot.scene)
     route = approach_route(start, traj, shot.limits, objects)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
-    wp = items = prediction = None
+    wp = items = prediction = engine = clearance = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
@@ -121,19 +121,27 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
 
             angle_max = info.capabilities.get("ANGLE_MAX", DEFAULT_ANGLE_MAX) if info is not None else DEFAULT_ANGLE_MAX
             tuned = tune(traj, options.tolerance_m, options.tolerance_deg,
-                         vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max)
+                         vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max,
+                         objects=objects)
             wp, prediction = tuned.plan, tuned.prediction
+            engine = tuned
             params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
         else:
-            wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
+            wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware),
+                                  objects=objects)
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
                               home_alt=home.alt, route=route)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
+        if objects:
+            from wyfiwyg_cli.export.formats import mission_clearance
+
+            clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, engine)
     if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
         params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
-    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware)
+    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
+                                  clearance)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
                            options.accept_timing, options.tolerance_m)
     prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
