@@ -173,3 +173,13 @@ def test_fence_uploads_the_objects_the_flight_stays_outside_of_as_exclusion_zone
     want = scene.box_corners(shed, grow=1.5)[::2, :2]  # grown by half its 3 m clearance
     assert np.max(np.min(np.linalg.norm(got[:, None] - want[None], axis=2), axis=1)) < 0.02
     assert int(peer.params["FENCE_TYPE"]) & 4  # the polygon bit: ArduPilot enforces zones only with it
+
+
+def test_a_landing_onto_an_object_fails(tmp_path):
+    path = tmp_path / "roof.yaml"
+    path.write_text((SHOT % {"lat": EKF[0], "lon": EKF[1], "alt": EKF[2], "ceiling": 80})
+                    + "  - {name: roof, box: {center: [8, -62, 1], size: [4, 4, 2]}, clearance: 1}\n")
+    r = run(path, "--dry-run", "--end", "land")
+    assert r.exit_code == 3
+    assert "keep-out: the landing descends from the last pose onto scene box 'roof'" in r.stderr
+    assert run(path, "--dry-run", "--end", "hold").exit_code == 0

@@ -63,7 +63,7 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_end_action(shot, flight.end, info))
     if flight.objects:
         home = home_enu(shot, info)
-        checks.append(_keep_out(flight))
+        checks.append(_keep_out(flight, home))
         if flight.end == "rtl":
             checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
         checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
@@ -167,18 +167,28 @@ def _end_action(shot, end: str, info) -> Check:
                                               f"{lim.max_altitude:g} m")
 
 
-def _keep_out(flight) -> Check:
-    """The approach's route and the whole flight (approach and plan, as streamed or as the mission's
-    plan) against the keep-out objects, each grown by its clearance."""
-    from wyfiwyg_cli.route import object_words
-    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach
+def _keep_out(flight, home: np.ndarray) -> Check:
+    """The approach's route, the whole flight (approach and plan, as streamed or as the mission flies
+    it) and a landing's descent against the keep-out objects, each grown by its clearance."""
+    from wyfiwyg_cli.route import keeps, object_words
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach, segment_distance
 
     name = "keep-out"
     route = flight.route
     if route is not None and route.blocked:
         return Check(name, FAIL, route.blocked)
     sp = flight.setpoints
-    near = closest_approach(sp.position, list(flight.objects), legs=False)
+    objects = list(flight.objects)
+    if flight.end == "land":
+        last = sp.position[-1]
+        ground = np.array([last[0], last[1], min(home[2], last[2])])
+        d, _ = segment_distance(last[None], ground[None], objects, grown=False)
+        short = d[0] - keeps(objects, last)
+        if np.min(short) < -CLEARANCE_TOLERANCE_M:
+            hit = objects[int(np.argmin(short))]
+            return Check(name, FAIL, f"the landing descends from the last pose onto {object_words(hit)} (end with "
+                                     "--end hold or rtl, or end the shot beside it)")
+    near = closest_approach(sp.position, objects, legs=False)
     if near.margin < -CLEARANCE_TOLERANCE_M:
         k = near.index
         return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
