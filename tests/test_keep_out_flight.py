@@ -88,7 +88,8 @@ def test_dry_run_mission_takes_off_over_the_wall_and_descends_onto_the_first_way
     assert keep["status"] == "pass" and "crosses at 12.0 m, over scene box 'wall'" in keep["detail"]
     mission = report["would_send"]["mission"]
     assert mission[1].startswith("NAV_TAKEOFF") and mission[1].endswith(",12.0")
-    assert mission[2].startswith("NAV_WAYPOINT") and mission[2].endswith(",12.0")  # above the first waypoint
+    # Above the first waypoint, stopped at (a corner flown through would be cut towards the wall).
+    assert mission[2].startswith("NAV_WAYPOINT (1, ") and mission[2].endswith(",12.0")
     first = next(m for m in mission[3:] if m.startswith("NAV_WAYPOINT"))
     def where(item):
         return item.split(" at ")[1].split(",")[:2]

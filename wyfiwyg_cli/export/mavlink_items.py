@@ -68,6 +68,7 @@ NAN = float("nan")
 # (3 s). With 2 s the valley mission left its first waypoint still 50 deg short, and the next, slow,
 # CONDITION_YAW turned from there: 38 deg off for two minutes.
 ARDUPILOT_SETTLE_S = 5.0
+ROUTE_HOLD_S = 1.0  # at a waypoint of the take-off's route over keep-out objects (whole seconds: AP_Mission)
 
 
 def _gimbal_item(kind: str, pitch_deg: float, firmware: str) -> MissionItem:
@@ -115,7 +116,8 @@ def mission_items(
 
     items = [MissionItem(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
                          x=origin.lat, y=origin.lon, z=max(takeoff, MIN_TAKEOFF_ALT_M))]
-    items += [MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
+    # Stopped at (a hold), not flown through: a waypoint flown through is a corner cut, towards the object.
+    items += [MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (ROUTE_HOLD_S, 0.0, 0.0, headings[0]),
                           x=float(lat[k]), y=float(lon[k]), z=float(up[k])) for k in range(len(via))]
     lat, lon, up = lat[len(via):], lon[len(via):], up[len(via):]
     speed_now = None
