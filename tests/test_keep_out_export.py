@@ -64,7 +64,7 @@ TOWER = """version: 2
 name: round the tower
 origin: {lat: 47.3977, lon: 8.5456, alt: 488}
 vehicle: default
-limits: {max_altitude: %(ceiling)g}
+limits: {%(limits)s}
 keyframes:
   - {name: k0, position: [30.000, -7.500, 8], heading: 90, pitch: -5, time: 0}
   - {name: k1, position: [35.304, -5.304, 8], heading: 45, pitch: -5}
@@ -85,7 +85,7 @@ def tower_plan(tmp_path_factory):
     between it and the origin."""
     folder = tmp_path_factory.mktemp("tower")
     shot = folder / "tower.yaml"
-    shot.write_text(TOWER % {"ceiling": 60})
+    shot.write_text(TOWER % {"limits": "max_altitude: 60"})
     plan = folder / "tower.plan.json"
     assert CliRunner().invoke(app, ["plan", str(shot), "-o", str(plan)]).exit_code == 0
     return plan
@@ -117,9 +117,10 @@ def test_a_mavlink_missions_take_off_climbs_over_the_wall(tower_plan):
     assert after[3] == "16" and float(after[10]) == pytest.approx(12.0)
 
 
-def test_a_take_off_that_cannot_climb_over_the_wall_is_exit_3_and_writes_nothing(tmp_path):
+def test_a_take_off_that_can_neither_climb_over_the_wall_nor_go_around_is_exit_3_and_writes_nothing(tmp_path):
     shot = tmp_path / "low.yaml"
-    shot.write_text(TOWER % {"ceiling": 11})
+    # The wall's ends, 20 m either side, are outside the fence: no way around it either.
+    shot.write_text(TOWER % {"limits": "max_altitude: 11, fence: [[-5, -15], [45, -15], [45, 15], [-5, 15]]"})
     r, summary = export(shot, "qgc-plan", "--firmware", "px4")
     assert r.exit_code == 3 and not (tmp_path / "out.qgc-plan").exists()
     assert "to pass over scene box 'wall'" in r.stderr and "above max_altitude 11 m" in r.stderr

@@ -13,7 +13,7 @@ from tests.mav_peer import Peer
 from wyfiwyg_cli import route, scene
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.mavlink import legs
-from wyfiwyg_cli.shot import SceneObject
+from wyfiwyg_cli.shot import SceneObject, load_shot
 from wyfiwyg_cli.vehicle import PROFILES
 
 pytestmark = pytest.mark.timeout(60)
@@ -59,7 +59,7 @@ def test_the_approach_climbs_over_the_wall_crosses_and_descends_within_the_limit
     from tests.test_fly import line
 
     traj = line(start=(0.0, -60.0, 3.0), vel=(1.0, 0.0, 0.0))
-    r = route.over(np.zeros(3), traj.position[0], [WALL])
+    r = route.route_to(np.zeros(3), traj.position[0], [WALL])
     assert r.blocked is None and r.cruise == pytest.approx(12.0) and r.over == (WALL,)
     sp = legs.approach(VEHICLE, np.zeros(3), 0.0, traj, 10.0, r)
     assert [p[0] for p in sp.phases] == ["climb", "approach", "descent"]
@@ -70,13 +70,13 @@ def test_the_approach_climbs_over_the_wall_crosses_and_descends_within_the_limit
     assert np.max(sp.velocity[:, 2]) <= VEHICLE.max_ascent_speed + 1e-9
     assert np.max(-sp.velocity[:, 2]) <= VEHICLE.max_descent_speed + 1e-9
     # The straight approach of before, at the first pose's altitude, went through it.
-    straight = route.over(np.zeros(3), traj.position[0], [])
+    straight = route.route_to(np.zeros(3), traj.position[0], [])
     assert np.min(scene.segment_distance(straight.points[:-1], straight.points[1:], [WALL])[0]) < -2.0
 
 
 def test_a_take_off_beside_a_wall_keeps_the_distance_it_has():
     start = np.array([0.0, -48.0, 0.0])  # 1.5 m from the wall, inside its clearance
-    r = route.over(start, np.array([0.0, -30.0, 20.0]), [WALL])
+    r = route.route_to(start, np.array([0.0, -30.0, 20.0]), [WALL])
     assert r.blocked is None and r.cruise == pytest.approx(20.0) and r.over == ()
 
 
@@ -106,11 +106,32 @@ def test_dry_run_stream_flies_the_route(tmp_path):
     assert checks_of(report)["keep-out"]["status"] == "pass"
 
 
-def test_no_route_below_the_ceiling_is_exit_3_naming_the_object(tmp_path):
-    r = run(shot_file(tmp_path, ceiling=11.0), "--dry-run")
+def test_below_a_low_ceiling_the_approach_goes_around_the_wall(tmp_path):
+    r = run(shot_file(tmp_path, ceiling=11.0), "--dry-run", "--json")
+    assert r.exit_code == 0, r.stderr
+    report = json.loads(r.stdout)
+    keep = checks_of(report)["keep-out"]
+    assert keep["status"] == "pass" and "corner(s) around scene box 'wall'" in keep["detail"]
+    mission = report["would_send"]["mission"]
+    assert mission[1].startswith("NAV_TAKEOFF") and mission[1].endswith(",3.0")
+    shot = load_shot(shot_file(tmp_path, ceiling=11.0))
+    r = route.route_to(np.zeros(3), np.array([0.0, -60.0, 3.0]), scene.keep_out(shot.scene), 11.0)
+    assert r.blocked is None and len(r.points) > 4 and r.around == (shot.scene[0],)
+    assert np.min(scene.segment_distance(r.points[:-1], r.points[1:], scene.keep_out(shot.scene))[0]) >= -1e-6
+    assert np.max(np.abs(r.points[:, 0])) > 22.0  # past the wall's end, 20 m out, and its clearance
+
+
+FENCED = SHOT.replace("limits: {max_altitude: %(ceiling)g}",
+                      "limits: {max_altitude: %(ceiling)g, fence: [[-15, -70], [15, -70], [15, 10], [-15, 10]]}")
+
+
+def test_no_route_over_below_the_ceiling_nor_around_inside_the_fence_is_exit_3_naming_the_object(tmp_path):
+    path = tmp_path / "fenced.yaml"
+    path.write_text(FENCED % {"lat": EKF[0], "lon": EKF[1], "alt": EKF[2], "ceiling": 11.0})
+    r = run(path, "--dry-run")
     assert r.exit_code == 3
     assert ("keep-out: the approach must climb to 12.0 m to pass over scene box 'wall' (its top and clearance), "
-            "above max_altitude 11 m") in r.stderr
+            "above max_altitude 11 m, and no way around it stays inside the fence") in r.stderr
     assert "nothing was sent" in r.stderr
 
 

@@ -205,6 +205,9 @@ def _keep_out(flight, home: np.ndarray) -> Check:
     if route is not None and route.over:
         over = (f"the approach crosses at {route.cruise:.1f} m, over "
                 + ", ".join(object_words(o) for o in route.over) + "; ")
+    if route is not None and route.around:
+        over += (f"the approach turns at {len(route.points) - 4} corner(s) around "
+                 + ", ".join(object_words(o) for o in route.around) + "; ")
     return Check(name, PASS, f"{over}closest {near.distance:.1f} m from {object_words(near.object)} (clearance "
                              f"{near.object.clearance:g} m)")
 

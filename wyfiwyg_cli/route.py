@@ -23,6 +23,7 @@ from wyfiwyg_cli import scene
 
 SAME_POINT_M = 0.05
 CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing altitude) is clear
+AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
 RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
 RTL_DEFAULTS = {"ardupilot": ("RTL_ALT", 15.0), "px4": ("RTL_RETURN_ALT", 60.0)}  # m above home
 
@@ -33,24 +34,27 @@ def object_words(obj) -> str:
 
 @dataclass(frozen=True)
 class Route:
-    """(4, 3) ENU vertices: the start, the top of the climb there, the end of the crossing above the
-    end, the end (legs may have no length); `cruise` the crossing altitude, m; `blocked` why it cannot
-    be flown (None when it can); `over` the objects the crossing altitude was raised for."""
+    """(K, 3) ENU vertices, K >= 4: the start, the top of the climb there, the crossing's corners (around
+    objects) at `cruise` m, its end above the end, the end (legs may have no length); `blocked` why it
+    cannot be flown (None when it can); `over` the objects the crossing altitude was raised for,
+    `around` those it turns around."""
 
     points: np.ndarray
     cruise: float
     blocked: str | None = None
     over: tuple = ()
+    around: tuple = ()
 
     @property
     def via(self) -> np.ndarray:
-        """The vertices between the climb's top and the end that a mission flies as waypoints."""
-        descends = np.linalg.norm(self.points[2] - self.points[3]) >= SAME_POINT_M
-        return self.points[2:3] if descends else np.zeros((0, 3))
+        """The vertices after the climb's top that a mission flies as waypoints before the end."""
+        descends = np.linalg.norm(self.points[-2] - self.points[-1]) >= SAME_POINT_M
+        return self.points[2:-1] if descends else self.points[2:-2]
 
 
-def _vertices(start: np.ndarray, end: np.ndarray, cruise: float) -> np.ndarray:
-    return np.array([start, [start[0], start[1], cruise], [end[0], end[1], cruise], end])
+def _vertices(start: np.ndarray, end: np.ndarray, cruise: float, corners=np.zeros((0, 2))) -> np.ndarray:
+    level = np.column_stack([corners, np.full(len(corners), cruise)])
+    return np.vstack([start, [start[0], start[1], cruise], level, [end[0], end[1], cruise], end])
 
 
 def keeps(objects: list, at) -> np.ndarray:
@@ -65,8 +69,59 @@ def _margins(points: np.ndarray, objects: list, keep: np.ndarray) -> np.ndarray:
     return np.min(d, axis=0) - keep
 
 
-def over(start, end, objects: list, ceiling: float = math.inf) -> Route:
-    """The approach from `start` to `end` over `objects` (keep-out), below `ceiling` where it can."""
+def _inside(xy: np.ndarray, halfplanes) -> np.ndarray:
+    if halfplanes is None or not len(halfplanes[1]):
+        return np.ones(len(xy), bool)
+    g, h = halfplanes
+    return np.all(xy @ g.T <= h + 1e-9, axis=1)
+
+
+def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplanes):
+    """(C, 2) the corners of the shortest crossing at `cruise` from above `start` to above `end` that
+    keeps clear of `objects` and inside `halfplanes` (the fence), or None: a shortest path over the
+    corners of the objects' grown footprints (a visibility graph; the fence is convex, so legs
+    between points inside it stay inside)."""
+    near = [j for j, o in enumerate(objects) if (lambda r: r[0] < cruise < r[1])(scene.vertical_range(o, keep[j]))]
+    corners = [scene.outline(objects[j], keep[j] + AROUND_MARGIN_M, arc_sides=2) for j in near]
+    nodes = np.vstack([start[:2], end[:2], *corners])
+    level = np.column_stack([nodes, np.full(len(nodes), cruise)])
+    ok = _inside(nodes, halfplanes)
+    ok[2:] &= np.all(scene.signed_distance(level[2:], objects, grown=False) - keep >= -CLEAR_M, axis=1)
+    ok[:2] = True
+    idx = np.flatnonzero(ok)
+    i, j = np.triu_indices(len(idx), 1)
+    a, b = idx[i], idx[j]
+    d, _ = scene.segment_distance(level[a], level[b], objects, grown=False)
+    clear = np.all(d - keep >= -CLEAR_M, axis=1)
+    length = np.full((len(nodes), len(nodes)), math.inf)
+    step = np.linalg.norm(nodes[a] - nodes[b], axis=1)
+    length[a[clear], b[clear]] = step[clear]
+    length[b[clear], a[clear]] = step[clear]
+    # Dijkstra from node 0 (above the start) to node 1 (above the end): a few dozen nodes.
+    best = np.full(len(nodes), math.inf)
+    best[0] = 0.0
+    back = np.full(len(nodes), -1)
+    done = np.zeros(len(nodes), bool)
+    while True:
+        k = int(np.argmin(np.where(done, math.inf, best)))
+        if done[k] or not math.isfinite(best[k]) or k == 1:
+            break
+        done[k] = True
+        better = best[k] + length[k] < best
+        best[better], back[better] = best[k] + length[k][better], k
+    if not math.isfinite(best[1]):
+        return None
+    path, k = [], back[1]
+    while k > 0:
+        path.append(nodes[k])
+        k = back[k]
+    return np.array(path[::-1]).reshape(-1, 2)
+
+
+def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=None) -> Route:
+    """The approach from `start` to `end` past the keep-out `objects`: at the lowest cost (length) of
+    the crossing altitudes (the end's, and each object's grown top) below `ceiling`, over the objects
+    in the way and around the others, inside `halfplanes` ((G, h): G @ [e, n] <= h, the fence)."""
     start, end = np.asarray(start, float), np.asarray(end, float)
     base = float(end[2])
     if not objects:
@@ -74,19 +129,33 @@ def over(start, end, objects: list, ceiling: float = math.inf) -> Route:
     keep = np.min(keeps(objects, np.array([start, end])), axis=0)
     tops = np.array([scene.vertical_range(o, max(k, 0.0))[1] for o, k in zip(objects, keep, strict=True)])
     candidates = [base] + sorted(float(t) for t in set(tops.tolist()) if t > base)
-    first = None
+    straight = _margins(_vertices(start, end, base), objects, keep)
+    in_way = [j for j, m in enumerate(straight) if m < -CLEAR_M]
+    best = None
+    for cruise in (c for c in candidates if c <= ceiling + CLEAR_M):
+        corners = _around(start, end, objects, keep, cruise, halfplanes)
+        if corners is None:
+            continue
+        points = _vertices(start, end, cruise, corners)
+        if np.any(_margins(points, objects, keep) < -CLEAR_M):
+            continue  # the climb or the descent
+        cost = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+        if best is None or cost < best[0]:
+            best = (cost, points, cruise)
+    if best is not None:
+        _, points, cruise = best
+        under = [j for j in in_way if tops[j] <= cruise + CLEAR_M]
+        return Route(points, cruise, None, tuple(objects[j] for j in under),
+                     tuple(objects[j] for j in in_way if j not in under))
+    # None below the ceiling: say what the crossing over them would need.
     for cruise in candidates:
         points = _vertices(start, end, cruise)
         margin = _margins(points, objects, keep)
-        first = margin if first is None else first
         if np.all(margin >= -CLEAR_M):
-            raised = tuple(o for o, m in zip(objects, first, strict=True) if m < -CLEAR_M)
-            blocked = None
-            if cruise > ceiling + CLEAR_M:
-                top = objects[int(np.argmin(np.abs(tops - cruise)))]
-                blocked = (f"the approach must climb to {cruise:.1f} m to pass over {object_words(top)} (its top "
-                           f"and clearance), above max_altitude {ceiling:g} m")
-            return Route(points, cruise, blocked, raised)
+            top = objects[int(np.argmin(np.abs(tops - cruise)))]
+            return Route(points, cruise, f"the approach must climb to {cruise:.1f} m to pass over {object_words(top)} "
+                                         f"(its top and clearance), above max_altitude {ceiling:g} m, and no way "
+                                         "around it stays inside the fence", tuple(objects[j] for j in in_way))
     j = int(np.argmin(margin))
     return Route(points, candidates[-1], f"no altitude takes the approach clear of {object_words(objects[j])}: "
                                          f"its climb or descent passes {-margin[j]:.1f} m inside its clearance",

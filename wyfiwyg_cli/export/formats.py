@@ -177,10 +177,11 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
                                  for w in plan.waypoints]), origin if fmt.geographic else None)
     if mavlink:
         # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first waypoint.
-        from wyfiwyg_cli.route import over
+        from wyfiwyg_cli.route import route_to
 
-        route = over(np.zeros(3), plan.waypoints[0].position, list(objects),
-                     limits.max_altitude if limits is not None else math.inf)
+        route = route_to(np.zeros(3), plan.waypoints[0].position, list(objects),
+                         limits.max_altitude if limits is not None else math.inf,
+                         limits.halfplanes() if limits is not None else None)
         if route.blocked:
             problems += (route.blocked,)
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video,

@@ -4,9 +4,9 @@ the vehicle is to the first pose, then the plan itself.
 The approach is a vertical leg to the first pose's altitude, then a straight horizontal leg, each a
 rest-to-rest minimum-jerk (quintic) profile timed so its peak speed and acceleration stay within the
 vehicle's cruise speed, climb/descent speeds, half its force authority and its jerk bounds. Both legs join points
-that are inside the (convex) fence and altitude band, so they stay inside them as well. Over keep-out
-objects (route.py) the horizontal leg is flown higher, above them, and a vertical leg descends onto the
-first pose.
+that are inside the (convex) fence and altitude band, so they stay inside them as well. Past keep-out
+objects (route.py) the horizontal legs are flown higher, above them, or around them, and a vertical
+leg descends onto the first pose.
 """
 
 from __future__ import annotations
@@ -116,8 +116,9 @@ def _vertical_duration(vehicle, dz: float) -> float:
 def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rate_hz: float,
              route=None) -> Setpoints:
     """From `start` (ENU, shot frame) to the plan's first pose along `route` (route.Route: vertical,
-    horizontal, vertical; by default the climb to the first pose's altitude and the straight leg)."""
-    from wyfiwyg_cli.route import over
+    horizontal legs, vertical; by default the climb to the first pose's altitude and the straight
+    leg), stopping at each corner."""
+    from wyfiwyg_cli.route import route_to
 
     first = traj.at_time(0.0)
     target = np.asarray(first.position, float)
@@ -126,16 +127,19 @@ def approach(vehicle, start: np.ndarray, start_yaw: float, traj: Trajectory, rat
     yaw0 = yaw1 + (start_yaw - yaw1 + math.pi) % (2 * math.pi) - math.pi
     gimbal1 = (float(first.gimbal_pitch), float(first.gimbal_yaw))
     accel = 0.5 * vehicle.max_horizontal_force / vehicle.mass
-    route = route if route is not None else over(start, target, [])
-    start, above, across, _ = route.points
-    t_up = _vertical_duration(vehicle, above[2] - start[2])
-    t_across = leg_duration(float(np.linalg.norm(above[:2] - across[:2])), vehicle.cruise_speed, accel, yaw1 - yaw0,
-                            vehicle.cruise_yaw_rate, vehicle.max_horizontal_jerk or APPROACH_JERK)
-    t_down = _vertical_duration(vehicle, target[2] - across[2])
+    route = route if route is not None else route_to(start, target, [])
+    pts = route.points
+    jerk = vehicle.max_horizontal_jerk or APPROACH_JERK
+    # The turn is flown on the first horizontal leg; the legs around objects after it keep the heading.
+    legs_ = [(pts[0], pts[1], yaw0, yaw0, _vertical_duration(vehicle, pts[1, 2] - pts[0, 2]), "climb")]
+    for k in range(1, len(pts) - 2):
+        turn = (yaw0, yaw1) if k == 1 else (yaw1, yaw1)
+        legs_.append((pts[k], pts[k + 1], *turn, leg_duration(float(np.linalg.norm(pts[k + 1, :2] - pts[k, :2])),
+                                                              vehicle.cruise_speed, accel, turn[1] - turn[0],
+                                                              vehicle.cruise_yaw_rate, jerk), "approach"))
+    legs_.append((pts[-2], target, yaw1, yaw1, _vertical_duration(vehicle, target[2] - pts[-2, 2]), "descent"))
     legs = Setpoints.empty()
-    for a, b, y0, y1, duration, name in ((start, above, yaw0, yaw0, t_up, "climb"),
-                                         (above, across, yaw0, yaw1, t_across, "approach"),
-                                         (across, target, yaw1, yaw1, t_down, "descent")):
+    for a, b, y0, y1, duration, name in legs_:
         if duration > 0:
             legs = legs.then(quintic_leg(a, b, y0, y1, gimbal1, gimbal1, duration, rate_hz, name))
     return legs

@@ -196,9 +196,9 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
 
 def approach_route(start: np.ndarray, traj, limits, objects: list):
     """The approach from `start` (shot ENU) to the plan's first pose, over the keep-out `objects`."""
-    from wyfiwyg_cli.route import over
+    from wyfiwyg_cli.route import route_to
 
-    return over(start, traj.position[0], objects, limits.max_altitude)
+    return route_to(start, traj.position[0], objects, limits.max_altitude, limits.halfplanes())
 
 
 def flight_setpoints(vehicle, start_yaw: float, traj, rate_hz: float, route) -> legs.Setpoints:
