@@ -37,7 +37,7 @@ def corner():
     side = 6.0
     centre = np.array([0.0, 30.0]) + (30.0 - CLEARANCE - 0.2 - side / math.sqrt(2)) * u
     heading = math.pi / 4 + math.atan2(-u[1], u[0])  # a diagonal along u: a corner towards the arc
-    box = SceneObject("box", "corner", np.array([*centre, 20.0]), np.array([side, side, 10.0]), heading=heading,
+    box = SceneObject("box", "corner", np.array([*centre, 20.0]), np.array([side, side, 10.0]), heading_rad=heading,
                       clearance=CLEARANCE, keep_out=True)
     return traj, box
 

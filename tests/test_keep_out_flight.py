@@ -191,7 +191,7 @@ def test_fence_uploads_the_objects_the_flight_stays_outside_of_as_exclusion_zone
     assert all(m.param1 == 4 for m in corners)
     got = np.array([pymap3d.geodetic2enu(m.x * 1e-7, m.y * 1e-7, EKF[2], *EKF)[:2] for m in corners])
     shed = SceneObject("box", "shed", np.array([-40.0, 20.0, 2.0]), np.array([4.0, 6.0, 4.0]),
-                       heading=np.radians(30.0))
+                       heading_rad=np.radians(30.0))
     want = scene.box_corners(shed, grow=1.5)[::2, :2]  # grown by half its 3 m clearance
     assert np.max(np.min(np.linalg.norm(got[:, None] - want[None], axis=2), axis=1)) < 0.02
     assert int(peer.params["FENCE_TYPE"]) & 4  # the polygon bit: ArduPilot enforces zones only with it

@@ -34,7 +34,7 @@ def clearances(objects: list[SceneObject]) -> np.ndarray:
 
 def _axes(obj: SceneObject) -> np.ndarray:
     """(2, 2) the box's x and y axes in east/north: heading turns its y axis clockwise from north."""
-    c, s = math.cos(obj.heading), math.sin(obj.heading)
+    c, s = math.cos(obj.heading_rad), math.sin(obj.heading_rad)
     return np.array([[c, -s], [s, c]])
 
 
@@ -113,6 +113,15 @@ def nearest(points, objects: list[SceneObject]) -> Nearest:
                        np.zeros(p.shape[:-1] + (0, 3)))
     dist, point, normal = zip(*found, strict=True)
     return Nearest(np.stack(dist, axis=-1), np.stack(point, axis=-2), np.stack(normal, axis=-2))
+
+
+def support(obj: SceneObject, direction) -> float:
+    """max over the object of direction . x: {x: d . x >= support} holds no part of it."""
+    d = np.asarray(direction, dtype=float)
+    if obj.kind == "cylinder":
+        return float(d @ obj.center + obj.radius * math.hypot(d[0], d[1]) + obj.size[2] / 2 * abs(d[2]))
+    along = np.concatenate([_axes(obj) @ d[:2], d[2:]])
+    return float(d @ obj.center + np.abs(along) @ (obj.size / 2))
 
 
 def signed_distance(points, objects: list[SceneObject], grown: bool = True) -> np.ndarray:
