@@ -74,6 +74,30 @@ def test_the_approach_climbs_over_the_wall_crosses_and_descends_within_the_limit
     assert np.min(scene.segment_distance(straight.points[:-1], straight.points[1:], [WALL])[0]) < -2.0
 
 
+@pytest.mark.parametrize("mode", ["mission", "stream"])
+def test_reveals_approach_from_take_off_no_longer_crosses_its_wall(mode):
+    """Issue 13: reveal's dry run approached from take-off at 3 m, straight through its own wall."""
+    from tests.conftest import planned
+    from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
+
+    result = planned("reveal")
+    objects = scene.keep_out(result.shot.scene)
+    wall = next(o for o in objects if o.name == "wall")
+    prepared = prepare(result, FlyOptions(mode=mode, accept_timing=True), "ardupilot")
+    sp = prepared.setpoints
+    before = sp.t < next(a for name, a, _ in sp.phases if name == "shot")
+    approach = sp.position[before]
+    assert np.min(scene.segment_distance(approach[:-1], approach[1:], [wall])[0]) >= -1e-6
+    assert prepared.route.over == (wall,)
+    assert {c.name: c.status for c in prepared.checks}["keep-out"] == "pass"
+    if mode == "mission":  # the mission climbs at the take-off, crosses, then comes down to the first waypoint
+        from wyfiwyg_cli.mavlink.watch import mission_path
+
+        path = mission_path(np.zeros(3), prepared.route.cruise, prepared.waypoint_plan.waypoints[:1],
+                            prepared.route.via)
+        assert np.min(scene.segment_distance(path[:-1], path[1:], [wall])[0]) >= -1e-6
+
+
 def test_a_take_off_beside_a_wall_keeps_the_distance_it_has():
     start = np.array([0.0, -48.0, 0.0])  # 1.5 m from the wall, inside its clearance
     r = route.route_to(start, np.array([0.0, -30.0, 20.0]), [WALL])
