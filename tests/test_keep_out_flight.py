@@ -51,6 +51,14 @@ def checks_of(report) -> dict:
     return {c["name"]: c for c in report["checks"]}
 
 
+def dry_run(path, *extra) -> tuple[dict, dict]:
+    """A dry run that passes preflight: its report and its keep-out check."""
+    r = run(path, "--dry-run", "--json", *extra)
+    assert r.exit_code == 0, r.stderr
+    report = json.loads(r.stdout)
+    return report, checks_of(report)["keep-out"]
+
+
 WALL = SceneObject("box", "wall", np.array([0.0, -50.0, 5.0]), np.array([40.0, 1.0, 10.0]), clearance=2.0,
                    keep_out=True)
 
@@ -105,16 +113,14 @@ def test_a_take_off_beside_a_wall_keeps_the_distance_it_has():
 
 
 def test_dry_run_mission_takes_off_over_the_wall_and_descends_onto_the_first_waypoint(tmp_path):
-    r = run(shot_file(tmp_path), "--dry-run", "--json")
-    assert r.exit_code == 0, r.stderr
-    report = json.loads(r.stdout)
-    keep = checks_of(report)["keep-out"]
+    report, keep = dry_run(shot_file(tmp_path))
     assert keep["status"] == "pass" and "crosses at 12.0 m, over scene box 'wall'" in keep["detail"]
     mission = report["would_send"]["mission"]
     assert mission[1].startswith("NAV_TAKEOFF") and mission[1].endswith(",12.0")
     # Above the first waypoint, stopped at (a corner flown through would be cut towards the wall).
     assert mission[2].startswith("NAV_WAYPOINT (1, ") and mission[2].endswith(",12.0")
     first = next(m for m in mission[3:] if m.startswith("NAV_WAYPOINT"))
+
     def where(item):
         return item.split(" at ")[1].split(",")[:2]
 
@@ -122,19 +128,14 @@ def test_dry_run_mission_takes_off_over_the_wall_and_descends_onto_the_first_way
 
 
 def test_dry_run_stream_flies_the_route(tmp_path):
-    r = run(shot_file(tmp_path), "--dry-run", "--json", "--mode", "stream")
-    assert r.exit_code == 0, r.stderr
-    report = json.loads(r.stdout)
+    report, keep = dry_run(shot_file(tmp_path), "--mode", "stream")
     phases = [row["phase"] for row in report["would_send"]["samples"]]
     assert "descent" in phases and max(row["alt_rel_m"] for row in report["would_send"]["samples"]) >= 11.9
-    assert checks_of(report)["keep-out"]["status"] == "pass"
+    assert keep["status"] == "pass"
 
 
 def test_below_a_low_ceiling_the_approach_goes_around_the_wall(tmp_path):
-    r = run(shot_file(tmp_path, ceiling=11.0), "--dry-run", "--json")
-    assert r.exit_code == 0, r.stderr
-    report = json.loads(r.stdout)
-    keep = checks_of(report)["keep-out"]
+    report, keep = dry_run(shot_file(tmp_path, ceiling=11.0))
     assert keep["status"] == "pass" and "corner(s) around scene box 'wall'" in keep["detail"]
     mission = report["would_send"]["mission"]
     assert mission[1].startswith("NAV_TAKEOFF") and mission[1].endswith(",3.0")
@@ -229,3 +230,14 @@ def test_a_landing_onto_an_object_fails(tmp_path):
     assert r.exit_code == 3
     assert "keep-out: the landing descends from the last pose onto scene box 'roof'" in r.stderr
     assert run(path, "--dry-run", "--end", "hold").exit_code == 0
+
+
+def test_an_object_drawn_where_the_vehicle_takes_off_is_left_out_of_the_approach_and_the_return():
+    # The bundled orbit's lighthouse stands on its origin, where a dry run takes off and a mission's home is.
+    tower = SceneObject("cylinder", "lighthouse", np.array([0.0, 0.0, 11.0]), np.array([6.0, 6.0, 22.0]),
+                        radius=3.0, clearance=2.0, keep_out=True)
+    r = route.route_to(np.zeros(3), np.array([0.0, -40.0, 33.0]), [tower, WALL])
+    assert r.blocked is None and r.inside == (tower,)
+    assert not route.rtl(np.array([[0.0, -40.0, 33.0], [40.0, 0.0, 5.0]]), np.zeros(3), [tower], 15.0).blocked
+    # From elsewhere it is kept out of, as any other.
+    assert route.rtl(np.array([[40.0, 0.0, 5.0]]), np.array([-40.0, 0.0, 0.0]), [tower], 15.0).blocked

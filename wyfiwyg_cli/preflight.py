@@ -168,8 +168,8 @@ def _end_action(shot, end: str, info) -> Check:
 
 
 def _keep_out(flight, home: np.ndarray) -> Check:
-    """The approach's route, the whole flight (approach and plan, as streamed or as the mission flies
-    it) and a landing's descent against the keep-out objects, each grown by its clearance."""
+    """The approach's route, the plan (as streamed, or as the mission is predicted to fly it) and a
+    landing's descent against the keep-out objects, each grown by its clearance."""
     from wyfiwyg_cli.route import keeps, object_words
     from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach, segment_distance
 
@@ -188,9 +188,13 @@ def _keep_out(flight, home: np.ndarray) -> Check:
             hit = objects[int(np.argmin(short))]
             return Check(name, FAIL, f"the landing descends from the last pose onto {object_words(hit)} (end with "
                                      "--end hold or rtl, or end the shot beside it)")
-    near = closest_approach(sp.position, objects, legs=False)
+    # The approach's legs are the route's (judged by route_to); the plan is judged here.
+    shot = np.zeros(len(sp.t), bool)
+    for phase, a, b in sp.phases:
+        shot |= (phase == "shot") & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
+    near = closest_approach(sp.position[shot], objects, legs=False)
     if near.margin < -CLEARANCE_TOLERANCE_M:
-        k = near.index
+        k = int(np.flatnonzero(shot)[near.index])
         return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
                                  f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
     mission = flight.mission_clearance
@@ -208,6 +212,9 @@ def _keep_out(flight, home: np.ndarray) -> Check:
     if route is not None and route.around:
         over += (f"the approach turns at {len(route.points) - 4} corner(s) around "
                  + ", ".join(object_words(o) for o in route.around) + "; ")
+    if route is not None and route.inside:
+        over += ("the take-off point is inside " + ", ".join(object_words(o) for o in route.inside)
+                 + " (left out of the approach); ")
     return Check(name, PASS, f"{over}closest {near.distance:.1f} m from {object_words(near.object)} (clearance "
                              f"{near.object.clearance:g} m)")
 

@@ -1,11 +1,13 @@
-"""Routes for the legs the plan does not cover, over a version 2 shot's keep-out objects (each grown by
+"""Routes for the legs the plan does not cover, past a version 2 shot's keep-out objects (each grown by
 its clearance): the approach from take-off to the first pose, and the autopilot's return home (RTL).
 
 The approach climbs at the start, crosses at one altitude and descends onto the first pose, as the
-autopilot flies a take-off then waypoints: its crossing altitude is the lowest of the first pose's
-and the grown tops of the objects below which the three legs stay clear. Both ends are points the
-vehicle is at anyway: where one is already inside an object's clearance (a take-off beside a wall),
-the route keeps from that object the distance it has there instead.
+autopilot flies a take-off then waypoints. Each crossing altitude (the first pose's, and each object's
+grown top) below the ceiling gets its shortest way around the objects that reach that high (over the
+corners of their grown footprints, inside the fence); the shortest of these routes is flown: over a
+low wall, around a tall tower. Both ends are points the vehicle is at anyway: where one is already
+inside an object's clearance (a take-off beside a wall), the route keeps from that object the distance
+it has there instead.
 
 ArduCopter's RTL (ModeRTL::compute_return_target) climbs where it is to max(RTL_ALT, its altitude),
 capped near home by RTL_CONE_SLOPE (default 3: at most 3 m up per metre from home, never below the
@@ -44,6 +46,7 @@ class Route:
     blocked: str | None = None
     over: tuple = ()
     around: tuple = ()
+    inside: tuple = ()  # objects holding the start, left out: the vehicle is there, the scene is wrong there
 
     @property
     def via(self) -> np.ndarray:
@@ -55,6 +58,14 @@ class Route:
 def _vertices(start: np.ndarray, end: np.ndarray, cruise: float, corners=np.zeros((0, 2))) -> np.ndarray:
     level = np.column_stack([corners, np.full(len(corners), cruise)])
     return np.vstack([start, [start[0], start[1], cruise], level, [end[0], end[1], cruise], end])
+
+
+def holding(objects: list, point) -> tuple:
+    """The objects (not grown) that hold or touch `point` ((3,)): where the vehicle is, or its home, an
+    object can only be a drawing that is wrong there (the tower the take-off is drawn in, the roof it
+    took off from), not kept out of."""
+    d = scene.signed_distance(np.asarray(point, float)[None], objects, grown=False)[0] if objects else ()
+    return tuple(o for o, dist in zip(objects, d, strict=True) if dist <= CLEAR_M)  # on the ground: its bottom
 
 
 def keeps(objects: list, at) -> np.ndarray:
@@ -81,35 +92,26 @@ def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplan
     keeps clear of `objects` and inside `halfplanes` (the fence), or None: a shortest path over the
     corners of the objects' grown footprints (a visibility graph; the fence is convex, so legs
     between points inside it stay inside)."""
-    near = [j for j, o in enumerate(objects) if (lambda r: r[0] < cruise < r[1])(scene.vertical_range(o, keep[j]))]
+    from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
+    ranges = [scene.vertical_range(o, k) for o, k in zip(objects, keep, strict=True)]
+    near = [j for j, (low, high) in enumerate(ranges) if low < cruise < high]
     corners = [scene.outline(objects[j], keep[j] + AROUND_MARGIN_M, arc_sides=2) for j in near]
     nodes = np.vstack([start[:2], end[:2], *corners])
     level = np.column_stack([nodes, np.full(len(nodes), cruise)])
-    ok = _inside(nodes, halfplanes)
-    ok[2:] &= np.all(scene.signed_distance(level[2:], objects, grown=False) - keep >= -CLEAR_M, axis=1)
-    ok[:2] = True
+    ok = _inside(nodes, halfplanes) & np.all(scene.signed_distance(level, objects, grown=False) - keep >= -CLEAR_M,
+                                             axis=1)
+    ok[:2] = True  # where the vehicle climbs to and descends from anyway
     idx = np.flatnonzero(ok)
     i, j = np.triu_indices(len(idx), 1)
     a, b = idx[i], idx[j]
     d, _ = scene.segment_distance(level[a], level[b], objects, grown=False)
     clear = np.all(d - keep >= -CLEAR_M, axis=1)
-    length = np.full((len(nodes), len(nodes)), math.inf)
+    length = np.full((len(nodes), len(nodes)), np.inf)
     step = np.linalg.norm(nodes[a] - nodes[b], axis=1)
-    length[a[clear], b[clear]] = step[clear]
-    length[b[clear], a[clear]] = step[clear]
-    # Dijkstra from node 0 (above the start) to node 1 (above the end): a few dozen nodes.
-    best = np.full(len(nodes), math.inf)
-    best[0] = 0.0
-    back = np.full(len(nodes), -1)
-    done = np.zeros(len(nodes), bool)
-    while True:
-        k = int(np.argmin(np.where(done, math.inf, best)))
-        if done[k] or not math.isfinite(best[k]) or k == 1:
-            break
-        done[k] = True
-        better = best[k] + length[k] < best
-        best[better], back[better] = best[k] + length[k][better], k
-    if not math.isfinite(best[1]):
+    length[a[clear], b[clear]] = length[b[clear], a[clear]] = step[clear]
+    dist, back = dijkstra(csgraph_from_dense(length, null_value=np.inf), indices=0, return_predecessors=True)
+    if not math.isfinite(dist[1]):
         return None
     path, k = [], back[1]
     while k > 0:
@@ -119,13 +121,16 @@ def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplan
 
 
 def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=None) -> Route:
-    """The approach from `start` to `end` past the keep-out `objects`: at the lowest cost (length) of
-    the crossing altitudes (the end's, and each object's grown top) below `ceiling`, over the objects
-    in the way and around the others, inside `halfplanes` ((G, h): G @ [e, n] <= h, the fence)."""
+    """The approach from `start` to `end` past the keep-out `objects` (but those holding the start): at
+    the lowest cost (length) of the crossing altitudes (the end's, and each object's grown top) below
+    `ceiling`, over the objects in the way and around the others, inside `halfplanes` ((G, h):
+    G @ [e, n] <= h, the fence)."""
     start, end = np.asarray(start, float), np.asarray(end, float)
     base = float(end[2])
+    inside = holding(objects, start)
+    objects = [o for o in objects if all(o is not i for i in inside)]
     if not objects:
-        return Route(_vertices(start, end, base), base)
+        return Route(_vertices(start, end, base), base, inside=inside)
     keep = np.min(keeps(objects, np.array([start, end])), axis=0)
     tops = np.array([scene.vertical_range(o, max(k, 0.0))[1] for o, k in zip(objects, keep, strict=True)])
     candidates = [base] + sorted(float(t) for t in set(tops.tolist()) if t > base)
@@ -146,7 +151,7 @@ def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=No
         _, points, cruise = best
         under = [j for j in in_way if tops[j] <= cruise + CLEAR_M]
         return Route(points, cruise, None, tuple(objects[j] for j in under),
-                     tuple(objects[j] for j in in_way if j not in under))
+                     tuple(objects[j] for j in in_way if j not in under), inside)
     # None below the ceiling: say what the crossing over them would need.
     for cruise in candidates:
         points = _vertices(start, end, cruise)
@@ -155,11 +160,12 @@ def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=No
             top = objects[int(np.argmin(np.abs(tops - cruise)))]
             return Route(points, cruise, f"the approach must climb to {cruise:.1f} m to pass over {object_words(top)} "
                                          f"(its top and clearance), above max_altitude {ceiling:g} m, and no way "
-                                         "around it stays inside the fence", tuple(objects[j] for j in in_way))
+                                         "around it stays inside the fence", tuple(objects[j] for j in in_way), (),
+                         inside)
     j = int(np.argmin(margin))
     return Route(points, candidates[-1], f"no altitude takes the approach clear of {object_words(objects[j])}: "
                                          f"its climb or descent passes {-margin[j]:.1f} m inside its clearance",
-                 (objects[j],))
+                 (objects[j],), (), inside)
 
 
 @dataclass(frozen=True)
@@ -197,9 +203,11 @@ def _crossing(points: np.ndarray, home: np.ndarray, objects: list, altitude: np.
 
 def rtl(points, home, objects: list, rtl_alt: float, cone_slope: float = RTL_CONE_SLOPE) -> Return:
     """Whether an RTL from every point of `points` ((M, 3) ENU) to `home` ((3,) ENU) at `rtl_alt` (m
-    above home) clears `objects`, and if not the RTL_ALT that would."""
+    above home) clears `objects` (but those holding home), and if not the RTL_ALT that would."""
     p = np.asarray(points, float)
     home = np.asarray(home, float)
+    inside = holding(objects, home)
+    objects = [o for o in objects if all(o is not i for i in inside)]
     if not objects or not len(p):
         return Return(False)
     alt = return_altitudes(p, home, rtl_alt, cone_slope)
