@@ -241,3 +241,30 @@ def test_an_object_drawn_where_the_vehicle_takes_off_is_left_out_of_the_approach
     assert not route.rtl(np.array([[0.0, -40.0, 33.0], [40.0, 0.0, 5.0]]), np.zeros(3), [tower], 15.0).blocked
     # From elsewhere it is kept out of, as any other.
     assert route.rtl(np.array([[40.0, 0.0, 5.0]]), np.array([-40.0, 0.0, 0.0]), [tower], 15.0).blocked
+
+
+NEAR_WALL = """version: 2
+name: over the garden wall
+origin: {lat: %(lat).8f, lon: %(lon).8f, alt: %(alt).3f}
+vehicle: {base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}
+limits: {max_altitude: 40}
+keyframes:
+  - {name: a, position: [0, -8, 3], heading: 0, pitch: -10, time: 0}
+  - {name: b, position: [2, -9, 3], heading: 10, pitch: -10, time: 3}
+scene:
+  - {name: garden wall, box: {center: [0, -4, 2], size: [30, 0.5, 4]}, clearance: 0.5}
+"""
+
+
+def test_a_streamed_flight_sends_the_route_over_the_wall(tmp_path):
+    path = tmp_path / "garden.yaml"
+    path.write_text(NEAR_WALL % {"lat": EKF[0], "lon": EKF[1], "alt": EKF[2]})
+    with Peer(position=(0.0, 0.0, -3.0), armed=True) as peer:  # hovering 3 m up, 4 m from the wall
+        r = run(path, "--connect", peer.url, "--mode", "stream", "--rate", "20", "--json")
+        assert r.exit_code == 0, r.stderr
+        sent = np.array([[m.msg.y, m.msg.x, -m.msg.z] for m in peer.setpoints])  # NED -> ENU (the EKF origin)
+    wall = SceneObject("box", "garden wall", np.array([0.0, -4.0, 2.0]), np.array([30.0, 0.5, 4.0]),
+                       clearance=0.5, keep_out=True)
+    assert np.max(sent[:, 2]) == pytest.approx(4.5, abs=0.05)  # the wall's top and its clearance
+    assert np.min(scene.signed_distance(sent, [wall])) >= -0.02
+    assert sent[-1] == pytest.approx([2.0, -9.0, 3.0], abs=0.3)
