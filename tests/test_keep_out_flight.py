@@ -180,7 +180,7 @@ def test_dry_run_judges_rtl_by_ardupilots_default(tmp_path):
     r = run(shot_file(tmp_path), "--dry-run", "--json", "--end", "rtl")
     checks = checks_of(json.loads(r.stdout))
     assert checks["RTL clearance"]["status"] == "pass"
-    assert "RTL_ALT 15 m, ardupilot's default" in checks["RTL clearance"]["detail"]
+    assert "RTL_ALT 15 m, ArduPilot's default" in checks["RTL clearance"]["detail"]
 
 
 def test_rtl_from_behind_a_tall_wall_needs_its_top():

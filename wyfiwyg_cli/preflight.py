@@ -21,6 +21,7 @@ FENCE_TOLERANCE_M = 0.01
 ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
 JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
 G = 9.80665
+FIRMWARE_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4"}
 
 
 @dataclass(frozen=True)
@@ -227,7 +228,8 @@ def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
     firmware = info.firmware if info is not None else flight.firmware
     default = RTL_DEFAULTS.get(firmware, RTL_DEFAULTS["ardupilot"])
     param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else default
-    said = "" if info is not None and info.rtl_altitude is not None else f", {firmware}'s default"
+    said = "" if info is not None and info.rtl_altitude is not None else \
+        f", {FIRMWARE_NAMES.get(firmware, firmware)}'s default"
     cone = RTL_CONE_SLOPE if firmware == "ardupilot" else 0.0
     back = rtl(points, home, list(flight.objects), alt, cone)
     where = "from the shot's end" if sp is None else "from any point of the flight"

@@ -110,7 +110,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     objects = keep_out(shot.scene)
     route = approach_route(start, traj, shot.limits, objects)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
-    wp = items = prediction = engine = clearance = None
+    wp = items = prediction = tuned = clearance = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
@@ -124,7 +124,6 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                          vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max,
                          objects=objects)
             wp, prediction = tuned.plan, tuned.prediction
-            engine = tuned
             params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
         else:
             wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware),
@@ -137,7 +136,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
         if objects:
             from wyfiwyg_cli.export.formats import mission_clearance
 
-            clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, engine)
+            clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, tuned)
     if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
         params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
