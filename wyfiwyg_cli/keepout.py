@@ -13,11 +13,14 @@ warm-started from the last, and re-using the solver's factorisation while the ne
 same (rows keep their place and sparsity; only their numbers change).
 
 Where the plan runs through an object the nearest faces can flip from sample to sample (in at the
-front, out at the back); a stretch inside one object leaves it by one face, the one that needs the
-least push and is inside the altitude limits. The first round linearises at the QP's smooth
-reference (or the previous solve's plan, in time optimisation), so a shot pays for the rounds only.
-A round whose rows no plan can meet is retried asking for part of the way only; a plan that still
-cannot keep an object's clearance after the rounds is an input error naming it (exit 2).
+front, out at the back), and between two objects their planes can push opposite ways: such a
+stretch leaves all its objects by one plane (over, under, beside, or along a box's side), the one
+that moves it least within the altitude limits. The first round linearises at the plan without
+keep-out (the answer when it keeps every clearance) or, in time optimisation, starts from the
+previous solve's rows. Rounds end when the plan keeps every clearance and planes taken again would
+gain little (SETTLED). A round whose rows no plan can meet is retried asking part of the way, then
+with one plane per stretch; a plan that still cannot keep an object's clearance is an input error
+naming it (exit 2).
 
 The check is the continuous trajectory at SAMPLES times the stage rate.
 """
@@ -68,19 +71,12 @@ class Clear:
     rounds: int
     slots: Slots
     time: float  # s spent in rounds before the last solve (their builds and solves)
+    planes: tuple = ()  # (normals, offsets) of its rows
 
 
-def sample_times(traj_or_stages, dt: float | None = None) -> np.ndarray:
+def sample_times(traj) -> np.ndarray:
     """SAMPLES times per stage, both ends included."""
-    n = traj_or_stages if dt is not None else traj_or_stages.stages
-    dt = dt if dt is not None else traj_or_stages.dt
-    return np.arange(n * SAMPLES + 1) * (dt / SAMPLES)
-
-
-def margins(traj, objects: list[SceneObject]) -> tuple[np.ndarray, np.ndarray]:
-    """(times, (M, K) distances beyond each object's clearance) of the trajectory sampled finely."""
-    t = sample_times(traj)
-    return t, scene.signed_distance(traj.at_time(t).position, objects)
+    return np.arange(traj.stages * SAMPLES + 1) * (traj.dt / SAMPLES)
 
 
 @dataclass
@@ -245,21 +241,26 @@ def _warm(last, n_base: int, n_rows: int):
 
 def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=None):
     """Rounds of `solve(qp, last_solved, warm_solution)` on the QP `base` with keep-out rows until the
-    plan keeps every clearance and has settled. The first round linearises at `previous`'s plan (a
-    Solved of the same stages, in time optimisation) or at the plan without keep-out rows, which is
-    the answer when it keeps every clearance already."""
+    plan keeps every clearance and has settled. They start from the plan without keep-out rows,
+    which is the answer when it keeps every clearance already, or, given `previous` (a Solved of the
+    same stages: time optimisation) that needed rows, from its rows as they were: near its times the
+    plan is then the same convex problem's, a smooth function of the times (what the envelope gradient
+    and finite differences differentiate), as long as it keeps the clearances and has settled."""
     t0 = time.perf_counter()
     n, dt = base.layout.stages, base.dt
     n_base = len(base.l)
     mass = shot.vehicle.mass
-    last = previous if previous is not None and previous.qp.layout.stages == n else None
-    if last is None:
-        last = solve(base, None, None)
+    same_grid = previous is not None and previous.qp.layout.stages == n
+    reuse = same_grid and previous.keep_out is not None and previous.keep_out.rounds > 0
+    if reuse:
+        last = previous
+    else:
+        last = solve(base, previous if same_grid else None, None)
         last.keep_out = Clear(0, Slots.of(()), 0.0)
     seen = _Sampled.of(last.trajectory, objects)
-    if last.qp is base and seen.margin.min() >= 0:
+    if not reuse and seen.margin.min() >= 0:
         return last
-    earlier = last.keep_out.slots if last.keep_out is not None else None
+    earlier = last.keep_out.slots
 
     def attempt(slots, normal, offset):
         qp = with_rows(base, slots, normal, offset, objects, mass)
@@ -272,16 +273,24 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
         # Rows no plan meets (planes that hold one stage back and the next over the top, in a shot too
         # short for both): then part of the way (the last plan meets n . p >= offset + now), then with
         # one plane for each stretch, then part of that way.
-        for every, part in ((False, 1.0), (False, PARTIAL), (True, 1.0), (True, PARTIAL)):
-            normal, offset, now = _planes(seen, objects, slots, shot, every)
+        tries = [(False, 1.0), (False, PARTIAL), (True, 1.0), (True, PARTIAL)]
+        if reuse and rounds == 1:
+            slots, tries = earlier, [None, *tries]
+        for how in tries:
+            if how is None:
+                normal, offset = previous.keep_out.planes
+            else:
+                normal, offset, now = _planes(seen, objects, slots, shot, how[0])
+                offset = np.where(now < 0, offset + (1 - how[1]) * now, offset)  # (now < 0: less far)
             try:
-                solved = attempt(slots, normal, np.where(now < 0, offset - (1 - part) * now, offset))
+                solved = attempt(slots, normal, offset)
                 break
             except (InfeasibleError, SolverError):
-                continue
+                if how is None:
+                    slots = _slots_near(seen, objects, dt, n, earlier)
         if solved is None:
             raise _blocked(shot, objects, seen)
-        solved.keep_out = Clear(rounds, slots, round_start - t0)
+        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset))
         seen, earlier, last = _Sampled.of(solved.trajectory, objects), slots, solved
         if seen.margin.min() >= -TOLERANCE and _settled(seen, objects, slots, shot, solved):
             break
