@@ -176,6 +176,15 @@ def test_rtl_alt_too_low_fails_naming_the_object_and_the_altitude(tmp_path):
     assert checks["RTL clearance"]["status"] == "pass" and checks["failsafe RTL"]["status"] == "pass"
 
 
+def test_px4s_return_altitude_is_judged_in_metres(tmp_path):
+    from tests.mav_peer import PX4
+
+    with Peer(PX4, params={"RTL_RETURN_ALT": 5.0}) as peer:
+        r = run(shot_file(tmp_path), "--connect", peer.url, "--end", "rtl")
+    assert r.exit_code == 3
+    assert "crosses scene box 'wall': it needs RTL_RETURN_ALT >= 12.0 m\n" in r.stderr
+
+
 def test_dry_run_judges_rtl_by_ardupilots_default(tmp_path):
     r = run(shot_file(tmp_path), "--dry-run", "--json", "--end", "rtl")
     checks = checks_of(json.loads(r.stdout))
