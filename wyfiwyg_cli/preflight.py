@@ -21,6 +21,7 @@ FENCE_TOLERANCE_M = 0.01
 ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
 JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
 G = 9.80665
+FIRMWARE_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4"}
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,10 @@ class FlightPlan:
     end: str
     mode: str
     arm: bool
+    objects: tuple | list = ()  # the shot's keep-out objects (scene.keep_out)
+    route: object = None  # route.Route of the approach over them
+    firmware: str = "ardupilot"
+    mission_clearance: object = None  # scene.Approach: a mission's closest to an object, as its engine flies it
 
 
 def failures(checks: list[Check]) -> list[Check]:
@@ -57,6 +62,12 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
+    if flight.objects:
+        home = home_enu(shot, info)
+        checks.append(_keep_out(flight, home))
+        if flight.end == "rtl":
+            checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
+        checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
     checks.append(_speeds(flight.setpoints, info))
     checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}, shot.vehicle.drag))
     if waypoint_plan is not None:
@@ -116,16 +127,21 @@ def _fence(shot, sp) -> Check:
     return Check("fence", FAIL, f"{worst:.1f} m outside the fence, first at t = {sp.t[first]:.1f} s of the flight")
 
 
+def home_enu(shot, info) -> np.ndarray:
+    """The vehicle's home in the shot's frame (the origin without a vehicle)."""
+    if info is not None and info.home is not None and shot.origin is not None:
+        return np.asarray(geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin), float)
+    return np.zeros(3)
+
+
 def _endurance(shot, flight, info) -> Check:
     from wyfiwyg_cli.mavlink.legs import exit_duration
 
     sp = flight.setpoints
     vehicle = shot.vehicle
-    approach = sp.phase_duration("climb") + sp.phase_duration("approach")
     plan = sp.phase_duration("shot")
-    home = np.zeros(3)
-    if info is not None and info.home is not None and shot.origin is not None:
-        home = geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin)
+    approach = sum(b - a for phase, a, b in sp.phases if phase != "shot")
+    home = home_enu(shot, info)
     leave = exit_duration(vehicle, flight.end, sp.position[-1], home)
     total = approach + plan + leave
     detail = (f"approach {approach:.0f} s + shot {plan:.0f} s + {flight.end} {leave:.0f} s = {total:.0f} s "
@@ -150,6 +166,83 @@ def _end_action(shot, end: str, info) -> Check:
     ok = lim.min_altitude <= alt <= lim.max_altitude
     return Check(name, PASS if ok else FAIL, f"returns at {alt:g} m ({param}), band {lim.min_altitude:g} to "
                                               f"{lim.max_altitude:g} m")
+
+
+def _keep_out(flight, home: np.ndarray) -> Check:
+    """The approach's route, the plan (as streamed, or as the mission is predicted to fly it) and a
+    landing's descent against the keep-out objects, each grown by its clearance."""
+    from wyfiwyg_cli.route import keeps, object_words
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach, segment_distance
+
+    name = "keep-out"
+    route = flight.route
+    if route is not None and route.blocked:
+        return Check(name, FAIL, route.blocked)
+    sp = flight.setpoints
+    objects = list(flight.objects)
+    if flight.end == "land":
+        last = sp.position[-1]
+        ground = np.array([last[0], last[1], min(home[2], last[2])])
+        d, _ = segment_distance(last[None], ground[None], objects, grown=False)
+        short = d[0] - keeps(objects, last)
+        if np.min(short) < -CLEARANCE_TOLERANCE_M:
+            hit = objects[int(np.argmin(short))]
+            return Check(name, FAIL, f"the landing descends from the last pose onto {object_words(hit)} (end with "
+                                     "--end hold or rtl, or end the shot beside it)")
+    # The approach's legs are the route's (judged by route_to); the plan is judged here.
+    shot = np.zeros(len(sp.t), bool)
+    for phase, a, b in sp.phases:
+        shot |= (phase == "shot") & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
+    near = closest_approach(sp.position[shot], objects, legs=False)
+    if near.margin < -CLEARANCE_TOLERANCE_M:
+        k = int(np.flatnonzero(shot)[near.index])
+        return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                                 f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
+    mission = flight.mission_clearance
+    if mission is not None and mission.margin < -CLEARANCE_TOLERANCE_M:
+        from wyfiwyg_cli.export.formats import clearance_words
+
+        return Check(name, FAIL, clearance_words(mission, flight.firmware == "ardupilot")
+                     + ", or fly --mode stream")
+    if mission is not None and mission.margin < near.margin:
+        near = mission
+    over = ""
+    if route is not None and route.over:
+        over = (f"the approach crosses at {route.cruise:.1f} m, over "
+                + ", ".join(object_words(o) for o in route.over) + "; ")
+    if route is not None and route.around:
+        over += (f"the approach turns at {len(route.points) - 4} corner(s) around "
+                 + ", ".join(object_words(o) for o in route.around) + "; ")
+    if route is not None and route.inside:
+        over += ("the take-off point is inside " + ", ".join(object_words(o) for o in route.inside)
+                 + " (left out of the approach); ")
+    return Check(name, PASS, f"{over}closest {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                             f"{near.object.clearance:g} m)")
+
+
+def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
+    """An RTL from the shot's end (`sp` None) or, for a failsafe, from any point of the flight, against
+    the keep-out objects: the autopilot flies it at its own RTL altitude."""
+    from wyfiwyg_cli.route import RTL_CONE_SLOPE, RTL_DEFAULTS, object_words, rtl
+
+    firmware = info.firmware if info is not None else flight.firmware
+    default = RTL_DEFAULTS.get(firmware, RTL_DEFAULTS["ardupilot"])
+    param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else default
+    said = "" if info is not None and info.rtl_altitude is not None else \
+        f", {FIRMWARE_NAMES.get(firmware, firmware)}'s default"
+    cone = RTL_CONE_SLOPE if firmware == "ardupilot" else 0.0
+    back = rtl(points, home, list(flight.objects), alt, cone)
+    where = "from the shot's end" if sp is None else "from any point of the flight"
+    if not back.blocked:
+        return Check(name, PASS, f"{param} {alt:g} m{said}: the return {where} clears every keep-out object")
+    at = "" if sp is None else f" from t = {sp.t[back.index]:.1f} s ({sp.phase_at(float(sp.t[back.index]))})"
+    fix = f"{param} >= {back.needed:.1f} m"
+    if param == "RTL_ALT":
+        fix += f" ({math.ceil(back.needed * 100 - 0.01)} cm)"
+    if back.capped:
+        fix += " and RTL_CONE_SLOPE 0 (its cone keeps the return lower near home)"
+    return Check(name, FAIL, f"an RTL{at} at {param} {alt:g} m{said} crosses {object_words(back.object)}: it needs "
+                             f"{fix}")
 
 
 def _speeds(sp, info) -> Check:

@@ -70,6 +70,9 @@ class Prepared:
     items: list | None = None  # mission mode: exactly what is uploaded (ArduPilot home at seq 0)
     params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
     prediction: object = None  # ArduPilot missions: ardupilot_mission.Prediction of the engine's flight
+    route: object = None  # route.Route: the approach over the keep-out objects
+    excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
+    fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
 
     @property
     def failed(self) -> list:
@@ -98,13 +101,16 @@ def approach_vehicle(vehicle, info):
 
 
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
-    from wyfiwyg_cli.mavlink.stream import flight_setpoints
+    from wyfiwyg_cli.mavlink.stream import approach_route, flight_setpoints
+    from wyfiwyg_cli.scene import keep_out
 
     shot, traj = result.shot, result.trajectory
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
     yaw_now = float(traj.body_heading_rad[0])
-    setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), start, yaw_now, traj, options.rate_hz)
-    wp = items = prediction = None
+    objects = keep_out(shot.scene)
+    route = approach_route(start, traj, shot.limits, objects)
+    setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
+    wp = items = prediction = tuned = clearance = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
@@ -115,22 +121,51 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
 
             angle_max = info.capabilities.get("ANGLE_MAX", DEFAULT_ANGLE_MAX) if info is not None else DEFAULT_ANGLE_MAX
             tuned = tune(traj, options.tolerance_m, options.tolerance_deg,
-                         vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max)
+                         vehicle_params=info.engine_params if info is not None else {}, angle_max_rad=angle_max,
+                         objects=objects)
             wp, prediction = tuned.plan, tuned.prediction
             params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
         else:
-            wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware))
+            wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware),
+                                  objects=objects)
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
-                              home_alt=home.alt)
+                              home_alt=home.alt, route=route)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
+        if objects:
+            from wyfiwyg_cli.export.formats import mission_clearance
+
+            clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, tuned)
     if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
         params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
-    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm)
+    flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
+                                  clearance)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
                            options.accept_timing, options.tolerance_m)
-    return Prepared(firmware, setpoints, checks, wp, items, params, prediction)
+    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
+    if options.fence and objects:
+        from wyfiwyg_cli.mavlink.fence import exclusions
+
+        paths = _flown_paths(prepared, options, shot, info, start)
+        prepared.excluded, prepared.fence_notes = exclusions(objects, paths)
+    return prepared
+
+
+def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> list[np.ndarray]:
+    """Polylines of everything the vehicle flies: the setpoints (approach and plan), a mission's
+    straight legs, and an RTL's way home from the last pose."""
+    from wyfiwyg_cli.mavlink.watch import mission_path
+    from wyfiwyg_cli.preflight import home_enu
+
+    sp = prepared.setpoints
+    paths = [sp.position]
+    if prepared.waypoint_plan is not None:
+        paths.append(mission_path(start, prepared.route.cruise, prepared.waypoint_plan.waypoints,
+                                  prepared.route.via))
+    if options.end == "rtl":
+        paths.append(np.vstack([sp.position[-1], home_enu(shot, info)]))
+    return paths
 
 
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:
@@ -138,7 +173,7 @@ def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dic
     from wyfiwyg_cli.mavlink.watch import last_nav_seq, mission_path, watch_mission
 
     wps = prepared.waypoint_plan.waypoints
-    path = mission_path(info.position_enu, float(wps[0].position[2]), wps)
+    path = mission_path(info.position_enu, prepared.route.cruise, wps, prepared.route.via)
     return watch_mission(link, info.frame, path, last_nav_seq(prepared.items), prepared.setpoints.duration,
                          options.corridor_m, options.link_timeout_s, progress)
 
@@ -175,11 +210,14 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
     from wyfiwyg_cli.mavlink.watch import in_mission_mode
+    from wyfiwyg_cli.scene import keep_out
 
     shot = result.shot
     summary: dict = {}
     if options.fence:
-        summary.update(upload_fence(link, shot.limits, shot.origin))
+        summary.update(upload_fence(link, shot.limits, shot.origin, excluded=prepared.excluded))
+        if prepared.fence_notes:
+            summary["fence_skipped"] = prepared.fence_notes
     record = options.param_record or params.default_record_path()
     if options.mode == "mission":
         changed = params.apply(link, prepared.params, record)
@@ -219,7 +257,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     try:
         with holds_on_failure(link, on_hold):
             report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
-                                stream_options, progress, on_tick)
+                                stream_options, progress, on_tick, keep_out(shot.scene))
     finally:
         # GUIDED has stopped streaming (ended, or told to hold): the gains may go back now.
         if changed:
