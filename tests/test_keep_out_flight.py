@@ -202,6 +202,19 @@ def test_rtl_from_behind_a_tall_wall_needs_its_top():
     assert not route.rtl(points[1:], np.zeros(3), [tall], 15.0).blocked
 
 
+def test_rtl_cone_keeps_a_return_near_home_low_unless_the_vehicle_turns_it_off():
+    # 10 m from home, behind a wall 30 m tall 5 m from home: ArduCopter's cone (RTL_CONE_SLOPE 3) caps
+    # the return at 30 m there, whatever RTL_ALT is; a slope below 0.5 is no cone (config.h).
+    wall = SceneObject("box", "wall", np.array([0.0, -5.0, 15.0]), np.array([40.0, 1.0, 30.0]), clearance=2.0,
+                       keep_out=True)
+    points = np.array([[0.0, -10.0, 5.0]])
+    capped = route.rtl(points, np.zeros(3), [wall], 40.0)
+    assert capped.blocked and capped.capped
+    for slope in (0.0, 0.4):
+        assert not route.rtl(points, np.zeros(3), [wall], 40.0, slope).blocked
+    assert route.return_altitudes(points, np.zeros(3), 40.0, 0.4) == pytest.approx([40.0])
+
+
 def test_fence_uploads_the_objects_the_flight_stays_outside_of_as_exclusion_zones(tmp_path):
     import pymap3d
 

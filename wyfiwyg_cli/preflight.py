@@ -230,7 +230,9 @@ def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
     param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else default
     said = "" if info is not None and info.rtl_altitude is not None else \
         f", {FIRMWARE_NAMES.get(firmware, firmware)}'s default"
-    cone = RTL_CONE_SLOPE if firmware == "ardupilot" else 0.0
+    cone = 0.0
+    if firmware == "ardupilot":
+        cone = info.capabilities.get("RTL_CONE_SLOPE", RTL_CONE_SLOPE) if info is not None else RTL_CONE_SLOPE
     back = rtl(points, home, list(flight.objects), alt, cone)
     where = "from the shot's end" if sp is None else "from any point of the flight"
     if not back.blocked:

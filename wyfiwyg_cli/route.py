@@ -27,6 +27,7 @@ SAME_POINT_M = 0.05
 CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing altitude) is clear
 AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
 RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
+RTL_MIN_CONE_SLOPE = 0.5  # ArduCopter flies no cone below this (config.h)
 RTL_DEFAULTS = {"ardupilot": ("RTL_ALT", 15.0), "px4": ("RTL_RETURN_ALT", 60.0)}  # m above home
 
 
@@ -184,7 +185,7 @@ def return_altitudes(points, home, rtl_alt: float, cone_slope: float = RTL_CONE_
     p = np.asarray(points, float)
     up = p[:, 2] - home[2]
     target = np.maximum(rtl_alt, up)
-    if cone_slope > 0:
+    if cone_slope >= RTL_MIN_CONE_SLOPE:
         dist = np.hypot(p[:, 0] - home[0], p[:, 1] - home[1])
         target = np.minimum(target, np.maximum(dist * cone_slope, up))
     return np.maximum(target, up)

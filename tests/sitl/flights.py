@@ -30,6 +30,9 @@ ROOT = HERE.parents[1]
 WYFIWYG = [sys.executable, "-m", "wyfiwyg_cli"]
 DEFAULT_HOME = (-35.363261, 149.165230, 584.0)  # ArduPilot's own SITL field (CMAC), for shots without origin
 BASE_PORT = 5760
+# Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_ALT 15 m, in
+# ArduCopter's cone, would cross a silo (fly's preflight says so and names what it needs).
+SHOT_PARAMS = {"silos": {"RTL_ALT": 3500.0, "RTL_CONE_SLOPE": 0.0}}
 CALM, WINDY = {}, {"SIM_WIND_SPD": 5.0, "SIM_WIND_DIR": 45.0, "SIM_WIND_TURB": 1.0, "SIM_GPS1_NOISE": 0.5}
 # What the watcher asks for, at 10 Hz: positions, attitude, the gimbal, the mission's progress.
 WATCH_STREAMS = (32, 33, 30, 285, 42, 46)
@@ -135,12 +138,30 @@ def compare(plan: Path, log: Path, origin: list[str]) -> dict:
     return json.loads(r.stdout)
 
 
-def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instance: int, air: dict) -> dict:
+def flown_clearance(shot: Path, log: Path) -> dict | None:
+    """The whole flight's closest approach (take-off, approach and end too) to the shot's keep-out
+    objects, from the autopilot's own log: what `fly` routed, not only the shot that compare measures."""
+    from wyfiwyg_cli import scene
+    from wyfiwyg_cli.recordings import load_recording
+    from wyfiwyg_cli.shot import Origin, load_shot
+
+    s = load_shot(shot)
+    objects = scene.keep_out(s.scene)
+    if not objects:
+        return None
+    rec = load_recording(str(log), origin=s.origin if s.origin is not None else Origin(*DEFAULT_HOME))
+    near = scene.closest_approach(rec.position, objects, legs=False)
+    return {"object": near.object.name, "distance_m": round(near.distance, 2),
+            "clearance_m": near.object.clearance}
+
+
+def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instance: int, air: dict,
+            fence: bool = False) -> dict:
     name = f"{plan.name.removesuffix('.plan.json')}-{mode}" + ("-wind" if air else "")
     work = out / name
     home, has_origin = shot_home(shot)
     origin = [] if has_origin else ["--origin", ",".join(f"{v:.7f}" for v in home)]
-    sitl = Sitl(sitl_dir, work, instance, home, air)
+    sitl = Sitl(sitl_dir, work, instance, home, {**SHOT_PARAMS.get(shot.stem, {}), **air})
     watcher = Watcher(sitl.port + 2, work / "watch.tlog")
     watcher.start()
     duration = json.loads(plan.read_text())["summary"]["duration_s"]
@@ -150,6 +171,7 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
         r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", mode, "--arm", "--yes",
                  "--json", "--tlog", work / "fly.tlog", "--param-record", work / "params.json",
                  "--ready-timeout", "120", *(["--accept-timing"] if mode == "mission" else []),
+                 *(["--fence"] if fence else []),
                  *origin],
                 timeout=240 + 4 * duration)
         row["fly_exit"] = r.returncode
@@ -171,6 +193,8 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     log = sitl.dataflash()
     row["dataflash"] = compare(plan, log, origin) if log else {"error": "no DataFlash log"}
     row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
+    if log:
+        row["flown_clearance"] = flown_clearance(shot, log)
     return row
 
 
@@ -212,6 +236,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "sitl")
     ap.add_argument("--instance", type=int, default=3, help="SITL -I instance (ports 5760 + 10 I)")
     ap.add_argument("--json", type=Path, help="also write the figures to this file")
+    ap.add_argument("--fence", action="store_true", help="fly with --fence: the shot's fence and its keep-out "
+                                                        "objects uploaded as the autopilot's own")
     args = ap.parse_args(argv)
     sitl_dir = Path(args.sitl_dir).expanduser() if args.sitl_dir else None
     if sitl_dir is None or not binary(sitl_dir).exists():
@@ -231,7 +257,7 @@ def main(argv=None) -> int:
     for k, (shot, mode, air) in enumerate(flights, 1):
         plan = plans / f"{shot.stem}.plan.json"
         print(f"[{k}/{len(flights)}] {shot.name} {mode}{' wind' if air else ''}", file=sys.stderr, flush=True)
-        rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air))
+        rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air, args.fence))
         print(table(rows[-1:]), file=sys.stderr, flush=True)
     print(table(rows))
     if args.json:
