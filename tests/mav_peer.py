@@ -380,7 +380,11 @@ class Peer:
             if msg.seq == 0 and msg.mission_type == 0:
                 lat, lon, alt = self.home_geodetic()
                 frame, x, y, z = 0, int(lat * 1e7), int(lon * 1e7), float(alt)
-        self.mav.mission_item_int_send(255, 190, msg.seq, frame, m.command, m.current, m.autocontinue,
+        autocontinue = m.autocontinue
+        if self.faults.ardupilot_readback and msg.mission_type == 1:
+            # MissionItemProtocol_Fence::get_item_as_mission_item: param1, x, y and the command only.
+            frame, params, z, autocontinue = 0, [params[0], 0.0, 0.0, 0.0], 0.0, 0
+        self.mav.mission_item_int_send(255, 190, msg.seq, frame, m.command, m.current, autocontinue,
                                        *params, x, y, z, msg.mission_type)
 
     _on_MISSION_REQUEST = _on_MISSION_REQUEST_INT

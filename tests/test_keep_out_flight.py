@@ -244,6 +244,17 @@ def test_fence_uploads_the_objects_the_flight_stays_outside_of_as_exclusion_zone
     assert int(peer.params["FENCE_TYPE"]) & 4  # the polygon bit: ArduPilot enforces zones only with it
 
 
+def test_fence_read_back_as_arducopter_stores_it_is_the_fence_sent(tmp_path):
+    # ArduCopter SITL refused this upload before: its fence items read back with autocontinue 0 and
+    # seq 0 is a fence item, not home.
+    from tests.mav_peer import Faults
+
+    with Peer(faults=Faults(ardupilot_readback=True)) as peer:
+        r = run(shot_file(tmp_path), "--connect", peer.url, "--fence", "--json")
+        assert r.exit_code == 0, r.stderr
+        assert [m.command for m in peer.missions[1]] == [5004] + [5002] * 4
+
+
 def test_a_landing_onto_an_object_fails(tmp_path):
     path = tmp_path / "roof.yaml"
     path.write_text((SHOT % {"lat": EKF[0], "lon": EKF[1], "alt": EKF[2], "ceiling": 80})

@@ -181,19 +181,22 @@ def _same_heading(a: float, b: float, tol: float) -> bool:
     return abs((a - b + 180.0) % 360.0 - 180.0) <= tol
 
 
-def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str) -> list[str]:
+def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str,
+            mission_type: int = MISSION) -> list[str]:
     """Differences between what was sent and what the vehicle stores, after the normalisations a
     vehicle is allowed: float32 rounding of params, 1e-7 degree positions, ArduPilot's real home at
-    seq 0, its frame 0 for non-positional items, its unstored NAV_WAYPOINT and NAV_TAKEOFF param2-4, its
-    integer storage of some params (waypoint hold seconds, gimbal angles and rates; NaN stored as 0), and
-    headings stored modulo 360."""
+    seq 0 of a mission, its frame 0 for non-positional items, its unstored NAV_WAYPOINT and NAV_TAKEOFF
+    param2-4, its integer storage of some params (waypoint hold seconds, gimbal angles and rates; NaN
+    stored as 0), headings stored modulo 360, and a fence item's autocontinue, which it does not store
+    (MissionItemProtocol_Fence reads back 0)."""
     ardupilot = firmware == "ardupilot"
+    fence = mission_type == FENCE
     param_tol = 1.0 if ardupilot else 0.0
     problems = []
     if len(sent) != len(stored):
         return [f"the vehicle stores {len(stored)} items, {len(sent)} were sent"]
     for seq, (a, b) in enumerate(zip(sent, stored, strict=True)):
-        if ardupilot and seq == 0:
+        if ardupilot and seq == 0 and not fence:
             continue
         diffs = []
         if a.command != b.command:
@@ -214,7 +217,7 @@ def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str) -
                 diffs.append(f"position {a.x:.7f},{a.y:.7f} -> {b.x:.7f},{b.y:.7f}")
             if not _same(a.z, b.z, 0.01):  # ArduPilot stores centimetres
                 diffs.append(f"altitude {a.z:g} -> {b.z:g}")
-        if a.autocontinue != b.autocontinue:
+        if a.autocontinue != b.autocontinue and not (ardupilot and fence):
             diffs.append("autocontinue")
         if diffs:
             problems.append(f"item {seq}: " + ", ".join(diffs))
@@ -227,7 +230,7 @@ def upload_verified(link, items: list[MissionItem], mission_type: int = MISSION,
     start = time.monotonic()
     upload(link, items, mission_type, timeouts)
     stored = download(link, mission_type, timeouts)
-    problems = compare(items, stored, link.firmware)
+    problems = compare(items, stored, link.firmware, mission_type)
     if problems:
         kind = TYPE_NAMES.get(mission_type, str(mission_type))
         raise LinkError(f"{kind} read back differs from what was sent", problems=[
