@@ -41,6 +41,8 @@ def _save_to_page(tmp: Path) -> list[float]:
     arrived = threading.Condition()
     try:
         url = re.search(r"http://\S+/", proc.stderr.readline()).group(0)
+        # Each save prints its news: unread, a full pipe would stop the watcher mid-write.
+        threading.Thread(target=proc.stderr.read, daemon=True).start()
         events = urllib.request.urlopen(url + "events", timeout=60)
 
         def read():
