@@ -152,7 +152,10 @@ def bench_bundled() -> str:
         t, solved = median_time(lambda s=shot: solve_checked(s), 5)
         rows.append([path.name, f"{shot.duration:.0f} s", len(shot.keyframes), solved.qp.layout.stages,
                      f"{t * 1e3:.1f}", solved.solver.name, solved.solution.iterations])
-        if solved.qp.layout.stages <= 1000:  # the long valley's factorisations cost more per stage
+        # The long valley's factorisations cost more per stage; keep-out rounds (PIQP's by design) are
+        # the keep-out table's.
+        rounds = solved.keep_out.rounds if solved.keep_out is not None else 0
+        if solved.qp.layout.stages <= 1000 and not rounds:
             per_stage[solved.solver.name].append(t / solved.qp.layout.stages)
     out = table("Bundled shots: plan (assemble + solve + check), ms median of 5",
                 ["shot", "T", "keyframes", "stages", "ms", "solver", "iterations"], rows)
