@@ -54,6 +54,21 @@ def test_a_save_publishes_the_plan_with_its_summary_and_samples(shot):
     assert not replanner.step()  # nothing more pending
 
 
+def test_the_map_gets_solids_as_they_stand_and_their_clearance(tmp_path):
+    # orbit's lighthouse is a cylinder: a circle on the map, and a wider one for its clearance
+    orbit = tmp_path / "o.yaml"
+    shutil.copy(SHOTS_DIR / "orbit.yaml", orbit)
+    hub, replanner = _replanner([orbit])
+    replanner.saved(0)
+    replanner.step()
+    (tower,) = [o for o in hub.sections[0].state()["plan"]["scene"] if o["kind"] == "cylinder"]
+    shot_object = next(o for o in hub.sections[0].frames.result.shot.scene if o.kind == "cylinder")
+    centre = np.array(tower["center"][:2])
+    for key, radius in (("footprint", shot_object.radius), ("grown", shot_object.radius + shot_object.clearance)):
+        r = np.linalg.norm(np.array(tower[key]) - centre, axis=1)
+        assert len(r) >= 16 and r.min() >= radius - 0.01 and r.max() <= radius * 1.02 + 0.01, key
+
+
 def test_a_broken_save_shows_its_error_and_keeps_the_last_good_plan(shot):
     hub, replanner = _replanner([shot])
     replanner.saved(0)

@@ -83,6 +83,10 @@ def test_the_page_follows_the_saves(browser, tmp_path, record_property):
         _until(browser, lambda d: _frame(d, "naturalWidth") == 640, "the camera frame")
         _until(browser, lambda d: "o.yaml" in _text(d, "#shot-1 h2")
                and "lighthouse orbit" in _text(d, "#shot-1 pre.summary"), "the second shot's own section")
+        # reveal's wall and dome, orbit's lighthouse: drawn as they stand, each with its clearance dashed
+        count = "return document.querySelectorAll(arguments[0]).length"
+        assert [browser.execute_script(count, f"#shot-{i} svg polygon.{kind}") for i in (0, 1)
+                for kind in ("solid", "keepout")] == [2, 2, 1, 1]
         screenshot = np.asarray(Image.open(io.BytesIO(browser.get_screenshot_as_png())).convert("RGB"))
         assert len(np.unique(screenshot.reshape(-1, 3), axis=0)) > 200 and screenshot.std() > 20  # not blank
 

@@ -44,8 +44,7 @@ def plan_payload(result, table: str) -> dict:
                   "error_heading_deg": round(float(np.degrees(errs["heading_rad"][i])), 2),
                   "error_pitch_deg": round(float(np.degrees(errs["pitch_rad"][i])), 2)}
                  for i, (k, t) in enumerate(zip(shot.keyframes, traj.keyframe_times, strict=True))]
-    scene = [{"kind": o.kind, "name": o.name, "center": None if o.center is None else _r(o.center, 2),
-              "size": None if o.size is None else _r(o.size, 2)} for o in shot.scene]
+    scene = [_scene_object(o) for o in shot.scene]
     lim = shot.limits
     return {
         "name": shot.name,
@@ -59,3 +58,15 @@ def plan_payload(result, table: str) -> dict:
                    "max_distance": lim.max_distance,
                    "fence": None if lim.fence is None else _r(lim.fence, 2)},
     }
+
+
+def _scene_object(o) -> dict:
+    """A scene object for the map: a solid's footprint (turned boxes and cylinders as they stand) and,
+    for one kept out, the footprint grown by its clearance, as the preview's map draws them."""
+    from wyfiwyg_cli import scene
+
+    d = {"kind": o.kind, "name": o.name, "center": None if o.center is None else _r(o.center, 2)}
+    if o.kind in ("box", "cylinder"):
+        d["footprint"] = _r(scene.outline(o), 2)
+        d["grown"] = _r(scene.outline(o, o.clearance), 2) if o.keep_out else None
+    return d

@@ -96,8 +96,7 @@ function mapChart(box, plan) {
   const xs = s.east.concat(plan.keyframes.map((k) => k.asked[0]));
   const ys = s.north.concat(plan.keyframes.map((k) => k.asked[1]));
   for (const o of plan.scene) {
-    if (o.kind === "box") { xs.push(o.center[0] - o.size[0] / 2, o.center[0] + o.size[0] / 2);
-                            ys.push(o.center[1] - o.size[1] / 2, o.center[1] + o.size[1] / 2); }
+    for (const p of o.grown || o.footprint || []) { xs.push(p[0]); ys.push(p[1]); }
     if (o.kind === "point") { xs.push(o.center[0]); ys.push(o.center[1]); }
   }
   const [x0, x1] = extent(xs, 0.08), [y0, y1] = extent(ys, 0.08);
@@ -117,9 +116,13 @@ function mapChart(box, plan) {
   if (lim.fence) svg("polygon", { points: lim.fence.map((p) => `${sx(p[0])},${sy(p[1])}`).join(" "), class: "limit" }, root);
   if (lim.max_distance) svg("circle", { cx: sx(0), cy: sy(0), r: lim.max_distance * k, class: "limit" }, root);
   for (const o of plan.scene) {
-    if (o.kind === "box") {
-      svg("rect", { x: sx(o.center[0] - o.size[0] / 2), y: sy(o.center[1] + o.size[1] / 2), width: o.size[0] * k,
-                    height: o.size[1] * k, fill: "#c8a078", "fill-opacity": 0.55, stroke: "#7a5a3a" }, root);
+    if (o.footprint) {
+      // Solids as they stand (turned boxes, cylinders); a kept-out one's clearance dashed around it.
+      const outline = (pts) => pts.map((p) => `${sx(p[0])},${sy(p[1])}`).join(" ");
+      if (o.grown) svg("polygon", { points: outline(o.grown), fill: "none", stroke: "#7a5a3a",
+                                    "stroke-dasharray": "4 3", class: "keepout" }, root);
+      svg("polygon", { points: outline(o.footprint), fill: "#c8a078", "fill-opacity": 0.55, stroke: "#7a5a3a",
+                       class: "solid" }, root);
       svg("text", { x: sx(o.center[0]), y: sy(o.center[1]), "text-anchor": "middle" }, root).textContent = o.name;
     } else if (o.kind === "point") {
       svg("text", { x: sx(o.center[0]), y: sy(o.center[1]) + 4, "text-anchor": "middle", fill: "#7a3a3a" }, root)
