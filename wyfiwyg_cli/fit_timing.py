@@ -28,8 +28,16 @@ import numpy as np
 from wyfiwyg_cli import metrics
 from wyfiwyg_cli.errors import InfeasibleError, InputError, ResultError, SolverError
 from wyfiwyg_cli.plannable import precheck
-from wyfiwyg_cli.planner import PlanResult, Solved, binding_limits, bound_excess, plan_shot, solve_checked
-from wyfiwyg_cli.planner import _missed as missed_in
+from wyfiwyg_cli.planner import (
+    PlanResult,
+    Solved,
+    beyond_gimbal,
+    binding_limits,
+    bound_excess,
+    missed_mask,
+    plan_shot,
+    solve_checked,
+)
 from wyfiwyg_cli.reach import segment_bounds
 from wyfiwyg_cli.shot import Shot
 from wyfiwyg_cli.timing import piqp_plans
@@ -95,10 +103,9 @@ class FitResult:
 def unreachable(shot: Shot, tolerance_deg: float) -> None:
     """InputError naming each keyframe that no timing can reach, and the limit."""
     lo, hi = shot.vehicle.gimbal_pitch_range
-    tol = math.radians(tolerance_deg)
     bad = [f"{k.label}: pitch {math.degrees(k.pitch_rad):g} deg is beyond the gimbal's range "
            f"(vehicle.gimbal_pitch_range {math.degrees(lo):g}..{math.degrees(hi):g} deg)"
-           for k in shot.keyframes if not lo - tol <= k.pitch_rad <= hi + tol]
+           for k in shot.keyframes if beyond_gimbal(shot, k, tolerance_deg)]
     if bad:
         raise InputError(f"{shot.file}: no timing reaches every keyframe: {'; '.join(bad)}")
 
@@ -113,19 +120,16 @@ class _Probe:
         self.solves = 0
         self.piqp_solves = 0
 
-    def times(self, durations: np.ndarray) -> np.ndarray:
-        return times_for(self.shot, durations)
-
     def missed(self, durations: np.ndarray) -> np.ndarray:
         key = durations.tobytes()
         if key not in self.seen:
             self.solves += 1
-            retimed = self.shot.with_times(self.times(durations))
+            retimed = self.shot.with_times(times_for(self.shot, durations))
             try:
                 self.last = solve_checked(retimed, backend=self.backend, previous=self.last)
                 self.piqp_solves += self.last.solver.name == "piqp"
                 errs = metrics.keyframe_errors(self.last.trajectory, retimed)
-                self.seen[key] = missed_in(errs, self.tol_m, self.tol_deg)
+                self.seen[key] = missed_mask(errs, self.tol_m, self.tol_deg)
             except (SolverError, InfeasibleError):
                 self.seen[key] = np.ones(len(self.shot.keyframes), bool)
         return self.seen[key]
@@ -213,7 +217,7 @@ def fit_timing(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
     unreachable(shot, tolerance_deg)
     before = plan_shot(shot, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg, backend=backend)
     d0 = np.diff(shot.times) - shot.holds[:-1]
-    missed = missed_in(metrics.keyframe_errors(before.trajectory, shot), tolerance_m, tolerance_deg)
+    missed = missed_mask(metrics.keyframe_errors(before.trajectory, shot), tolerance_m, tolerance_deg)
     if not missed.any():
         return FitResult(shot, before, before, _segments(shot, d0, d0, before), "unchanged", 0.0, 0.0, 1,
                          piqp_plans(before), time.perf_counter() - t_start)

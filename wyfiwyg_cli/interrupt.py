@@ -130,7 +130,7 @@ def in_worker(fn, *args, **kwargs):
         with lock:
             waiting[0] = False
         if got in (signal.SIGTERM, signal.SIGINT):
-            _ABANDONED.append(worker)
+            abandon(worker)
             raise Terminated() if got == signal.SIGTERM else KeyboardInterrupt
     finally:
         with lock:

@@ -198,7 +198,7 @@ def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot,
     return normal, offset, np.einsum("si,si->s", normal, p) - offset
 
 
-def _rows(qp, slots: Slots, normal: np.ndarray, lower: np.ndarray, mass: float) -> sp.csc_matrix:
+def _rows(qp, slots: Slots, normal: np.ndarray, mass: float) -> sp.csc_matrix:
     """The rows n . (r_i + v_i tau + F_i tau^2 / (2 m)), all nine entries stored (zeros too) so that
     the sparsity pattern depends on the slots only."""
     lay = qp.layout
@@ -221,7 +221,7 @@ def with_rows(base, slots: Slots, normal, offset, objects, mass):
             groups.append(name)
         group_of.append(groups.index(name))
     return replace(
-        base, A=sp.vstack([base.A, _rows(base, slots, normal, lower, mass)], format="csc"),
+        base, A=sp.vstack([base.A, _rows(base, slots, normal, mass)], format="csc"),
         l=np.concatenate([base.l, lower]), u=np.concatenate([base.u, np.full(len(lower), np.inf)]),
         row_group=np.concatenate([base.row_group, np.array(group_of, int)[slots.obj]]),
         row_time=np.concatenate([base.row_time, slots.stage * base.dt]), groups=groups)

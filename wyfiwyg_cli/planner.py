@@ -106,7 +106,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
     warnings = []
     touching = (over > -BOUND_TOLERANCE) & (qp.u > qp.l)
     times = shot.times
-    missed = _missed(errs, tol_m, tol_deg)
+    missed = missed_mask(errs, tol_m, tol_deg)
     bounds = segment_bounds(shot) if missed.any() else []
     for k in shot.keyframes:
         if not missed[k.index]:
@@ -145,8 +145,7 @@ MAX_EPISODES = 6  # listed per limit in a warning
 def _time_hint(shot: Shot, k, bounds: list[tuple[float, str]], tol_deg: float) -> str:
     """What time would reach a missed keyframe, without solving: the segments beside it at their
     stop-to-stop time (reach.py) where theirs is shorter, and the command that fits the timing."""
-    lo, hi = shot.vehicle.gimbal_pitch_range
-    if not lo - math.radians(tol_deg) <= k.pitch_rad <= hi + math.radians(tol_deg):
+    if beyond_gimbal(shot, k, tol_deg):
         return ""  # no time reaches it
     times, holds, keyframes = shot.times, shot.holds, shot.keyframes
     longer = []
@@ -161,6 +160,12 @@ def _time_hint(shot: Shot, k, bounds: list[tuple[float, str]], tol_deg: float) -
     if not longer:
         return f"; a longer time may reach it: {fix}"
     return f"; {' and '.join(longer)} would reach it: {fix}"
+
+
+def beyond_gimbal(shot: Shot, k, tol_deg: float) -> bool:
+    """A keyframe pitch outside the gimbal's range by more than the tolerance: no timing reaches it."""
+    lo, hi = shot.vehicle.gimbal_pitch_range
+    return not lo - math.radians(tol_deg) <= k.pitch_rad <= hi + math.radians(tol_deg)
 
 
 def episodes(times: np.ndarray, dt: float) -> list[tuple[float, float]]:
@@ -312,11 +317,11 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
 
 
 def missed_keyframes(result: PlanResult, tolerance_m: float, tolerance_deg: float) -> list[str]:
-    missed = _missed(metrics.keyframe_errors(result.trajectory, result.shot), tolerance_m, tolerance_deg)
+    missed = missed_mask(metrics.keyframe_errors(result.trajectory, result.shot), tolerance_m, tolerance_deg)
     return [k.label for k in result.shot.keyframes if missed[k.index]]
 
 
-def _missed(errs: dict, tol_m: float, tol_deg: float) -> np.ndarray:
+def missed_mask(errs: dict, tol_m: float, tol_deg: float) -> np.ndarray:
     """Per keyframe: farther than the tolerance in position, heading or pitch."""
     tol = math.radians(tol_deg)
     return (errs["position_m"] > tol_m) | (errs["heading_rad"] > tol) | (errs["pitch_rad"] > tol)

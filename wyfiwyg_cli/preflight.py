@@ -172,7 +172,7 @@ def _keep_out(flight, home: np.ndarray) -> Check:
     """The approach's route, the plan (as streamed, or as the mission is predicted to fly it) and a
     landing's descent against the keep-out objects, each grown by its clearance."""
     from wyfiwyg_cli.route import keeps, object_words
-    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, closest_approach, segment_distance
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, clips, closest_approach, segment_distance
 
     name = "keep-out"
     route = flight.route
@@ -194,12 +194,12 @@ def _keep_out(flight, home: np.ndarray) -> Check:
     for phase, a, b in sp.phases:
         shot |= (phase == "shot") & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
     near = closest_approach(sp.position[shot], objects, legs=False)
-    if near.margin < -CLEARANCE_TOLERANCE_M:
+    if clips(near):
         k = int(np.flatnonzero(shot)[near.index])
         return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
                                  f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
     mission = flight.mission_clearance
-    if mission is not None and mission.margin < -CLEARANCE_TOLERANCE_M:
+    if clips(mission):
         from wyfiwyg_cli.export.formats import clearance_words
 
         return Check(name, FAIL, clearance_words(mission, flight.firmware == "ardupilot")

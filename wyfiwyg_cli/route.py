@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from wyfiwyg_cli import scene
+from wyfiwyg_cli.mavlink.legs import SAME_POINT_M
 
-SAME_POINT_M = 0.05
 CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing altitude) is clear
 AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
 RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
@@ -191,7 +191,8 @@ def return_altitudes(points, home, rtl_alt: float, cone_slope: float = RTL_CONE_
     return np.maximum(target, up)
 
 
-def _crossing(points: np.ndarray, home: np.ndarray, objects: list, altitude: np.ndarray) -> np.ndarray:
+def _crossing(points: np.ndarray, home: np.ndarray, objects: list, altitude: np.ndarray,
+              keep: np.ndarray) -> np.ndarray:
     """(M, K) whether the straight return at `altitude` (above home) from each point comes within an
     object's clearance (or closer than the point already is): the climb there, then the leg home."""
     z = home[2] + altitude
@@ -199,7 +200,7 @@ def _crossing(points: np.ndarray, home: np.ndarray, objects: list, altitude: np.
     homes = np.column_stack([np.tile(home[:2], (len(points), 1)), z])
     climb, _ = scene.segment_distance(points, top, objects, grown=False)
     across, _ = scene.segment_distance(top, homes, objects, grown=False)
-    return np.minimum(climb, across) - keeps(objects, points) < -CLEAR_M
+    return np.minimum(climb, across) - keep < -CLEAR_M
 
 
 def rtl(points, home, objects: list, rtl_alt: float, cone_slope: float = RTL_CONE_SLOPE) -> Return:
@@ -212,7 +213,8 @@ def rtl(points, home, objects: list, rtl_alt: float, cone_slope: float = RTL_CON
     if not objects or not len(p):
         return Return(False)
     alt = return_altitudes(p, home, rtl_alt, cone_slope)
-    hit = _crossing(p, home, objects, alt)
+    keep = keeps(objects, p)
+    hit = _crossing(p, home, objects, alt, keep)
     bad = np.any(hit, axis=1)
     if not np.any(bad):
         return Return(False)
@@ -222,7 +224,7 @@ def rtl(points, home, objects: list, rtl_alt: float, cone_slope: float = RTL_CON
     need = alt[bad].copy()
     q = p[bad]
     for _ in range(len(objects)):
-        meets = _crossing(q, home, objects, need)
+        meets = _crossing(q, home, objects, need, keep[bad])
         if not np.any(meets):
             break
         need = np.maximum(need, np.max(np.where(meets, tops[None, :] + CLEAR_M, -np.inf), axis=1))

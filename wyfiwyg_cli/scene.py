@@ -179,6 +179,12 @@ class Approach:
     fraction: float  # along that leg, 0 to 1 (0 for points)
 
 
+def clips(approach: Approach | None) -> bool:
+    """Whether a path's closest approach gives up more of an object's clearance than the keep-out
+    measure allows."""
+    return approach is not None and approach.margin < -CLEARANCE_TOLERANCE_M
+
+
 def closest_approach(points, objects: list[SceneObject], legs: bool = True) -> Approach | None:
     """The closest approach of a path of (M, 3) points to `objects`, taking consecutive points as
     straight legs (the way a waypoint mission flies) or, with `legs=False`, the points alone (a

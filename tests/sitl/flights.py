@@ -138,7 +138,7 @@ def compare(plan: Path, log: Path, origin: list[str]) -> dict:
     return json.loads(r.stdout)
 
 
-def flown_clearance(shot: Path, log: Path) -> dict | None:
+def flown_clearance(shot: Path, log: Path, home) -> dict | None:
     """The whole flight's closest approach (take-off, approach and end too) to the shot's keep-out
     objects, from the autopilot's own log: what `fly` routed, not only the shot that compare measures."""
     from wyfiwyg_cli import scene
@@ -149,7 +149,7 @@ def flown_clearance(shot: Path, log: Path) -> dict | None:
     objects = scene.keep_out(s.scene)
     if not objects:
         return None
-    rec = load_recording(str(log), origin=s.origin if s.origin is not None else Origin(*DEFAULT_HOME))
+    rec = load_recording(str(log), origin=Origin(*home))
     near = scene.closest_approach(rec.position, objects, legs=False)
     return {"object": near.object.name, "distance_m": round(near.distance, 2),
             "clearance_m": near.object.clearance}
@@ -194,7 +194,7 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     row["dataflash"] = compare(plan, log, origin) if log else {"error": "no DataFlash log"}
     row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
     if log:
-        row["flown_clearance"] = flown_clearance(shot, log)
+        row["flown_clearance"] = flown_clearance(shot, log, home)
     return row
 
 

@@ -53,7 +53,7 @@ def command(
     max_iter: int = typer.Option(60, "--max-iter", help="Iteration cap of the descent.", min=1),
     rtol: float = typer.Option(1e-5, "--rtol", help="Stop when the relative improvement falls below this.",
                                min=0),
-    camera_weight: float = typer.Option(
+    camera_weight: float | None = typer.Option(
         None, "--camera-weight", help="How much the camera's smoothness counts against the position's, each "
         "relative to its value at the start times, >= 0 (default 0.5; more favours the camera's rotation)."),
     feasible: bool = typer.Option(False, "--feasible", help="Instead: the timing nearest the file's at which "

@@ -234,14 +234,6 @@ def _clearance(flight, objects: list):
     return closest_approach(flight.position, list(objects), legs=False) if flight is not None else None
 
 
-def clips(approach) -> bool:
-    """Whether a flight's closest approach (scene.Approach or None) gives up more of an object's
-    clearance than the keep-out measure allows."""
-    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M
-
-    return approach is not None and approach.margin < -CLEARANCE_TOLERANCE_M
-
-
 def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoints: int | None = None,
          vehicle_params: dict[str, float] | None = None, raise_limits: bool = True,
          angle_max_rad: float = math.radians(30.0), objects: list = ()) -> TunedMission:
@@ -250,6 +242,8 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     parameters as they are), and the prediction. The engine slows for every waypoint it passes, so
     the waypoints of the tolerances are only where the search starts: coarser ones (LADDER times the
     tolerances) often keep the plan's pace far better, and the one that scores best is kept."""
+    from wyfiwyg_cli.scene import clips
+
     params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
     engine = WpnavParams.from_params({**(vehicle_params or {}), **params})
     top = float(np.max(np.linalg.norm(traj.velocity[:, :2], axis=1), initial=0.0))

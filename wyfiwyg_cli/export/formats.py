@@ -139,9 +139,10 @@ def clearance_words(near, engine: bool) -> str:
     for ArduCopter's waypoint engine."""
     model = ("as ArduCopter's waypoint engine is predicted to fly it" if engine else
              "flown straight between its waypoints")
-    return (f"the mission ({model}) comes {near.distance:.2f} m from scene {near.object.kind} "
-            f"'{near.object.name}' (clearance {near.object.clearance:g} m): a smaller --tolerance-m adds waypoints "
-            "near it")
+    from wyfiwyg_cli.route import object_words
+
+    return (f"the mission ({model}) comes {near.distance:.2f} m from {object_words(near.object)} "
+            f"(clearance {near.object.clearance:g} m): a smaller --tolerance-m adds waypoints near it")
 
 
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,
@@ -149,7 +150,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     """Render `traj` in `fmt` (origin may be None only for non-geographic formats); a waypoint
     mission's legs, and a MAVLink mission's take-off, keep clear of the keep-out `objects`."""
     from wyfiwyg_cli.export import dji_kmz, geojson, kml, mavlink_items, qgc_plan, trajectory_csv, wpl
-    from wyfiwyg_cli.export.ardupilot_mission import clips
+    from wyfiwyg_cli.scene import clips
 
     opts = options or ExportOptions()
     if fmt.geographic:

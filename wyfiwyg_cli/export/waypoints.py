@@ -201,10 +201,10 @@ def _clearance_error(pos: np.ndarray, objects: list, tolerance_m: float):
     sample to split it at and the error there (above 1 when the leg comes too close, else 0)."""
     if not objects:
         return None
-    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, segment_distance, signed_distance
+    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, clearances, segment_distance, signed_distance
 
     own = signed_distance(pos, objects, grown=False)  # (n, K) the plan's distance to each object
-    clearance = np.array([o.clearance for o in objects])
+    clearance = clearances(objects)
 
     def error(a: int, b: int) -> tuple[int, float]:
         allowed = np.minimum(clearance, own[a : b + 1].min(axis=0)) - CLEARANCE_TOLERANCE_M

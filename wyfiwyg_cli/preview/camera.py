@@ -213,6 +213,12 @@ class SceneRenderer:
         ground = max(200.0, 2 * extent + 100.0)
         return cls(shot.scene, intr, ground, **kwargs)
 
+    @classmethod
+    def for_plan(cls, result, width: int, **kwargs) -> SceneRenderer:
+        """Renderer of a plan's scene, its grid covering the path."""
+        extent = float(np.abs(result.trajectory.position[:, :2]).max())
+        return cls.for_shot(result.shot, width, extent=extent, **kwargs)
+
     # ---- rendering
     def render(self, view: View, markers: tuple[Marker, ...] = ()) -> np.ndarray:
         """(H, W, 3) uint8 image of the scene from `view`. `markers` (say, a look_at target) are

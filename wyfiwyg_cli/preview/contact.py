@@ -28,12 +28,8 @@ def keyframe_views(result) -> list[tuple[View, View, tuple[Marker, ...]]]:
 
 def render_keyframes(result, width: int = FRAME_WIDTH) -> list[tuple[np.ndarray, np.ndarray]]:
     """(asked image, delivered image) per keyframe."""
-    renderer = SceneRenderer.for_shot(result.shot, width, extent=_extent(result))
+    renderer = SceneRenderer.for_plan(result, width)
     return [(renderer.render(a, m), renderer.render(d, m)) for a, d, m in keyframe_views(result)]
-
-
-def _extent(result) -> float:
-    return float(np.abs(result.trajectory.position[:, :2]).max())
 
 
 def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):

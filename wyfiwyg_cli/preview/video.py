@@ -48,8 +48,7 @@ def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]
 
     traj = result.trajectory
     pose = traj.sample(fps)
-    renderer = SceneRenderer.for_shot(result.shot, width, extent=float(np.abs(traj.position[:, :2]).max()),
-                                      supersample=1 if width >= 960 else 2)
+    renderer = SceneRenderer.for_plan(result, width, supersample=1 if width >= 960 else 2)
     size = max(8, width // 40)
     for t, p, h, pitch in zip(pose.t, pose.position, pose.heading_rad, pose.pitch_rad, strict=True):
         img = Image.fromarray(renderer.render(View(p, float(h), float(pitch))))

@@ -20,7 +20,6 @@ class PlanFrames:
 
     def __init__(self, result):
         self.result = result
-        self._extent = float(np.abs(result.trajectory.position[:, :2]).max())
         self._lock = threading.Lock()  # the server's threads share the renderers and the keyframes' PNGs
         self._renderers: dict[int, SceneRenderer] = {}
         self._keyframes: dict[tuple[int, bool], bytes] = {}
@@ -28,7 +27,7 @@ class PlanFrames:
     def _renderer(self, width: int) -> SceneRenderer:
         with self._lock:
             if width not in self._renderers:
-                self._renderers[width] = SceneRenderer.for_shot(self.result.shot, width, extent=self._extent)
+                self._renderers[width] = SceneRenderer.for_plan(self.result, width)
             return self._renderers[width]
 
     def at_time(self, t: float) -> bytes:

@@ -145,7 +145,7 @@ class Replanner:
             self._retimed(section, *job[1:])
         return True
 
-    def _solve(self, section: Section, shot_or_file):
+    def _solve(self, shot_or_file):
         """(result, None) of planning a shot (or loading then planning a file), or (None, the error):
         never raises but for an interrupt."""
         from wyfiwyg_cli.planner import plan_shot
@@ -156,11 +156,10 @@ class Replanner:
             result = plan_shot(shot, tolerance_m=self.options.tolerance_m, tolerance_deg=self.options.tolerance_deg)
         except Exception as exc:  # noqa: BLE001 - the watcher outlives any one save
             return None, exc
-        result.summary["file"] = section.file
         return result, None
 
     def _plan(self, section: Section, generation: int) -> None:
-        result, error = self._solve(section, section.file)
+        result, error = self._solve(section.file)
         with self.hub.cond:
             if generation != section.generation or self.hub.closed:
                 return  # a newer save came while this one planned: its own job is pending
@@ -211,7 +210,7 @@ class Replanner:
             lines = [f"--optimize-time: {line}" for line in answer["error"]]
             result, error = None, WyfiwygError(lines[0], problems=lines)
         else:
-            result, error = self._solve(section, shot.with_times(answer["times"]))
+            result, error = self._solve(shot.with_times(answer["times"]))
         with self.hub.cond:
             if generation != section.generation or self.hub.closed:
                 return
