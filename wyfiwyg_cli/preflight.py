@@ -46,6 +46,7 @@ class FlightPlan:
     route: object = None  # route.Route of the approach over them
     firmware: str = "ardupilot"
     mission_clearance: object = None  # scene.Approach: a mission's closest to an object, as its engine flies it
+    onboard: bool = False  # an ArduPilot mission that plays the setpoints on board (GUIDED's controller)
 
 
 def failures(checks: list[Check]) -> list[Check]:
@@ -69,7 +70,9 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
             checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
         checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
     checks.append(_speeds(flight.setpoints, info))
-    checks.append(_capabilities(flight.setpoints, info, flight.mode, params or {}, shot.vehicle.drag))
+    # A mission played on board is flown by GUIDED's controller, as a stream is.
+    control = "stream" if flight.onboard else flight.mode
+    checks.append(_capabilities(flight.setpoints, info, control, params or {}, shot.vehicle.drag))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
     if prediction is not None:
@@ -334,8 +337,12 @@ def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
     """What a mission keeps of the plan's timing as ArduCopter's engine is predicted to fly it: the
     duration, and the position at equal time (the mission tolerance, when that is larger)."""
     from wyfiwyg_cli.export.ardupilot_mission import GOAL_DURATION, GOAL_RMS_M
+    from wyfiwyg_cli.export.ardupilot_script import SCRIPT_WORDS
 
     p = prediction
+    if p.onboard:
+        return Check("mission timing", PASS, f"the vehicle plays the plan's setpoints on board ({SCRIPT_WORDS}): "
+                                             f"{p.duration_s:.1f} s, on the plan's clock")
     limit = max(GOAL_RMS_M, tolerance_m)
     ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
     detail = (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "

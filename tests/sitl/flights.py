@@ -33,6 +33,8 @@ BASE_PORT = 5760
 # Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_ALT 15 m, in
 # ArduCopter's cone, would cross a silo (fly's preflight says so and names what it needs).
 SHOT_PARAMS = {"silos": {"RTL_ALT": 3500.0, "RTL_CONE_SLOPE": 0.0}}
+# Every SITL runs Lua scripts, as a vehicle must for a mission played on board (fly --onboard, the default).
+SITL_PARAMS = {"SCR_ENABLE": 1.0}
 CALM, WINDY = {}, {"SIM_WIND_SPD": 5.0, "SIM_WIND_DIR": 45.0, "SIM_WIND_TURB": 1.0, "SIM_GPS1_NOISE": 0.5}
 # What the watcher asks for, at 10 Hz: positions, attitude, the gimbal, the mission's progress.
 WATCH_STREAMS = (32, 33, 30, 285, 42, 46)
@@ -161,7 +163,7 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     work = out / name
     home, has_origin = shot_home(shot)
     origin = [] if has_origin else ["--origin", ",".join(f"{v:.7f}" for v in home)]
-    sitl = Sitl(sitl_dir, work, instance, home, {**SHOT_PARAMS.get(shot.stem, {}), **air})
+    sitl = Sitl(sitl_dir, work, instance, home, {**SITL_PARAMS, **SHOT_PARAMS.get(shot.stem, {}), **air})
     watcher = Watcher(sitl.port + 2, work / "watch.tlog")
     watcher.start()
     duration = json.loads(plan.read_text())["summary"]["duration_s"]

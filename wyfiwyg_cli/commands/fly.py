@@ -63,6 +63,11 @@ def command(
     accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
                                        "waypoint engine is predicted to miss the plan's timing (duration "
                                        "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
+    onboard: bool = typer.Option(True, "--onboard/--waypoints", help="ArduPilot mission on a vehicle that runs "
+                                 "Lua scripts (SCR_ENABLE 1): the vehicle plays the plan's setpoints on board, "
+                                 "on the plan's clock (one NAV_SCRIPT_TIME item; the script and setpoints go "
+                                 "by MAVLink FTP to its scripts folder). --waypoints: a waypoint mission, as "
+                                 "for a vehicle without scripting."),
     tlog: Path | None = typer.Option(None, "--tlog", help="Record the MAVLink traffic with the vehicle, both "
                                      "directions, to this .tlog file (for compare and import-flight)."),
     param_record: Path | None = typer.Option(None, "--param-record", help="Where the original values of "
@@ -83,7 +88,7 @@ def command(
     from wyfiwyg_cli.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
-                         tolerance_deg, gimbal, video, param_record, accept_timing)
+                         tolerance_deg, gimbal, video, param_record, accept_timing, onboard)
     options.check()
     if not (math.isfinite(ready_timeout) and ready_timeout > 0):
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")

@@ -69,13 +69,14 @@ class Prediction:
     pitch_max_deg: float
     duration_s: float  # first waypoint to last waypoint, as the engine flies it
     plan_duration_s: float
+    onboard: bool = False  # the setpoints played on board (ardupilot_script), not the waypoint engine
 
     @property
     def duration_error(self) -> float:
         return self.duration_s / self.plan_duration_s - 1.0 if self.plan_duration_s > 0 else 0.0
 
     def as_dict(self) -> dict:
-        out = {k: round(v, 3) for k, v in dataclasses.asdict(self).items()}
+        out = {k: v if isinstance(v, bool) else round(v, 3) for k, v in dataclasses.asdict(self).items()}
         out["duration_error"] = round(self.duration_error, 4)
         return out
 

@@ -38,6 +38,7 @@ DO_CHANGE_SPEED = 178
 DO_MOUNT_CONTROL = 205
 DO_GIMBAL_MANAGER_PITCHYAW = 1000
 VIDEO_START_CAPTURE = 2500
+NAV_SCRIPT_TIME = 42702
 VIDEO_STOP_CAPTURE = 2501
 
 COMMAND_NAMES = {
@@ -46,6 +47,7 @@ COMMAND_NAMES = {
     DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
     DO_MOUNT_CONTROL: "DO_MOUNT_CONTROL", DO_GIMBAL_MANAGER_PITCHYAW: "DO_GIMBAL_MANAGER_PITCHYAW",
     VIDEO_START_CAPTURE: "VIDEO_START_CAPTURE", VIDEO_STOP_CAPTURE: "VIDEO_STOP_CAPTURE",
+    NAV_SCRIPT_TIME: "NAV_SCRIPT_TIME",
 }
 
 SPEED_TYPE_GROUND = 1
@@ -98,11 +100,13 @@ def mission_items(
     video: bool = True,
     home_alt: float | None = None,
     route=None,
+    script: MissionItem | None = None,
 ) -> list[MissionItem]:
     """Takeoff, the waypoints with speed, heading and gimbal, video start/stop, then the end action.
     Relative altitudes are above the vehicle's home: `home_alt` (m AMSL) when it is not the origin's.
     With a `route` (route.Route over keep-out objects) the take-off climbs to its crossing altitude
-    and its waypoint above the first one comes before it."""
+    and its waypoint above the first one comes before it. A `script` item (ardupilot_script: the
+    shot played on board) follows the first waypoint and flies the shot instead of further ones."""
     check_options(firmware, gimbal, end)
     gimbal_kind = "manager" if gimbal == "auto" else gimbal
     wps = plan.waypoints
@@ -145,6 +149,8 @@ def mission_items(
             items.append(MissionItem(VIDEO_START_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
         if delay and wait > 0:
             items.append(MissionItem(NAV_DELAY, FRAME_MISSION, (wait, -1.0, -1.0, -1.0)))
+    if script is not None:
+        items.append(script)
     if video:
         items.append(MissionItem(VIDEO_STOP_CAPTURE, FRAME_MISSION, (0.0, 0.0, 0.0, 0.0)))
     if end == "rtl":

@@ -45,6 +45,7 @@ class FlyOptions:
     video: bool = True
     param_record: Path | None = None  # where changed parameters are recorded (None: the default place)
     accept_timing: bool = False  # fly a mission whose predicted timing misses the plan's
+    onboard: bool = True  # ArduPilot with scripting: the mission plays the plan's setpoints on board
 
     def check(self) -> None:
         """Exit 2 for options that make no sense, before anything is planned or opened."""
@@ -73,10 +74,16 @@ class Prepared:
     route: object = None  # route.Route: the approach over the keep-out objects
     excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
     fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
+    onboard: object = None  # legs.Setpoints of the shot that ArduPilot's script plays on board (ardupilot_script)
 
     @property
     def failed(self) -> list:
         return preflight.failures(self.checks)
+
+
+def drag_feedforward(vehicle) -> dict[str, float]:
+    """What GUIDED's controller (a stream's, or a mission's played on board) flies with: the drag fed forward."""
+    return {DRAG_FEEDFORWARD_PARAM: round(vehicle.drag, 3)} if vehicle.drag > 0 else {}
 
 
 def home_item(origin) -> MissionItem:
@@ -101,6 +108,8 @@ def approach_vehicle(vehicle, info):
 
 
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
+    from wyfiwyg_cli.export.ardupilot_script import scripting_enabled
+    from wyfiwyg_cli.mavlink import legs, mount
     from wyfiwyg_cli.mavlink.stream import approach_route, flight_setpoints
     from wyfiwyg_cli.scene import keep_out
 
@@ -110,13 +119,22 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     objects = keep_out(shot.scene)
     route = approach_route(start, traj, shot.limits, objects)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
-    wp = items = prediction = tuned = clearance = None
+    wp = items = prediction = tuned = clearance = script = onboard = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
 
-        if firmware == "ardupilot":
+        if firmware == "ardupilot" and options.onboard and scripting_enabled(info):
+            from wyfiwyg_cli.export.ardupilot_script import onboard_prediction, script_item, start_plan
+
+            wp, prediction = start_plan(traj), onboard_prediction(traj)
+            script = script_item(traj.duration)
+            onboard = legs.from_trajectory(traj, options.rate_hz)
+            if info.servo_mount_without_roll:
+                onboard = mount.levelled(onboard, shot.vehicle.drag)
+            params = {**ARDUPILOT_MISSION_PARAMS, **drag_feedforward(shot.vehicle)}
+        elif firmware == "ardupilot":
             from wyfiwyg_cli.export.ardupilot_mission import tune
 
             angle_max = info.capabilities.get("ANGLE_MAX", DEFAULT_ANGLE_MAX) if info is not None else DEFAULT_ANGLE_MAX
@@ -130,20 +148,20 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                                   objects=objects)
         home = info.home if info is not None and info.home is not None else shot.origin
         items = mission_items(wp, shot.origin, firmware, options.gimbal, options.end, options.video,
-                              home_alt=home.alt, route=route)
+                              home_alt=home.alt, route=route, script=script)
         if firmware == "ardupilot":
             items = [home_item(home), *items]
         if objects:
             from wyfiwyg_cli.export.formats import mission_clearance
 
             clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, tuned)
-    if options.mode == "stream" and firmware == "ardupilot" and shot.vehicle.drag > 0:
-        params = {DRAG_FEEDFORWARD_PARAM: round(shot.vehicle.drag, 3)}
+    if options.mode == "stream" and firmware == "ardupilot":
+        params = drag_feedforward(shot.vehicle)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
-                                  clearance)
-    checks = preflight.run(shot, flight, info, options.max_home_distance_m, wp, params, prediction,
-                           options.accept_timing, options.tolerance_m)
-    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route)
+                                  clearance, onboard=onboard is not None)
+    checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
+                           prediction, options.accept_timing, options.tolerance_m)
+    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
     if options.fence and objects:
         from wyfiwyg_cli.mavlink.fence import exclusions
 
@@ -155,25 +173,39 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
 def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> list[np.ndarray]:
     """Polylines of everything the vehicle flies: the setpoints (approach and plan), a mission's
     straight legs, and an RTL's way home from the last pose."""
-    from wyfiwyg_cli.mavlink.watch import mission_path
     from wyfiwyg_cli.preflight import home_enu
 
     sp = prepared.setpoints
     paths = [sp.position]
     if prepared.waypoint_plan is not None:
-        paths.append(mission_path(start, prepared.route.cruise, prepared.waypoint_plan.waypoints,
-                                  prepared.route.via))
+        paths.append(_mission_path(prepared, start))
     if options.end == "rtl":
         paths.append(np.vstack([sp.position[-1], home_enu(shot, info)]))
     return paths
 
 
+def _load_onboard(link, prepared: Prepared, info) -> dict:
+    """The script and the shot's setpoints (in the vehicle's frame) onto the vehicle, running."""
+    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, data_text, script_text
+    from wyfiwyg_cli.mavlink import onboard
+
+    data, tag = data_text(prepared.onboard, info.frame)
+    return onboard.load(link, {DATA_NAME: data, SCRIPT_NAME: script_text()}, tag)
+
+
+def _mission_path(prepared: Prepared, start) -> np.ndarray:
+    """What the mission flies: up, the approach, its waypoints, and the setpoints played on board."""
+    from wyfiwyg_cli.mavlink.watch import mission_path
+
+    then = prepared.onboard.position if prepared.onboard is not None else ()
+    return mission_path(start, prepared.route.cruise, prepared.waypoint_plan.waypoints, prepared.route.via, then)
+
+
 def _watch(link, prepared: Prepared, options: FlyOptions, info, progress) -> dict:
     """The mission is flying: hold it to its corridor and its link until the shot's last waypoint."""
-    from wyfiwyg_cli.mavlink.watch import last_nav_seq, mission_path, watch_mission
+    from wyfiwyg_cli.mavlink.watch import last_nav_seq, watch_mission
 
-    wps = prepared.waypoint_plan.waypoints
-    path = mission_path(info.position_enu, prepared.route.cruise, wps, prepared.route.via)
+    path = _mission_path(prepared, info.position_enu)
     return watch_mission(link, info.frame, path, last_nav_seq(prepared.items), prepared.setpoints.duration,
                          options.corridor_m, options.link_timeout_s, progress)
 
@@ -223,6 +255,8 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         changed = params.apply(link, prepared.params, record)
         if changed:
             summary["params_set"] = {name: list(v) for name, v in changed.items()}
+        if prepared.onboard is not None:
+            summary.update(_load_onboard(link, prepared, info))
         summary["upload_s"] = round(mission.upload_verified(link, prepared.items, mission.MISSION), 3)
         summary["mission_items"] = len(prepared.items)
         summary["verified"] = True

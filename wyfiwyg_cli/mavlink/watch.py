@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
 from wyfiwyg_cli.mavlink.modes import custom_mode, mode_name
 
@@ -21,15 +22,16 @@ MODE_GRACE_S = 3.0  # time the vehicle gets to report its mission mode after MIS
 POSITION_FRESH_S = 0.5
 # The mission may run this much longer than the plan (approach, engine speeds) before the watch gives up.
 OVERRUN_FACTOR, OVERRUN_S = 2.0, 30.0
-NAV_WAYPOINT = 16
 
 
-def mission_path(start_enu: np.ndarray, takeoff_up: float, waypoints, via=()) -> np.ndarray:
+def mission_path(start_enu: np.ndarray, takeoff_up: float, waypoints, via=(), then=()) -> np.ndarray:
     """(K, 3) shot-ENU vertices of the path the engine flies: up from where the vehicle is, then the
-    legs (through `via` before the first waypoint: the approach over keep-out objects)."""
+    legs (through `via` before the first waypoint: the approach over keep-out objects), then `then`
+    (the positions a script flies after the last waypoint)."""
     start = np.asarray(start_enu, float)
     climb = np.array([start[0], start[1], max(takeoff_up, start[2])])
-    return np.vstack([start, climb, *np.reshape(via, (-1, 3)), [w.position for w in waypoints]])
+    return np.vstack([start, climb, *np.reshape(via, (-1, 3)), [w.position for w in waypoints],
+                      *np.reshape(then, (-1, 3))])
 
 
 def distance_to_path(p: np.ndarray, path: np.ndarray) -> float:
@@ -48,7 +50,8 @@ def in_mission_mode(link) -> bool:
 
 
 def last_nav_seq(items) -> int:
-    return max(seq for seq, it in enumerate(items) if it.command == NAV_WAYPOINT)
+    """The shot's last NAV item: its last waypoint, or the script that flies the shot on board."""
+    return max(seq for seq, it in enumerate(items) if it.command in (NAV_WAYPOINT, NAV_SCRIPT_TIME))
 
 
 def watch_mission(link, frame, path: np.ndarray, last_seq: int, expected_s: float, corridor_m: float,

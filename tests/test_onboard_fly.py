@@ -1,0 +1,76 @@
+"""`fly --mode mission` on an ArduPilot that runs Lua scripts: the mission that plays the plan on board
+(export/ardupilot_script.py). What it sends is checked here against the simulated peer; ArduCopter SITL
+flies it (tests/sitl), and the script itself runs in Lua in tests/test_onboard_script.py."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from tests.mav_peer import Peer
+from tests.test_fly import run, shot_file  # noqa: F401 - the fixture
+from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, script_item
+from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
+from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
+from wyfiwyg_cli.mavlink.link import connect
+from wyfiwyg_cli.mavlink.state import survey
+from wyfiwyg_cli.planner import plan_shot
+from wyfiwyg_cli.shot import load_shot
+
+pytestmark = pytest.mark.timeout(60)
+SCRIPTING = {"SCR_ENABLE": 1.0}
+
+
+def prepared_for(shot_file, params, **options):  # noqa: F811
+    result = plan_shot(load_shot(shot_file))
+    with Peer(params=params) as peer:
+        link = connect(peer.url, timeout=3)
+        info = survey(link, result.shot.origin, timeout=3)
+        link.close()
+    return result, prepare(result, FlyOptions(accept_timing=True, **options), "ardupilot", info)
+
+
+def test_a_vehicle_that_runs_scripts_gets_the_plan_played_on_board(shot_file):  # noqa: F811
+    result, p = prepared_for(shot_file, SCRIPTING)
+    commands = [it.command for it in p.items]
+    # Home, take-off, the first pose (a stop), then the one item that flies the whole shot.
+    assert commands.count(NAV_SCRIPT_TIME) == 1 and commands.count(NAV_WAYPOINT) == 2
+    script = p.items[commands.index(NAV_SCRIPT_TIME)]
+    assert commands.index(NAV_SCRIPT_TIME) > max(i for i, c in enumerate(commands) if c == NAV_WAYPOINT)
+    assert script.params[1] == math.ceil(result.trajectory.duration + TIMEOUT_MARGIN_S)
+    assert p.onboard is not None and p.onboard.duration == pytest.approx(result.trajectory.duration, abs=0.06)
+    assert p.prediction.onboard and p.prediction.duration_error == 0.0
+    assert not any(name.startswith("WPNAV") for name in p.params)  # no waypoint engine to tune
+    checks = {c.name: c for c in p.checks}
+    assert "on board" in checks["mission timing"].detail and "mission tolerance" not in checks
+
+
+def test_waypoints_are_still_there_for_the_asking_and_for_vehicles_without_scripts(shot_file):  # noqa: F811
+    for params, options in ((SCRIPTING, {"onboard": False}), ({"SCR_ENABLE": 0.0}, {}), ({}, {})):
+        _, p = prepared_for(shot_file, params, **options)
+        assert p.onboard is None and NAV_SCRIPT_TIME not in [it.command for it in p.items]
+        assert not p.prediction.onboard
+
+
+def test_long_shots_get_no_timeout_the_byte_cannot_hold():
+    assert script_item(200.0).params[1] == 210.0
+    assert script_item(250.0).params[1] == 0.0  # AP_Mission stores it in a uint8: 0 is "none"
+
+
+def test_a_vehicle_without_a_scripts_folder_fails_before_anything_is_uploaded(shot_file):  # noqa: F811
+    with Peer(params=SCRIPTING) as peer:  # it answers no MAVLink FTP
+        r = run(shot_file, "--connect", peer.url, "--json")
+    assert r.exit_code == 1 and "Traceback" not in r.stderr
+    assert "no scripts folder" in r.stderr and "SCR_ENABLE" in r.stderr
+    assert peer.missions[0] == []  # nothing uploaded
+
+
+def test_without_scripts_fly_flies_waypoints_as_before(shot_file):  # noqa: F811
+    with Peer(params=SCRIPTING) as peer:
+        r = run(shot_file, "--connect", peer.url, "--json", "--waypoints")
+    assert r.exit_code == 0, r.stderr
+    report = json.loads(r.stdout)
+    assert report["verified"] and not report["predicted"]["onboard"]
+    assert NAV_SCRIPT_TIME not in [it.command for it in peer.missions[0]]

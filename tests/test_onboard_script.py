@@ -1,0 +1,141 @@
+"""The Lua script that plays a shot on board an ArduCopter (export/lua/wyfiwyg_shot.lua), run in Lua 5.3
+(ArduPilot's version, through lupa) with stand-ins for the bindings it calls: vehicle, mount, gcs,
+millis and Vector3f. SITL flies it for real (tests/sitl); here its clock, its reading of the setpoint
+file and its hand-over of the item are checked on every run."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import planned
+from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, data_text, script_text
+from wyfiwyg_cli.mavlink import legs
+
+lupa = pytest.importorskip("lupa.lua53")
+
+
+class Frame:
+    """The shot's ENU as NED about the same point (the vehicle's EKF origin at the shot's origin)."""
+
+    def to_local_ned(self, enu):
+        enu = np.asarray(enu, float)
+        return np.stack([enu[..., 1], enu[..., 0], -enu[..., 2]], axis=-1)
+
+
+class Vehicle:
+    """AUTO with a NAV_SCRIPT_TIME item current from `item_at` (ms) until the script says it is done.
+    (lupa passes a Python object's `vehicle:method()` calls without the object.)"""
+
+    def __init__(self, clock, item_at: float = 500.0):
+        self.clock, self.item_at = clock, item_at
+        self.targets: list[tuple] = []
+        self.done_at: float | None = None
+
+    def nav_script_time(self):
+        if self.clock[0] < self.item_at or self.done_at is not None:
+            return None
+        return 7, 1, 0.0, 0.0, 0, 0
+
+    def nav_script_time_done(self, ident):
+        assert ident == 7
+        self.done_at = self.clock[0]
+
+    def set_target_posvelaccel_NED(self, pos, vel, acc, use_yaw, yaw, use_rate, rate, relative):  # noqa: N802
+        self.targets.append((self.clock[0], pos.xyz, vel.xyz, acc.xyz, yaw, rate))
+        return True
+
+
+def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float):
+    """Load the script as ArduPilot does (its chunk returns the first update and its delay), then
+    call updates on their own schedule. Returns (vehicle, mount angles, texts)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "scripts").mkdir()
+    if data is not None:
+        (tmp_path / "scripts" / DATA_NAME).write_text(data)
+    lua = lupa.LuaRuntime(unpack_returned_tuples=True)  # a binding returns several values, as in C++
+    clock = [0.0]
+    vehicle, angles, texts = Vehicle(clock), [], []
+    g = lua.globals()
+    lua.execute("""
+        Vector3f = function()
+            local v = { xyz = {0, 0, 0} }
+            function v:x(a) self.xyz[1] = a end
+            function v:y(a) self.xyz[2] = a end
+            function v:z(a) self.xyz[3] = a end
+            return v
+        end
+    """)
+    g.vehicle = vehicle
+    g.mount = lua.table(set_angle_target=lambda _self, inst, roll, pitch, yaw, earth: angles.append(
+        (clock[0], pitch, yaw, earth)))
+    g.gcs = lua.table(send_text=lambda _self, severity, text: texts.append(text))
+    g.millis = lambda: lua.table(tofloat=lambda _self: clock[0])
+    update, delay = lua.execute(script_text())
+    while clock[0] < until_ms:
+        clock[0] += delay
+        update, delay = update()
+    return vehicle, angles, texts
+
+
+def xyz(v) -> np.ndarray:
+    return np.array([v[1], v[2], v[3]])
+
+
+@pytest.fixture(scope="module")
+def orbit():
+    sp = legs.from_trajectory(planned("orbit").trajectory, 10.0)
+    text, tag = data_text(sp, Frame())
+    return sp, text, tag
+
+
+def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeypatch, orbit):
+    sp, text, tag = orbit
+    vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 500.0 + 1000 * sp.duration + 1000)
+    assert texts[0].startswith(f"wyfiwyg: shot {tag} ready, {len(sp.t)} setpoints")
+    assert f"wyfiwyg: shot {tag} started" in texts and f"wyfiwyg: shot {tag} flown" in texts
+    # It hands the item back once, after the last setpoint (no later than one update after it).
+    assert vehicle.done_at == pytest.approx(500.0 + 1000 * sp.duration, abs=20.0)
+    t = np.array([(c - 500.0) / 1000 for c, *_ in vehicle.targets])
+    assert t[0] < 0.02 and np.all(np.diff(t) > 0)
+    pos = np.array([xyz(p) for _, p, *_ in vehicle.targets])
+    vel = np.array([xyz(v) for _, _, v, *_ in vehicle.targets])
+    # Between two rows the target is the earlier one moved on by its velocity and acceleration: the
+    # plan itself at the update's time, to a few millimetres (the rows are 0.1 s apart).
+    plan = Frame().to_local_ned(np.column_stack([np.interp(t, sp.t, sp.position[:, k]) for k in range(3)]))
+    assert np.max(np.linalg.norm(pos - plan, axis=1)) < 0.01
+    speed = np.linalg.norm(vel, axis=1)
+    assert np.max(np.abs(speed - np.interp(t, sp.t, np.linalg.norm(sp.velocity, axis=1)))) < 0.02
+    yaw = np.array([y for *_, y, _ in vehicle.targets])
+    assert np.all(np.abs(yaw) <= 180.0)
+    heading = np.degrees(np.interp(t, sp.t, np.unwrap(sp.yaw)))
+    assert np.max(np.abs((yaw - heading + 180) % 360 - 180)) < 0.05
+    # The camera: earth-frame pitch and body-frame pan, as the rows say, with each target.
+    assert len(angles) == len(vehicle.targets) and not any(earth for *_, earth in angles)
+    pitch = np.array([p for _, p, _, _ in angles])
+    assert np.max(np.abs(pitch - np.degrees(np.interp(t, sp.t, sp.gimbal_pitch_rad)))) < 0.05
+    # Once done it sends nothing more.
+    assert max(c for c, *_ in vehicle.targets) <= vehicle.done_at
+
+
+def test_without_its_file_the_script_says_so_and_ends_the_item(tmp_path, monkeypatch):
+    vehicle, angles, texts = run_script(tmp_path, monkeypatch, None, 2000.0)
+    assert "no shot to fly" in texts[0]
+    assert vehicle.targets == [] and angles == []
+    assert vehicle.done_at is not None and vehicle.done_at < 1000.0  # the mission goes on at once
+
+
+def test_a_damaged_file_is_not_flown(tmp_path, monkeypatch, orbit):
+    _, text, _ = orbit
+    vehicle, _, texts = run_script(tmp_path, monkeypatch, "wyfiwyg-setpoints 2 " + text.split(" ", 2)[2], 2000.0)
+    assert "no shot to fly" in texts[0] and vehicle.targets == [] and vehicle.done_at is not None
+
+
+def test_the_setpoint_file_is_the_plan_in_the_vehicle_frame(orbit):
+    sp, text, tag = orbit
+    header, *rows = text.splitlines()
+    assert header == f"wyfiwyg-setpoints 1 {tag} {len(sp.t)} {sp.duration:.3f}"
+    table = np.array([[float(v) for v in row.split()] for row in rows])
+    assert table.shape == (len(sp.t), 14)
+    assert np.allclose(table[:, 1:4], Frame().to_local_ned(sp.position), atol=6e-4)
+    assert np.allclose(table[:, 13], np.degrees(sp.gimbal_yaw_rad), atol=6e-3)

@@ -1,0 +1,87 @@
+"""An ArduCopter mission that flies the plan on its own clock: the plan's setpoints, played on board.
+
+A waypoint mission cannot carry time. AUTO's engine flies each leg as an s-curve of its own
+(ardupilot_mission.py models it), so even with fitted leg speeds a mission misses the plan at equal
+time by 1-5 m. ArduCopter's NAV_SCRIPT_TIME item hands AUTO's guided position controller to a Lua
+script until the script says it is done, or the item's timeout runs out. That controller is the
+one `fly --mode stream` feeds from the ground.
+
+So the mission is: take-off, the approach, the plan's first pose (a stop to settle), video start,
+one NAV_SCRIPT_TIME, video stop, the end action. The vehicle's SD card holds SCRIPT_NAME, a fixed
+script shipped with this package, and DATA_NAME, the stream's setpoints in the vehicle's local NED
+frame, one row per 0.1 s. The script plays the rows on the autopilot's clock. No link is needed
+once the mission has started. The item's timeout is the shot's duration plus TIMEOUT_MARGIN_S, so
+a script that never runs costs the shot, not the vehicle: the item ends and the mission goes on
+(shots longer than 245 s get no timeout: AP_Mission keeps it in a byte).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from importlib import resources
+
+import numpy as np
+
+from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME
+from wyfiwyg_cli.mission import FRAME_MISSION, MissionItem
+
+SCRIPT_NAME = "wyfiwyg_shot.lua"
+DATA_NAME = "wyfiwyg_shot.txt"
+DATA_FORMAT = "wyfiwyg-setpoints 1"
+SCRIPT_COMMAND = 1  # NAV_SCRIPT_TIME's param1, which scripts use to tell items apart: ours is 1
+TIMEOUT_MARGIN_S = 10.0
+MAX_TIMEOUT_S = 255
+SCRIPTING_PARAM = "SCR_ENABLE"
+SCRIPT_WORDS = f"NAV_SCRIPT_TIME and {SCRIPT_NAME}"
+
+
+def script_text() -> str:
+    return (resources.files("wyfiwyg_cli.export") / "lua" / SCRIPT_NAME).read_text(encoding="utf-8")
+
+
+def data_text(sp, frame) -> tuple[str, str]:
+    """(the setpoint file, its tag): `sp` (legs.Setpoints of the shot alone, from t = 0) in the
+    vehicle's local frame (`frame`, state.VehicleFrame). The tag (the first 8 hex digits of the rows'
+    SHA-256) is what the script reports once it has read the file, so that `fly` knows the vehicle
+    holds this shot."""
+    from wyfiwyg_cli.mavlink.stream import local_targets
+
+    ned, vel, acc, yaw, yaw_rate = local_targets(sp, frame)
+    table = np.column_stack([sp.t, ned, vel, acc, np.degrees(yaw), np.degrees(yaw_rate),
+                             np.degrees(sp.gimbal_pitch_rad), np.degrees(sp.gimbal_yaw_rad)])
+    fmt = " ".join(["%.3f"] * 10 + ["%.2f"] * 4)
+    rows = "".join(fmt % tuple(r) + "\n" for r in table)
+    tag = hashlib.sha256(rows.encode()).hexdigest()[:8]
+    return f"{DATA_FORMAT} {tag} {len(table)} {sp.duration:.3f}\n{rows}", tag
+
+
+def script_item(duration_s: float) -> MissionItem:
+    """NAV_SCRIPT_TIME for our script: the shot's whole duration and a margin to time out. AP_Mission
+    stores the timeout in a byte: a longer shot gets none (0), and only the script ends the item."""
+    timeout = int(np.ceil(duration_s + TIMEOUT_MARGIN_S))
+    timeout = timeout if timeout <= MAX_TIMEOUT_S else 0
+    return MissionItem(NAV_SCRIPT_TIME, FRAME_MISSION, (float(SCRIPT_COMMAND), float(timeout), 0.0, 0.0))
+
+
+def scripting_enabled(info) -> bool:
+    """Whether the connected ArduPilot runs Lua scripts (SCR_ENABLE 1, read at boot)."""
+    return info is not None and info.capabilities.get(SCRIPTING_PARAM, 0.0) >= 1.0
+
+
+def start_plan(traj):
+    """The mission's one waypoint: the plan's first pose, which the take-off and approach fly to and
+    where the vehicle settles before the script starts (waypoints.WaypointPlan)."""
+    from wyfiwyg_cli.export.waypoints import Waypoint, WaypointPlan
+
+    first = traj.at_time(np.array([0.0]))
+    waypoint = Waypoint(0.0, np.asarray(traj.position[0], float).copy(), 0.0,
+                        float(np.degrees(first.heading_rad[0])), float(np.degrees(first.pitch_rad[0])))
+    return WaypointPlan([waypoint], 0.0, 0.0, True)
+
+
+def onboard_prediction(traj):
+    """What the mission keeps of the plan before it flies: the setpoints are the plan's (the vehicle's
+    tracking of them, centimetres to decimetres as in a stream, is not modelled), on the plan's clock."""
+    from wyfiwyg_cli.export.ardupilot_mission import Prediction
+
+    return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(traj.duration), float(traj.duration), onboard=True)
