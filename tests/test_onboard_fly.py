@@ -74,3 +74,28 @@ def test_without_scripts_fly_flies_waypoints_as_before(shot_file):  # noqa: F811
     report = json.loads(r.stdout)
     assert report["verified"] and not report["predicted"]["onboard"]
     assert NAV_SCRIPT_TIME not in [it.command for it in peer.missions[0]]
+
+
+def test_a_vehicle_that_does_not_run_scripts_is_set_to_and_rebooted_first(shot_file, tmp_path,  # noqa: F811
+                                                                           monkeypatch):
+    from wyfiwyg_cli.mavlink import onboard
+    from wyfiwyg_cli.mavlink.params import ParamRecord
+
+    monkeypatch.setattr(onboard, "REBOOT_QUIET_S", 0.1)
+    record = tmp_path / "params.json"
+    with Peer(params={"SCR_ENABLE": 0.0}) as peer:
+        r = run(shot_file, "--connect", peer.url, "--json", "--param-record", record)
+        ids = peer.command_ids()
+        enabled = peer.params["SCR_ENABLE"]
+    assert "rebooting the autopilot" in r.stderr and "--waypoints" in r.stderr
+    assert 246 in ids and enabled == 1.0
+    # The original is in the record before anything changed, for the end of the flight or the next fly.
+    assert ParamRecord.load(record).vehicles["1"]["SCR_ENABLE"] == {"original": 0.0, "set": 1.0}
+    # This peer has no MAVLink FTP: after the reboot the flight stops there, and says why.
+    assert r.exit_code == 1 and "no scripts folder" in r.stderr and peer.missions[0] == []
+
+
+def test_an_armed_vehicle_is_never_rebooted(shot_file):  # noqa: F811
+    with Peer(params={"SCR_ENABLE": 0.0}, armed=True) as peer:
+        run(shot_file, "--connect", peer.url, "--json")
+        assert 246 not in peer.command_ids() and peer.params["SCR_ENABLE"] == 0.0

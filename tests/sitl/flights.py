@@ -33,8 +33,6 @@ BASE_PORT = 5760
 # Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_ALT 15 m, in
 # ArduCopter's cone, would cross a silo (fly's preflight says so and names what it needs).
 SHOT_PARAMS = {"silos": {"RTL_ALT": 3500.0, "RTL_CONE_SLOPE": 0.0}}
-# Every SITL runs Lua scripts, as a vehicle must for a mission played on board (fly --onboard, the default).
-SITL_PARAMS = {"SCR_ENABLE": 1.0}
 CALM, WINDY = {}, {"SIM_WIND_SPD": 5.0, "SIM_WIND_DIR": 45.0, "SIM_WIND_TURB": 1.0, "SIM_GPS1_NOISE": 0.5}
 # What the watcher asks for, at 10 Hz: positions, attitude, the gimbal, the mission's progress.
 WATCH_STREAMS = (32, 33, 30, 285, 42, 46)
@@ -106,7 +104,9 @@ class Watcher(threading.Thread):
         conn = None
         while conn is None and time.monotonic() < deadline and not self.stop_event.is_set():
             try:
-                conn = mu.mavlink_connection(f"tcp:127.0.0.1:{self.port}", source_system=254, retries=1)
+                # autoreconnect: fly may reboot the autopilot (to enable its scripts), which closes the port.
+                conn = mu.mavlink_connection(f"tcp:127.0.0.1:{self.port}", source_system=254, retries=1,
+                                             autoreconnect=True)
             except OSError:
                 time.sleep(1)
         if conn is None:
@@ -120,7 +120,11 @@ class Watcher(threading.Thread):
                 for msg_id in WATCH_STREAMS:
                     conn.mav.command_long_send(1, 1, 511, 0, msg_id, 1e5, 0, 0, 0, 0, 0)
                 asked = now
-            msg = conn.recv_msg()
+            try:
+                msg = conn.recv_msg()
+            except OSError:  # the autopilot rebooting: its port is back within a few seconds
+                time.sleep(0.5)
+                continue
             if msg is None:
                 conn.select(0.05)
             elif msg.get_type() == "STATUSTEXT":
@@ -163,7 +167,7 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     work = out / name
     home, has_origin = shot_home(shot)
     origin = [] if has_origin else ["--origin", ",".join(f"{v:.7f}" for v in home)]
-    sitl = Sitl(sitl_dir, work, instance, home, {**SITL_PARAMS, **SHOT_PARAMS.get(shot.stem, {}), **air})
+    sitl = Sitl(sitl_dir, work, instance, home, {**SHOT_PARAMS.get(shot.stem, {}), **air})
     watcher = Watcher(sitl.port + 2, work / "watch.tlog")
     watcher.start()
     duration = json.loads(plan.read_text())["summary"]["duration_s"]

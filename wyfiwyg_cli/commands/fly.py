@@ -147,6 +147,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     """Survey, preflight, confirm (`ask` is the question, None for no prompt), then fly."""
     from wyfiwyg_cli.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.mavlink.flight import execute, prepare
+    from wyfiwyg_cli.mavlink.onboard import enable_scripting, wants_scripting
     from wyfiwyg_cli.mavlink.state import survey
 
     if firmware != "auto" and link.firmware != firmware:
@@ -161,6 +162,14 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
     info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
+    enabled = {}
+    if wants_scripting(options, link, info):
+        err("the vehicle does not run Lua scripts (SCR_ENABLE 0), which a mission played on board needs: "
+            "setting SCR_ENABLE 1 for this flight (restored after it) and rebooting the autopilot "
+            "(--waypoints flies a waypoint mission instead)")
+        enabled = enable_scripting(link, record, ready_timeout)
+        info = survey(link, result.shot.origin, ready_deadline=time.monotonic() + ready_timeout,
+                      on_wait=_Waiting(ready_timeout))
     prepared = prepare(result, options, link.firmware, info)
     report = _report(result, prepared, options, dry_run=False)
     if prepared.failed:
@@ -171,6 +180,8 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if ask is not None and not _confirm(ask):
         raise WyfiwygError("arming not confirmed: nothing was sent")
     report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
+    if enabled:
+        report["params_set"] = {**{k: list(v) for k, v in enabled.items()}, **report.get("params_set", {})}
     if report.get("fence_enabled") is False:
         warn(result.shot.file, "the fence is uploaded but FENCE_ENABLE is 0: the vehicle enforces it only "
              "once it is enabled")

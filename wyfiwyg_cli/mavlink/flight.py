@@ -261,7 +261,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         summary["mission_items"] = len(prepared.items)
         summary["verified"] = True
         if not options.arm:
-            if changed:
+            if params.pending(link, record):
                 summary["params_restored"] = f"by the next fly on this vehicle (recorded in {record})"
             return summary
         flown = False
@@ -280,8 +280,10 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         finally:
             # The shot is over, or the vehicle was told to hold: its parameters may change back now,
             # unless it is still flying the mission (a hold that was not confirmed).
-            if changed and (flown or not in_mission_mode(link)):
-                summary["params_restored"] = params.restore(link, record)
+            if flown or not in_mission_mode(link):
+                restored = params.restore(link, record)
+                if restored:
+                    summary["params_restored"] = restored
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
                                    options.arm)

@@ -82,6 +82,8 @@ class Link:
     latest: dict = field(default_factory=dict)  # message type -> last message from the vehicle
     _last_gcs_heartbeat: float = 0.0
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
+    url: str = ""  # what connect() opened, for reopen()
+    baud: int | None = None
 
     @property
     def mav(self):
@@ -93,6 +95,16 @@ class Link:
 
     def close(self) -> None:
         self.conn.close()
+
+    def reopen(self, timeout: float) -> None:
+        """Open the same URL again and wait for the vehicle's heartbeat (after it rebooted: a TCP link
+        closes with it). What was known of the vehicle is forgotten; the .tlog goes on."""
+        self.conn.close()
+        fresh = connect(self.url, self.baud, timeout)
+        self.conn, self.heartbeat, self.last_heartbeat = fresh.conn, fresh.heartbeat, fresh.last_heartbeat
+        self.latest = dict(fresh.latest)
+        if self._tlog is not None:
+            self.record(self._tlog)
 
     def record(self, fh) -> None:
         """Write every message received and sent to `fh` as a .tlog (what ground stations record: each
@@ -219,7 +231,7 @@ def connect(url: str, baud: int | None = None, timeout: float = 10.0, source_sys
         raise
     except Exception as exc:  # noqa: BLE001 - pymavlink raises bare OSError/SerialException/...
         raise LinkError(f"{url}: cannot open the connection: {exc}") from exc
-    link = Link(conn)
+    link = Link(conn, url=url, baud=baud)
     deadline = time.monotonic() + timeout
     try:
         while time.monotonic() < deadline:

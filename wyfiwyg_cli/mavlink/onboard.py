@@ -16,9 +16,12 @@ from wyfiwyg_cli.errors import LinkError
 
 SCRIPT_DIRS = ("/APM/scripts", "/scripts")
 MAV_CMD_SCRIPTING = 42701
+MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN = 246
+REBOOT_QUIET_S = 3.0  # after the reboot's ACK: the autopilot is gone before it is asked again
 SCRIPTING_CMD_STOP_AND_RESTART = 3
 FTP_TIMEOUT_S = 30.0
 READY_TIMEOUT_S = 15.0
+FTP_ATTEMPTS, FTP_RETRY_S = 3, 1.0
 FTP_SETTINGS = {"write_size": 239, "write_qsize": 20, "burst_read_size": 239, "idle_detection_time": 1.5}
 
 
@@ -41,18 +44,26 @@ def _scripts_dir(ftp) -> str:
                     "rebooted since, with an SD card in?")
 
 
-def _put(ftp, path: str, data: bytes) -> None:
-    """Write `data` to `path` and read it back: what the vehicle holds is what was sent."""
-    ret = ftp.cmd_put([path.rsplit("/", 1)[-1], path], fh=io.BytesIO(data))
-    if ret.error_code == 0:
-        ret = ftp.process_ftp_reply("CreateFile", timeout=FTP_TIMEOUT_S)
-    if ret.error_code != 0:
-        raise LinkError(f"could not write {path} on the vehicle by MAVLink FTP ({ret.operation_name}: "
-                        f"{getattr(ret.error_code, 'name', ret.error_code)})")
-    back = ftp.read(path, len(data))
-    if back is None or bytes(back) != data:
-        got = "nothing" if back is None else f"{len(back)} bytes that differ"
-        raise LinkError(f"{path} on the vehicle is not what was sent: read back {got} of {len(data)}")
+def _put(link, path: str, data: bytes) -> None:
+    """Write `data` to `path` and read it back: what the vehicle holds is what was sent. MAVFTP's
+    sessions race now and then (a read opened while the write's session is still closing is refused),
+    so a failed round is tried again, each with a fresh client."""
+    problem = ""
+    for _ in range(FTP_ATTEMPTS):
+        ftp = _ftp(link)
+        ret = ftp.cmd_put([path.rsplit("/", 1)[-1], path], fh=io.BytesIO(data))
+        if ret.error_code == 0:
+            ret = ftp.process_ftp_reply("CreateFile", timeout=FTP_TIMEOUT_S)
+        if ret.error_code != 0:
+            problem = f"could not write it ({ret.operation_name}: {getattr(ret.error_code, 'name', ret.error_code)})"
+            time.sleep(FTP_RETRY_S)
+            continue
+        back = _ftp(link).read(path, len(data))
+        if back is not None and bytes(back) == data:
+            return
+        problem = f"read back {'nothing' if back is None else f'{len(back)} bytes that differ'} of {len(data)}"
+        time.sleep(FTP_RETRY_S)
+    raise LinkError(f"{path} on the vehicle by MAVLink FTP: {problem}, {FTP_ATTEMPTS} times")
 
 
 def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT_S) -> dict:
@@ -64,7 +75,7 @@ def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT
     size = 0
     for name, text in files.items():
         data = text.encode("utf-8")
-        _put(ftp, f"{folder}/{name}", data)
+        _put(link, f"{folder}/{name}", data)
         size += len(data)
     link.require(MAV_CMD_SCRIPTING, (SCRIPTING_CMD_STOP_AND_RESTART,), what="restarting the vehicle's scripts")
     said: list[str] = []
@@ -84,3 +95,25 @@ def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT
                         f"(SCR_HEAP_SIZE)")
     return {"onboard_folder": folder, "onboard_bytes": size, "onboard_tag": tag,
             "onboard_load_s": round(time.monotonic() - started, 3)}
+
+
+def wants_scripting(options, link, info) -> bool:
+    """An ArduPilot mission to be played on board, on a vehicle whose firmware has scripting but does
+    not run it (SCR_ENABLE 0), disarmed (a reboot is possible)."""
+    from wyfiwyg_cli.export.ardupilot_script import SCRIPTING_PARAM
+
+    return (options.mode == "mission" and options.onboard and link.firmware == "ardupilot"
+            and info.capabilities.get(SCRIPTING_PARAM) == 0.0 and not link.armed)
+
+
+def enable_scripting(link, record, timeout_s: float) -> dict[str, tuple[float, float]]:
+    """SCR_ENABLE 1 (recorded first, restored after the flight: params.apply), then a reboot, which is
+    when ArduPilot reads it, and the link opened again. Returns what changed."""
+    from wyfiwyg_cli.export.ardupilot_script import SCRIPTING_PARAM
+    from wyfiwyg_cli.mavlink import params
+
+    changed = params.apply(link, {SCRIPTING_PARAM: 1.0}, record)
+    link.require(MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, (1,), what="rebooting the autopilot")
+    time.sleep(REBOOT_QUIET_S)
+    link.reopen(timeout_s)
+    return changed

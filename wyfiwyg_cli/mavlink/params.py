@@ -88,6 +88,11 @@ def apply(link, wanted: dict[str, float], record_path: Path) -> dict[str, tuple[
     return changes
 
 
+def pending(link, record_path: Path) -> bool:
+    """Whether the record holds parameters of this vehicle still to be restored."""
+    return bool(ParamRecord.load(record_path).vehicles.get(str(link.target_system)))
+
+
 def restore(link, record_path: Path) -> dict[str, float]:
     """Put back what the record holds for this vehicle; returns name -> restored value. Parameters
     that no longer hold the value we set are left as they are (and dropped from the record)."""
