@@ -10,17 +10,57 @@ import pytest
 
 from tests.conftest import planned
 from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, data_text, script_text
+from wyfiwyg_cli.geo import enu_to_geodetic
 from wyfiwyg_cli.mavlink import legs
+from wyfiwyg_cli.mavlink.projection import to_north_east
+from wyfiwyg_cli.mavlink.state import VehicleFrame
+from wyfiwyg_cli.shot import Origin
 
 lupa = pytest.importorskip("lupa.lua53")
 
 
-class Frame:
-    """The shot's ENU as NED about the same point (the vehicle's EKF origin at the shot's origin)."""
+# The vehicle's EKF origin, 30 m north and 20 m east of the shot's origin, 4 m above it.
+EKF_OFFSET_ENU = (20.0, 30.0, 4.0)
 
-    def to_local_ned(self, enu):
-        enu = np.asarray(enu, float)
-        return np.stack([enu[..., 1], enu[..., 0], -enu[..., 2]], axis=-1)
+
+def ekf_frame(origin) -> VehicleFrame:
+    lat, lon, alt = enu_to_geodetic(np.array(EKF_OFFSET_ENU), origin)
+    return VehicleFrame(origin, Origin(float(lat), float(lon), float(alt)), np.zeros(3), "ardupilot", "EKF origin")
+
+
+class Location:
+    """ArduPilot's Location, as far as the script uses it: get_vector_from_origin_NEU_cm with
+    ArduPilot's own math (projection.py's, which stream mode uses too)."""
+
+    def __init__(self, ekf):
+        self.ekf, self.lat_e7, self.lng_e7, self.alt_cm = ekf, 0, 0, 0
+
+    def lat(self, v):
+        self.lat_e7 = v
+
+    def lng(self, v):
+        self.lng_e7 = v
+
+    def alt(self, v):
+        self.alt_cm = v
+
+    def get_vector_from_origin_NEU_cm(self):  # noqa: N802
+        ne = to_north_east(self.lat_e7 * 1e-7, self.lng_e7 * 1e-7, self.ekf.lat, self.ekf.lon, "ardupilot")
+        return Vec(100 * ne[0], 100 * ne[1], self.alt_cm - 100 * self.ekf.alt)
+
+
+class Vec:
+    def __init__(self, x, y, z):
+        self._v = (float(x), float(y), float(z))
+
+    def x(self):
+        return self._v[0]
+
+    def y(self):
+        return self._v[1]
+
+    def z(self):
+        return self._v[2]
 
 
 class Vehicle:
@@ -46,7 +86,7 @@ class Vehicle:
         return True
 
 
-def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float):
+def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=None):
     """Load the script as ArduPilot does (its chunk returns the first update and its delay), then
     call updates on their own schedule. Returns (vehicle, mount angles, texts)."""
     monkeypatch.chdir(tmp_path)
@@ -67,6 +107,7 @@ def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float):
         end
     """)
     g.vehicle = vehicle
+    g.Location = lambda: Location(ekf)
     g.mount = lua.table(set_angle_target=lambda _self, inst, roll, pitch, yaw, earth: angles.append(
         (clock[0], pitch, yaw, earth)))
     g.gcs = lua.table(send_text=lambda _self, severity, text: texts.append(text))
@@ -84,14 +125,16 @@ def xyz(v) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def orbit():
-    sp = legs.from_trajectory(planned("orbit").trajectory, 10.0)
-    text, tag = data_text(sp, Frame())
-    return sp, text, tag
+    result = planned("orbit")
+    sp = legs.from_trajectory(result.trajectory, 10.0)
+    text, tag = data_text(sp, result.shot.origin)
+    return sp, text, tag, ekf_frame(result.shot.origin)
 
 
 def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeypatch, orbit):
-    sp, text, tag = orbit
-    vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 500.0 + 1000 * sp.duration + 1000)
+    sp, text, tag, frame = orbit
+    vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 500.0 + 1000 * sp.duration + 1000,
+                                        frame.anchor)
     assert texts[0].startswith(f"wyfiwyg: shot {tag} ready, {len(sp.t)} setpoints")
     assert f"wyfiwyg: shot {tag} started" in texts and f"wyfiwyg: shot {tag} flown" in texts
     # It hands the item back once, after the last setpoint (no later than one update after it).
@@ -101,9 +144,10 @@ def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeyp
     pos = np.array([xyz(p) for _, p, *_ in vehicle.targets])
     vel = np.array([xyz(v) for _, _, v, *_ in vehicle.targets])
     # Between two rows the target is the earlier one moved on by its velocity and acceleration: the
-    # plan itself at the update's time, to a few millimetres (the rows are 0.1 s apart).
-    plan = Frame().to_local_ned(np.column_stack([np.interp(t, sp.t, sp.position[:, k]) for k in range(3)]))
-    assert np.max(np.linalg.norm(pos - plan, axis=1)) < 0.01
+    # plan itself at the update's time, in the vehicle's frame as a stream places it, to a centimetre
+    # or so (the rows are 0.1 s apart, the positions a mission item's 1e-7 deg).
+    plan = frame.to_local_ned(np.column_stack([np.interp(t, sp.t, sp.position[:, k]) for k in range(3)]))
+    assert np.max(np.linalg.norm(pos - plan, axis=1)) < 0.02
     speed = np.linalg.norm(vel, axis=1)
     assert np.max(np.abs(speed - np.interp(t, sp.t, np.linalg.norm(sp.velocity, axis=1)))) < 0.02
     yaw = np.array([y for *_, y, _ in vehicle.targets])
@@ -126,16 +170,18 @@ def test_without_its_file_the_script_says_so_and_ends_the_item(tmp_path, monkeyp
 
 
 def test_a_damaged_file_is_not_flown(tmp_path, monkeypatch, orbit):
-    _, text, _ = orbit
+    _, text, _, _ = orbit
     vehicle, _, texts = run_script(tmp_path, monkeypatch, "wyfiwyg-setpoints 2 " + text.split(" ", 2)[2], 2000.0)
     assert "no shot to fly" in texts[0] and vehicle.targets == [] and vehicle.done_at is not None
 
 
-def test_the_setpoint_file_is_the_plan_in_the_vehicle_frame(orbit):
-    sp, text, tag = orbit
+def test_the_setpoint_file_holds_the_plan_in_wgs84(orbit):
+    sp, text, tag, frame = orbit
     header, *rows = text.splitlines()
     assert header == f"wyfiwyg-setpoints 1 {tag} {len(sp.t)} {sp.duration:.3f}"
     table = np.array([[float(v) for v in row.split()] for row in rows])
     assert table.shape == (len(sp.t), 14)
-    assert np.allclose(table[:, 1:4], Frame().to_local_ned(sp.position), atol=6e-4)
+    lat, lon, alt = enu_to_geodetic(sp.position, frame.shot_origin)
+    assert np.allclose(table[:, 1], lat * 1e7, atol=0.5) and np.allclose(table[:, 2], lon * 1e7, atol=0.5)
+    assert np.allclose(table[:, 3], alt * 100, atol=0.5)
     assert np.allclose(table[:, 13], np.degrees(sp.gimbal_yaw_rad), atol=6e-3)

@@ -8,8 +8,8 @@ one `fly --mode stream` feeds from the ground.
 
 So the mission is: take-off, the approach, the plan's first pose (a stop to settle), video start,
 one NAV_SCRIPT_TIME, video stop, the end action. The vehicle's SD card holds SCRIPT_NAME, a fixed
-script shipped with this package, and DATA_NAME, the stream's setpoints in the vehicle's local NED
-frame, one row per 0.1 s. The script plays the rows on the autopilot's clock. No link is needed
+script shipped with this package, and DATA_NAME, the stream's setpoints (WGS84 positions, NED
+velocities and accelerations), one row per 0.1 s. The script plays the rows on the autopilot's clock. No link is needed
 once the mission has started. The item's timeout is the shot's duration plus TIMEOUT_MARGIN_S, so
 a script that never runs costs the shot, not the vehicle: the item ends and the mission goes on
 (shots longer than 245 s get no timeout: AP_Mission keeps it in a byte).
@@ -39,18 +39,22 @@ def script_text() -> str:
     return (resources.files("wyfiwyg_cli.export") / "lua" / SCRIPT_NAME).read_text(encoding="utf-8")
 
 
-def data_text(sp, frame) -> tuple[str, str]:
-    """(the setpoint file, its tag): `sp` (legs.Setpoints of the shot alone, from t = 0) in the
-    vehicle's local frame (`frame`, state.VehicleFrame). The tag (the first 8 hex digits of the rows'
-    SHA-256) is what the script reports once it has read the file, so that `fly` knows the vehicle
-    holds this shot."""
-    from wyfiwyg_cli.mavlink.stream import local_targets
+def data_text(sp, origin) -> tuple[str, str]:
+    """(the setpoint file, its tag): `sp` (legs.Setpoints of the shot alone, from t = 0, shot ENU about
+    `origin`). Positions are WGS84 (1e-7 deg, cm above sea level, as a mission item's), so the file
+    does not depend on where the vehicle's EKF origin is: the script places each row in the vehicle's
+    frame with ArduPilot's own Location math. The tag (the first 8 hex digits of the rows' SHA-256) is
+    what the script reports once it has read the file, so that `fly` knows the vehicle holds this shot."""
+    from wyfiwyg_cli.geo import enu_to_geodetic, enu_to_ned
+    from wyfiwyg_cli.mavlink.stream import wrap_pi
 
-    ned, vel, acc, yaw, yaw_rate = local_targets(sp, frame)
-    table = np.column_stack([sp.t, ned, vel, acc, np.degrees(yaw), np.degrees(yaw_rate),
+    lat, lon, alt = enu_to_geodetic(sp.position, origin)
+    where = np.column_stack([np.round(lat * 1e7), np.round(lon * 1e7), np.round(alt * 100.0)]).astype(np.int64)
+    table = np.column_stack([sp.t, enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration),
+                             np.degrees(wrap_pi(sp.yaw)), np.degrees(sp.yaw_rate),
                              np.degrees(sp.gimbal_pitch_rad), np.degrees(sp.gimbal_yaw_rad)])
-    fmt = " ".join(["%.3f"] * 10 + ["%.2f"] * 4)
-    rows = "".join(fmt % tuple(r) + "\n" for r in table)
+    fmt = "%.3f %d %d %d " + " ".join(["%.3f"] * 6 + ["%.2f"] * 4) + "\n"
+    rows = "".join(fmt % (r[0], *w, *r[1:]) for r, w in zip(table, where, strict=True))
     tag = hashlib.sha256(rows.encode()).hexdigest()[:8]
     return f"{DATA_FORMAT} {tag} {len(table)} {sp.duration:.3f}\n{rows}", tag
 

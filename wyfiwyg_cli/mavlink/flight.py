@@ -184,12 +184,12 @@ def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> 
     return paths
 
 
-def _load_onboard(link, prepared: Prepared, info) -> dict:
-    """The script and the shot's setpoints (in the vehicle's frame) onto the vehicle, running."""
+def _load_onboard(link, prepared: Prepared, origin) -> dict:
+    """The script and the shot's setpoints onto the vehicle, running."""
     from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, data_text, script_text
     from wyfiwyg_cli.mavlink import onboard
 
-    data, tag = data_text(prepared.onboard, info.frame)
+    data, tag = data_text(prepared.onboard, origin)
     return onboard.load(link, {DATA_NAME: data, SCRIPT_NAME: script_text()}, tag)
 
 
@@ -256,7 +256,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         if changed:
             summary["params_set"] = {name: list(v) for name, v in changed.items()}
         if prepared.onboard is not None:
-            summary.update(_load_onboard(link, prepared, info))
+            summary.update(_load_onboard(link, prepared, shot.origin))
         summary["upload_s"] = round(mission.upload_verified(link, prepared.items, mission.MISSION), 3)
         summary["mission_items"] = len(prepared.items)
         summary["verified"] = True

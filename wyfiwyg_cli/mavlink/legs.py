@@ -49,6 +49,11 @@ class Setpoints:
     def duration(self) -> float:
         return float(self.t[-1]) if len(self.t) else 0.0
 
+    @property
+    def yaw_rate(self) -> np.ndarray:
+        """rad/s, what a yaw setpoint carries beside the yaw (without it ArduCopter holds the rate at 0)."""
+        return np.gradient(np.unwrap(self.yaw), self.t) if len(self.t) > 1 else np.zeros(len(self.t))
+
     def phase_at(self, t: float) -> str:
         for name, a, b in self.phases:
             if a - 1e-9 <= t <= b + 1e-9:

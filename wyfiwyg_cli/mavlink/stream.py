@@ -72,21 +72,15 @@ def wrap_pi(a):
     return (np.asarray(a, float) + math.pi) % (2 * math.pi) - math.pi
 
 
-def local_targets(sp: legs.Setpoints, frame: VehicleFrame):
-    """The setpoints in the vehicle's local NED frame: position, velocity, acceleration, yaw (wrapped)
-    and yaw rate (rad/s)."""
-    yaw_rate = np.gradient(np.unwrap(sp.yaw), sp.t) if len(sp.t) > 1 else np.zeros(len(sp.t))
-    return (frame.to_local_ned(sp.position), enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration),
-            wrap_pi(sp.yaw), yaw_rate)
-
-
 def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions, progress=None,
            on_tick=None, mode: str | None = None, until=None) -> StreamReport:
     """Send `sp` on its own clock (or until `until()` is true). Raises LinkLost / CorridorExit (the
     caller holds), or PilotTookOver when the vehicle leaves `mode` after having reported it."""
     expected = custom_mode(link.firmware, mode) if mode is not None else None
     in_mode = False
-    ned, vel, acc, yaw, yaw_rate = local_targets(sp, frame)
+    ned = frame.to_local_ned(sp.position)
+    vel, acc = enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration)
+    yaw, yaw_rate = wrap_pi(sp.yaw), sp.yaw_rate
     period = float(np.median(np.diff(sp.t))) if len(sp.t) > 1 else 1.0 / options.rate_hz
     window = max(1, int(round(1.0 / period)))  # the vehicle may lag the plan by up to a second
     mav, ts, tc = link.mav, link.target_system, link.target_component

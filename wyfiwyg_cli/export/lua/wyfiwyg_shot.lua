@@ -5,8 +5,9 @@
 -- wyfiwyg_shot.txt beside it and hands each to the controller when its time comes (moved on by its own
 -- velocity and acceleration for the time since, so that no setpoint is late), the camera's angles to the
 -- mount, and ends the item after the last one. It needs no link: the vehicle flies the shot alone.
--- A setpoint row: t north east down (m, from the EKF origin) v_n v_e v_d (m/s) a_n a_e a_d (m/s^2)
--- yaw (deg) yaw rate (deg/s) camera pitch (deg, earth frame, + up) pan (deg, body frame).
+-- A setpoint row: t (s) latitude longitude (1e-7 deg) altitude (cm above sea level) v_n v_e v_d (m/s)
+-- a_n a_e a_d (m/s^2) yaw (deg) yaw rate (deg/s) camera pitch (deg, earth frame, + up) pan (deg, body
+-- frame). Each position is placed in the vehicle's own frame (from its EKF origin) as it is read.
 
 local NAME = "wyfiwyg_shot.txt"
 local DIRS = { "/APM/scripts/", "scripts/", "./scripts/" }
@@ -31,6 +32,15 @@ local function open_data()
   return nil
 end
 
+-- North, east, up (cm) of a location from the EKF origin, or nil (no origin yet).
+local function from_origin(loc)
+  local ok, v = pcall(function() return loc:get_vector_from_origin_NEU_cm() end)
+  if not ok then -- firmware before 4.7 names it without the unit
+    v = loc:get_vector_from_origin_NEU()
+  end
+  return v
+end
+
 local function read_row(f)
   local row = {}
   for i = 1, COLUMNS do
@@ -40,6 +50,15 @@ local function read_row(f)
     end
     row[i] = v
   end
+  local loc = Location()
+  loc:lat(math.floor(row[2]))
+  loc:lng(math.floor(row[3]))
+  loc:alt(math.floor(row[4]))
+  local neu = from_origin(loc)
+  if neu == nil then
+    return nil
+  end
+  row[2], row[3], row[4] = neu:x() * 0.01, neu:y() * 0.01, -neu:z() * 0.01
   return row
 end
 
