@@ -99,3 +99,33 @@ def test_an_armed_vehicle_is_never_rebooted(shot_file):  # noqa: F811
     with Peer(params={"SCR_ENABLE": 0.0}, armed=True) as peer:
         run(shot_file, "--connect", peer.url, "--json")
         assert 246 not in peer.command_ids() and peer.params["SCR_ENABLE"] == 0.0
+
+
+def test_export_writes_the_sd_cards_files_and_the_mission(tmp_path):
+    import zipfile
+
+    from tests.conftest import SHOTS_DIR, run_cli
+    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, script_text
+
+    out = tmp_path / "orbit.zip"
+    r = run_cli("export", str(SHOTS_DIR / "orbit.yaml"), "--format", "ardupilot-onboard", "-o", str(out), "--json")
+    assert r.exit_code == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["predicted"]["onboard"] and summary["waypoints"] == 1
+    with zipfile.ZipFile(out) as z:
+        assert sorted(z.namelist()) == sorted(["mission.waypoints", f"APM/scripts/{SCRIPT_NAME}",
+                                               f"APM/scripts/{DATA_NAME}", "README.txt"])
+        assert z.read(f"APM/scripts/{SCRIPT_NAME}").decode() == script_text()
+        rows = z.read(f"APM/scripts/{DATA_NAME}").decode().splitlines()
+        mission = [line.split("\t") for line in z.read("mission.waypoints").decode().splitlines()[1:]]
+    duration = float(rows[0].split()[4])
+    assert rows[0].startswith("wyfiwyg-setpoints 1 ") and len(rows) == int(rows[0].split()[3]) + 1
+    script = [m for m in mission if m[3] == str(NAV_SCRIPT_TIME)]
+    assert len(script) == 1 and float(script[0][5]) == math.ceil(duration + TIMEOUT_MARGIN_S)
+    # The same shot gives the same bytes (no time stamps in the zip).
+    again = tmp_path / "again.zip"
+    run_cli("export", str(SHOTS_DIR / "orbit.yaml"), "--format", "ardupilot-onboard", "-o", str(again))
+    assert again.read_bytes() == out.read_bytes()
+    r = run_cli("export", str(SHOTS_DIR / "orbit.yaml"), "--format", "ardupilot-onboard", "--firmware", "px4",
+                "-o", str(tmp_path / "px4.zip"))
+    assert r.exit_code == 2 and "ArduPilot" in r.stderr and not (tmp_path / "px4.zip").exists()

@@ -33,6 +33,13 @@ TIMEOUT_MARGIN_S = 10.0
 MAX_TIMEOUT_S = 255
 SCRIPTING_PARAM = "SCR_ENABLE"
 SCRIPT_WORDS = f"NAV_SCRIPT_TIME and {SCRIPT_NAME}"
+SETPOINT_RATE_HZ = 10.0  # the rows' rate in an export (fly uses its --rate)
+SD_CARD_README = f"""A mission that ArduCopter flies on board, on the plan's own clock (written by wyfiwyg).
+1. Copy APM/scripts/{SCRIPT_NAME} and APM/scripts/{DATA_NAME} to the SD card's APM/scripts folder.
+2. Set SCR_ENABLE 1 and reboot the autopilot (scripts start at boot).
+3. Upload mission.waypoints (Mission Planner, QGroundControl) and fly it in AUTO. The vehicle says
+   "wyfiwyg: shot ... ready" at boot when the script has read its setpoints.
+"""
 
 
 def script_text() -> str:
@@ -89,3 +96,27 @@ def onboard_prediction(traj):
     from wyfiwyg_cli.export.ardupilot_mission import Prediction
 
     return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(traj.duration), float(traj.duration), onboard=True)
+
+
+def sd_card_zip(mission_wpl: str, traj, origin, vehicle_params: dict | None = None) -> bytes:
+    """`export --format ardupilot-onboard`: the mission (QGC WPL, for Mission Planner or QGroundControl)
+    and the two files for the SD card's APM/scripts folder, as a zip laid out like the card. The camera
+    angles are levelled for a servo mount without a roll servo where the vehicle's parameters say so."""
+    import io
+    import zipfile
+
+    from wyfiwyg_cli.mavlink import legs, mount
+
+    sp = legs.from_trajectory(traj, SETPOINT_RATE_HZ)
+    params = vehicle_params or {}
+    if params.get("MNT1_TYPE") == mount.SERVO_MOUNT and not mount.has_roll_servo(params.get):
+        sp = mount.levelled(sp)
+    data, _ = data_text(sp, origin)
+    out = io.BytesIO()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, text in (("mission.waypoints", mission_wpl), (f"APM/scripts/{SCRIPT_NAME}", script_text()),
+                           (f"APM/scripts/{DATA_NAME}", data), ("README.txt", SD_CARD_README)):
+            info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))  # the same shot, the same bytes
+            info.compress_type = zipfile.ZIP_DEFLATED
+            z.writestr(info, text)
+    return out.getvalue()

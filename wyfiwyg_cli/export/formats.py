@@ -36,6 +36,7 @@ FORMATS = {f.name: f for f in (
     Format("kml", ".kml", True, False),  # path and camera tour, Google Earth
     Format("csv", ".csv", False, False),  # the sampled trajectory itself
     Format("geojson", ".geojson", True, True),  # path, waypoints, keyframes and fence, for GIS
+    Format("ardupilot-onboard", ".zip", True, False),  # mission + Lua script + setpoints: the SD card's files
 )}
 
 
@@ -158,9 +159,16 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     require_finite_trajectory(traj, origin if fmt.geographic else None, name)
     plan = None
     cap = _cap(fmt, opts.max_waypoints)
-    mavlink = fmt.name in ("qgc-plan", "wpl")
-    prediction = suggested = tuned = None
-    if mavlink and opts.firmware == "ardupilot":
+    mavlink = fmt.name in ("qgc-plan", "wpl", "ardupilot-onboard")
+    prediction = suggested = tuned = script = None
+    if fmt.name == "ardupilot-onboard":
+        from wyfiwyg_cli.export import ardupilot_script
+
+        if opts.firmware != "ardupilot":
+            raise InputError(f"--format {fmt.name} is for ArduPilot (its Lua scripts), not --firmware {opts.firmware}")
+        plan, prediction = ardupilot_script.start_plan(traj), ardupilot_script.onboard_prediction(traj)
+        script = ardupilot_script.script_item(traj.duration)
+    elif mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
         tuned = tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, raise_limits=False,
@@ -186,12 +194,14 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         if route.blocked:
             problems += (route.blocked,)
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video,
-                                            route=route)
+                                            route=route, script=script)
     if fmt.name == "qgc-plan":
         cruise = max((w.speed for w in plan.waypoints), default=0.0)
         data = qgc_plan.qgc_plan(items, origin, opts.firmware, limits, cruise_speed=cruise)
     elif fmt.name == "wpl":
         data = wpl.wpl_text(items, origin)
+    elif fmt.name == "ardupilot-onboard":
+        data = ardupilot_script.sd_card_zip(wpl.wpl_text(items, origin), traj, origin, opts.vehicle_params)
     elif fmt.name == "litchi":
         data = litchi.litchi_csv(plan, origin, opts.video)
     elif fmt.name == "dji-kmz":
