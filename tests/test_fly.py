@@ -82,7 +82,9 @@ def test_setpoints_go_through_the_vehicles_ekf_origin():
     assert (last.afx, last.afy, last.afz) == pytest.approx((0.0, 0.0, 0.0), abs=1e-5)
     assert last.yaw == pytest.approx(0.5, abs=1e-6)
     gimbal = peer.gimbal[-1].msg
-    assert gimbal.pitch == pytest.approx(-0.3, abs=1e-6) and gimbal.yaw == pytest.approx(0.1, abs=1e-6)
+    # ArduPilot: the camera's heading in the earth frame (body yaw 0.5 + pan 0.1), the yaw locked.
+    assert gimbal.pitch == pytest.approx(-0.3, abs=1e-6) and gimbal.yaw == pytest.approx(0.6, abs=1e-6)
+    assert gimbal.flags == 4 | 8 | 16
     assert report.sent + report.skipped == k + 1
 
 
@@ -188,6 +190,9 @@ def test_px4_streams_before_offboard_arms_then_holds_at_the_end():
         assert any(command.t < r.t < command.t + 0.5 for r in peer.setpoints)
     assert peer.modes() == [6 << 16, (4 << 16) | (3 << 24)]  # OFFBOARD, then HOLD (AUTO.LOITER)
     assert report.sent > 0 and peer.setpoints[-1].t > arming.t
+    # PX4 gets the gimbal's yaw relative to the body, as before (its earth-frame lock is not flown here).
+    gimbal = peer.gimbal[-1].msg
+    assert gimbal.flags == 4 | 8 and gimbal.yaw == pytest.approx(0.1, abs=1e-6)
 
 
 # ---- approach legs and preflight (pure)
@@ -614,7 +619,7 @@ def test_a_servo_mount_without_roll_servo_is_pointed_through_the_bank(shot_file)
         with Peer(params={"SERVO11_FUNCTION": 8.0} if roll_servo else {}) as peer:
             r = run(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes")
         assert r.exit_code == 0, r.stderr
-        pans[roll_servo] = np.array([g.msg.yaw for g in peer.gimbal])
+        pans[roll_servo] = np.array([g.msg.yaw for g in peer.gimbal])  # earth frame, same body yaw in both
     # the tiny shot accelerates sideways to its heading: without a roll servo the camera pans through
     # the bank by degrees; with one, ArduPilot levels the camera and gets the plan's own angles
     n = min(len(pans[False]), len(pans[True]))

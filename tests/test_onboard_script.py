@@ -154,10 +154,14 @@ def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeyp
     assert np.all(np.abs(yaw) <= 180.0)
     heading = np.degrees(np.interp(t, sp.t, np.unwrap(sp.yaw)))
     assert np.max(np.abs((yaw - heading + 180) % 360 - 180)) < 0.05
-    # The camera: earth-frame pitch and body-frame pan, as the rows say, with each target.
-    assert len(angles) == len(vehicle.targets) and not any(earth for *_, earth in angles)
+    # The camera, with each target: earth-frame pitch, and its heading in the earth frame too (the
+    # body's yaw and the pan), so that the mount pans by what the body trails.
+    assert len(angles) == len(vehicle.targets) and all(earth for *_, earth in angles)
     pitch = np.array([p for _, p, _, _ in angles])
     assert np.max(np.abs(pitch - np.degrees(np.interp(t, sp.t, sp.gimbal_pitch_rad)))) < 0.05
+    camera = np.array([y for _, _, y, _ in angles])
+    want = heading + np.degrees(np.interp(t, sp.t, sp.gimbal_yaw_rad))
+    assert np.all(np.abs(camera) <= 180.0) and np.max(np.abs((camera - want + 180) % 360 - 180)) < 0.05
     # Once done it sends nothing more.
     assert max(c for c, *_ in vehicle.targets) <= vehicle.done_at
 

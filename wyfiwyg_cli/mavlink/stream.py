@@ -36,6 +36,10 @@ TYPE_MASK_POS_VEL_ACC_YAW_RATE = 0
 FRAME_LOCAL_NED = 1
 # Roll and pitch locked to the horizon (our pitch is the camera's), yaw relative to the body.
 GIMBAL_FLAGS = 4 | 8
+# ArduPilot: yaw locked too, as the camera's heading (north = 0). The mount then pans by what the body's
+# yaw trails its target (about 0.08 s on ArduCopter SITL: 2.5-4.5 deg in a 30-47 deg/s turn), so the
+# camera keeps the plan's heading where the body cannot.
+YAW_LOCK = 16
 CMD_ARM = 400
 CMD_TAKEOFF = 22
 SETTLE_S = 1.5  # PX4 engages OFFBOARD only after more than 1 s of setpoints
@@ -81,6 +85,9 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
     ned = frame.to_local_ned(sp.position)
     vel, acc = enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration)
     yaw, yaw_rate = wrap_pi(sp.yaw), sp.yaw_rate
+    earth = link.firmware == "ardupilot"
+    flags = GIMBAL_FLAGS | (YAW_LOCK if earth else 0)
+    pan = wrap_pi(sp.yaw + sp.gimbal_yaw_rad) if earth else sp.gimbal_yaw_rad
     period = float(np.median(np.diff(sp.t))) if len(sp.t) > 1 else 1.0 / options.rate_hz
     window = max(1, int(round(1.0 / period)))  # the vehicle may lag the plan by up to a second
     mav, ts, tc = link.mav, link.target_system, link.target_component
@@ -104,8 +111,8 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
-        mav.gimbal_manager_set_pitchyaw_send(ts, tc, GIMBAL_FLAGS, 0, float(sp.gimbal_pitch_rad[k]),
-                                             float(sp.gimbal_yaw_rad[k]), math.nan, math.nan)
+        mav.gimbal_manager_set_pitchyaw_send(ts, tc, flags, 0, float(sp.gimbal_pitch_rad[k]), float(pan[k]),
+                                             math.nan, math.nan)
         sent += 1
         link.send_gcs_heartbeat()
         link.drain()

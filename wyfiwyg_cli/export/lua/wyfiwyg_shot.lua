@@ -98,7 +98,8 @@ local function send(row, dt)
   if not vehicle:set_target_posvelaccel_NED(pos, vel, acc, true, yaw, true, row[12], false) then
     gcs:send_text(WARNING, "wyfiwyg: the vehicle refused a setpoint")
   end
-  mount:set_angle_target(0, 0, row[13], row[14], false)
+  -- The camera's heading in the earth frame: the mount pans by what the body's yaw trails.
+  mount:set_angle_target(0, 0, row[13], wrap180(yaw + row[14]), true)
 end
 
 local function finish(text)
