@@ -269,11 +269,18 @@ def test_dry_run_needs_no_vehicle_and_prints_the_mission(shot_file):
     report = json.loads(r.stdout)
     status = {c["name"]: c["status"] for c in report["checks"]}
     assert status["origin near home"] == "skipped" and status["speeds"] == "skipped"
-    assert status["altitude band"] == "pass" and status["mission tolerance"] == "pass"
+    assert status["altitude band"] == "pass" and "mission tolerance" not in status
     mission = report["would_send"]["mission"]
     assert mission[0].startswith("NAV_WAYPOINT") and mission[1].startswith("NAV_TAKEOFF")
+    # ArduPilot: the mission played on board (fly enables the vehicle's scripts where they are off).
+    assert sum(m.startswith("NAV_SCRIPT_TIME") for m in mission) == 1 and report["predicted"]["onboard"]
+    assert set(report["would_send"]["onboard_files"]) == {"wyfiwyg_shot.lua", "wyfiwyg_shot.txt"}
     assert report["would_send"]["fence"][0].startswith("5003")  # the max_distance circle
     assert report["would_send"]["fence_params"] == {"FENCE_ALT_MAX": 40.0}
+    r = run(shot_file, "--dry-run", "--json", "--waypoints")
+    report = json.loads(r.stdout)
+    assert {c["name"]: c["status"] for c in report["checks"]}["mission tolerance"] == "pass"
+    assert not any(m.startswith("NAV_SCRIPT_TIME") for m in report["would_send"]["mission"])
 
 
 def test_dry_run_stream_lists_setpoints(shot_file):
@@ -600,7 +607,7 @@ def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
     shot_file = tmp_path / "tight.yaml"  # without a jerk bound, faster than ArduCopter's engine can follow
     shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
                                                         "default"))
-    r = run(shot_file, "--dry-run", "--json", timing=True)
+    r = run(shot_file, "--dry-run", "--json", "--waypoints", timing=True)
     assert r.exit_code == 3
     report = json.loads(r.stdout)
     check = {c["name"]: c for c in report["checks"]}["mission timing"]
@@ -609,8 +616,11 @@ def test_a_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
     predicted = report["predicted"]
     # ArduCopter's engine cannot cover 7 m in 2.5 s from rest to rest at WPNAV_JERK 10, WPNAV_ACCEL 4
     assert predicted["duration_s"] > 1.05 * predicted["plan_duration_s"]
-    r = run(shot_file, "--dry-run", "--json")
+    r = run(shot_file, "--dry-run", "--json", "--waypoints")
     assert r.exit_code == 0 and "accepted (--accept-timing)" in r.stdout
+    # Played on board, the same shot keeps the plan's clock.
+    r = run(shot_file, "--dry-run", "--json", timing=True)
+    assert r.exit_code == 0 and json.loads(r.stdout)["predicted"]["duration_error"] == 0.0
 
 
 def test_a_servo_mount_without_roll_servo_is_pointed_through_the_bank(shot_file):

@@ -75,8 +75,9 @@ def script_item(duration_s: float) -> MissionItem:
 
 
 def scripting_enabled(info) -> bool:
-    """Whether the connected ArduPilot runs Lua scripts (SCR_ENABLE 1, read at boot)."""
-    return info is not None and info.capabilities.get(SCRIPTING_PARAM, 0.0) >= 1.0
+    """Whether the ArduPilot runs Lua scripts (SCR_ENABLE 1, read at boot). A dry run (no `info`)
+    assumes it does, as `fly` sees to before it flies (mavlink/onboard.enable_scripting)."""
+    return info is None or info.capabilities.get(SCRIPTING_PARAM, 0.0) >= 1.0
 
 
 def start_plan(traj):

@@ -131,7 +131,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             wp, prediction = start_plan(traj), onboard_prediction(traj)
             script = script_item(traj.duration)
             onboard = legs.from_trajectory(traj, options.rate_hz)
-            if info.servo_mount_without_roll:
+            if info is not None and info.servo_mount_without_roll:
                 onboard = mount.levelled(onboard, shot.vehicle.drag)
             params = {**ARDUPILOT_MISSION_PARAMS, **drag_feedforward(shot.vehicle)}
         elif firmware == "ardupilot":
