@@ -15,7 +15,7 @@ from wyfiwyg_cli.plannable import precheck
 from wyfiwyg_cli.qp import QP, build_qp
 from wyfiwyg_cli.reach import segment_bounds
 from wyfiwyg_cli.shot import Shot
-from wyfiwyg_cli.solver import PIQP_ROUNDS, PiqpSolver, Solution, Solver
+from wyfiwyg_cli.solver import PiqpSolver, Solution, Solver
 from wyfiwyg_cli.trajectory import Trajectory
 
 BOUND_TOLERANCE = 1e-3  # of each bound's range, on the forward-simulated states (CLI contract)
@@ -231,13 +231,13 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
     def solve(q, last, warm):
         if q is qp:
             return solve_qp(q, shot, times, backend, last, warm, build_time)
-        return solve_qp(q, shot, times, rounds_backend, last, warm, piqp_settings=PIQP_ROUNDS)
+        return solve_qp(q, shot, times, rounds_backend, last, warm)
 
     return keepout.solve_clear(shot, objects, qp, solve, previous)
 
 
 def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved | None = None,
-             warm: Solution | None = None, build_time: float = 0.0, piqp_settings: dict | None = None) -> Solved:
+             warm: Solution | None = None, build_time: float = 0.0) -> Solved:
     """Solve an assembled QP and verify. With "auto", OSQP first (updated in place and warm-started from
     `previous`, or from `warm`, when the sparsity pattern is unchanged), PIQP when OSQP does not converge
     within its iteration cap or its solution fails the bound check. In a search, after n fallbacks in a
@@ -271,7 +271,7 @@ def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved 
         if isinstance(solver, PiqpSolver) and solver.can_update(qp):
             solver.update(qp)  # (keep-out rounds: the same rows with new planes)
         else:
-            solver = PiqpSolver(qp, piqp_settings)
+            solver = PiqpSolver(qp)
         sol = solver.solve()
     except SolverError:
         # Badly conditioned problems (keyframes far out of reach in little time) can exhaust PIQP's

@@ -16,10 +16,11 @@ Settings, measured on this project's problems (see `make bench`):
   rho 0.1, alpha 1.6; the orbit went from 150 to 20 iterations).
 - max_iter 60: the trusted solves of the bundled and benchmark shots need 20-50 iterations from a cold
   start; those whose polish fails (degenerate active sets: a keyframe exactly at a gimbal stop, a speed
-  limit held for seconds) had spent 100-250 iterations first, and PIQP, as fast as a plain OSQP solve
-  here, solves them anyway: at 250 the failed attempt made a fallback plan 3x a plain one, at 60
-  2.4x (`make bench`). A warm-started re-solve that needs more goes to PIQP too (time optimisation of
-  uneven_city at 7 m/s: 5.4-7.4 s at 250, 3.4-4.4 s at 60, every one of its 33 solves PIQP's).
+  limit held for seconds) had spent 100-250 iterations first, and PIQP solves them anyway. A warm-started
+  re-solve that needs more goes to PIQP too (time optimisation of uneven_city at 7 m/s: 5.4-7.4 s at
+  250, 3.4-4.4 s at 60, every one of its 33 solves PIQP's).
+- The attempt gives up after PROBE_ITER iterations where an inequality row has a dual by then: on the
+  bundled and benchmark shots OSQP finished only the QPs on which no inequality binds (see PROBE_DUAL).
 
 The fallback is PIQP (a proximal interior-point method): 10-20 iterations whatever the conditioning,
 exact to 1e-7, but each iteration is a factorisation, so on easy problems it is slower than OSQP's
@@ -49,6 +50,15 @@ SETTINGS = {
     "check_termination": 10,
 }
 
+# OSQP's attempt stops after PROBE_ITER iterations where an inequality row has a dual above
+# PROBE_DUAL (scaled units) by then. On every QP of the bundled and benchmark shots that OSQP finishes
+# no inequality row binds, and their duals are exactly zero (or 1e-18) after 10 iterations; where
+# one binds (a speed limit held, the gimbal at its stop), dozens have duals of 1e-3 to 1, and the 60
+# iterations ended without a trusted solution every time. Stopping at 10 took 12-15 ms off each
+# fallback plan of 400-460 stages; going on costs the plans OSQP finishes 2-4% (a second call into it).
+PROBE_ITER = 10
+PROBE_DUAL = 1e-6
+
 
 @dataclass
 class Solution:
@@ -63,9 +73,10 @@ class Solution:
 
 
 TRUST_VIOLATION = 1e-6
-# PIQP in keep-out rounds: the KKT system with its equality and inequality rows conditioned solved
-# the 20 s benchmark shot's rounds in 42 ms against 61 (the same 19 iterations, objective within 1e-10).
-PIQP_ROUNDS = {"kkt_solver": "sparse_ldlt_cond"}
+# The KKT system with its equality and inequality rows conditioned solved the keep-out rounds of the
+# 20 s benchmark shot in 42 ms against 61 (the same 19 iterations, objective within 1e-10).
+PIQP_SETTINGS = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter": 200, "preconditioner_iter": 0,
+                 "kkt_solver": "sparse_ldlt_cond"}
 
 
 class Solver:
@@ -79,10 +90,7 @@ class Solver:
         self.settings = {**SETTINGS, **(settings or {})}
         t0 = time.perf_counter()
         self.D = qp.col_scale
-        a_cols = _columns(qp.A)
-        norms = np.sqrt(np.bincount(qp.A.indices, weights=(qp.A.data * self.D[a_cols]) ** 2,
-                                    minlength=qp.A.shape[0]))
-        self.E = 1.0 / np.where(norms > 0, norms, 1.0)
+        self.E = _row_scale(qp.A, self.D)
         self.x_ref = qp.x_ref
         P, q, A, l, u = self._scaled(qp)
         self.prob = osqp.OSQP()
@@ -99,6 +107,7 @@ class Solver:
         P, q, A, l, u, self.const = qp.shifted()
         self.x_ref = qp.x_ref
         self.rows = (qp.A, qp.l, qp.u)
+        self.ineq = qp.l < qp.u
         return (_scaled_csc(P, self.D, self.D), self.D * q, _scaled_csc(A, self.E, self.D), self.E * l,
                 self.E * u)
 
@@ -111,10 +120,10 @@ class Solver:
             else:
                 self.prob.warm_start(x=(warm.x - self.x_ref) / self.D)
         t0 = time.perf_counter()
-        res = self._solve()
+        res, iterations = self._solve(None if refine else self._probed)
         if refine and not self._trusted(res) and str(res.info.status) in ("solved", "maximum iterations reached"):
             self.prob.update_settings(eps_abs=1e-6, eps_rel=1e-6, max_iter=20000)
-            res = self._solve()
+            res, iterations = self._solve()
             self.prob.update_settings(eps_abs=self.settings["eps_abs"], eps_rel=self.settings["eps_rel"],
                                       max_iter=self.settings["max_iter"])
         elapsed = time.perf_counter() - t0
@@ -122,18 +131,41 @@ class Solver:
         if status not in ("solved", "solved inaccurate"):
             if "infeasible" in status and "dual" not in status:
                 raise InfeasibleError(f"the limits leave no feasible trajectory (solver: {status})")
-            raise SolverError(f"the QP solver failed: {status} after {res.info.iter} iterations")
+            raise SolverError(f"the QP solver failed: {status} after {iterations} iterations")
         return Solution(x=self.x_ref + self.D * np.asarray(res.x), y=self.E * np.asarray(res.y), status=status,
-                        iterations=int(res.info.iter),
-                        objective=float(res.info.obj_val) + self.const, setup_time=self.setup_time,
-                        solve_time=elapsed,
+                        iterations=iterations, objective=float(res.info.obj_val) + self.const,
+                        setup_time=self.setup_time, solve_time=elapsed,
                         raw={"polish": int(res.info.status_polish), "trusted": self._trusted(res)})
 
-    def _solve(self):
-        res = _native("osqp", self.prob.solve, raise_error=False)
+    def _solve(self, attempt=None):
+        """OSQP's solve, or `attempt` (returning its result and the iterations it made), in the
+        interruptible worker."""
+        res, iterations = _native("osqp", attempt or self._once)
         if "interrupted" in str(res.info.status).lower():  # OSQP caught the Ctrl-C meant for us
             raise KeyboardInterrupt
-        return res
+        return res, iterations
+
+    def _once(self):
+        res = self.prob.solve(raise_error=False)
+        return res, int(res.info.iter)
+
+    def _probed(self):
+        """The first PROBE_ITER iterations, and the rest of max_iter unless they gave a trusted
+        solution or an inequality row has a dual by then (ADMM gives a row one only once its
+        projection lands on a bound). Both in one worker call: a second cost plain plans 1-3 ms."""
+        try:
+            self.prob.update_settings(max_iter=PROBE_ITER)
+            first, done = self._once()
+            if self._trusted(first) or str(first.info.status) not in ("solved", "solved inaccurate",
+                                                                      "maximum iterations reached") \
+                    or np.any(np.abs(first.y[self.ineq]) > PROBE_DUAL):
+                return first, done
+            # warm_starting (on by default) continues from the iterate, with rho as adapted
+            self.prob.update_settings(max_iter=self.settings["max_iter"] - PROBE_ITER)
+            rest, more = self._once()
+            return rest, done + more
+        finally:
+            self.prob.update_settings(max_iter=self.settings["max_iter"])
 
     def _trusted(self, res) -> bool:
         """Polished and feasible to 1e-6 (SI units): a polish on a slightly wrong active set still
@@ -189,6 +221,12 @@ def _columns(m: sp.csc_matrix) -> np.ndarray:
     return np.repeat(np.arange(m.shape[1]), np.diff(m.indptr))
 
 
+def _row_scale(a: sp.csc_matrix, col: np.ndarray) -> np.ndarray:
+    """1 / the norm of each row of a diag(col) (1 for an empty row)."""
+    norms = np.sqrt(np.bincount(a.indices, weights=(a.data * col[_columns(a)]) ** 2, minlength=a.shape[0]))
+    return 1.0 / np.where(norms > 0, norms, 1.0)
+
+
 def _scaled_csc(m: sp.csc_matrix, row: np.ndarray, col: np.ndarray) -> sp.csc_matrix:
     """diag(row) m diag(col) on the stored entries: same pattern (as OSQP's update needs), no products."""
     out = sp.csc_matrix((m.data * row[m.indices] * col[_columns(m)], m.indices.copy(), m.indptr.copy()),
@@ -197,7 +235,12 @@ def _scaled_csc(m: sp.csc_matrix, row: np.ndarray, col: np.ndarray) -> sp.csc_ma
 
 
 class PiqpSolver:
-    """PIQP on the same QP: rows with l == u become equalities, the rest two-sided inequalities."""
+    """PIQP on the same QP, scaled as OSQP's (variables by their size, rows by their norm): rows with
+    l == u become equalities, a row on one variable (a speed, thrust or gimbal range) a bound on that
+    variable, the rest two-sided inequalities. The bounds and the scaling, with no equilibration of
+    PIQP's own (preconditioner_iter 0) and the conditioned KKT solver, made its fallback solves 25-45%
+    faster on the bundled shots (flythrough 41 -> 30 ms, topdown 45 -> 24 ms; same iterations,
+    objectives within 1e-11)."""
 
     name = "piqp"
 
@@ -207,20 +250,44 @@ class PiqpSolver:
         t0 = time.perf_counter()
         self.eq = qp.l == qp.u
         self.solver = piqp.SparseSolver()
-        opts = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter": 200, **(settings or {})}
+        opts = {**PIQP_SETTINGS, **(settings or {})}
         for key, value in opts.items():
             setattr(self.solver.settings, key, getattr(piqp.KKTSolver, value) if key == "kkt_solver" else value)
-        _native("piqp could not be set up", self.solver.setup, *self._split(qp))
         self.pattern = sparsity_pattern(qp)
+        self._layout(qp)
+        _native("piqp could not be set up", self.solver.setup, *self._split(qp))
         self.setup_time = time.perf_counter() - t0
 
+    def _layout(self, qp) -> None:
+        """Which inequality rows become variable bounds: those with one entry, on a variable no other
+        such row bounds (two on one variable would need their duals told apart)."""
+        a = qp.A.tocsr()
+        single = ~self.eq & (np.diff(a.indptr) == 1)
+        cols = a.indices[a.indptr[:-1][single]]
+        once = np.bincount(cols, minlength=a.shape[1]) == 1
+        self.box = np.flatnonzero(single)[once[cols]]
+        self.box_cols = cols[once[cols]]
+        self.ineq = ~self.eq
+        self.ineq[self.box] = False
+
     def _split(self, qp):
-        """P (both triangles), q, the equality rows and the inequality rows, relative to the reference."""
+        """P (both triangles), q, the equality rows, the inequality rows and the variable bounds,
+        relative to the reference and scaled."""
         self.x_ref = qp.x_ref
         P, q, A, l, u, self.const = qp.shifted()
-        full_p = (P + sp.triu(P, k=1).T).tocsc()
-        ineq = ~self.eq
-        return full_p, q, A[self.eq].tocsc(), l[self.eq], A[ineq].tocsc(), l[ineq], u[ineq]
+        self.D = qp.col_scale
+        self.E = _row_scale(A, self.D)
+        full_p = _scaled_csc((P + sp.triu(P, k=1).T).tocsc(), self.D, self.D)
+        a = _scaled_csc(A, self.E, self.D).tocsr()
+        l, u = self.E * l, self.E * u
+        # A bound row's one entry is +-1 once scaled by its norm: its sign says which side is which.
+        self.box_sign = a.data[a.indptr[self.box]]
+        x_l = np.full(a.shape[1], -np.inf)
+        x_u = np.full(a.shape[1], np.inf)
+        x_l[self.box_cols] = np.where(self.box_sign > 0, l[self.box], -u[self.box])
+        x_u[self.box_cols] = np.where(self.box_sign > 0, u[self.box], -l[self.box])
+        return (full_p, self.D * q, a[self.eq].tocsc(), l[self.eq], a[self.ineq].tocsc(), l[self.ineq],
+                u[self.ineq], x_l, x_u)
 
     def can_update(self, qp) -> bool:
         return self.pattern == sparsity_pattern(qp) and np.array_equal(self.eq, qp.l == qp.u)
@@ -228,8 +295,9 @@ class PiqpSolver:
     def update(self, qp) -> None:
         """New numbers with the same sparsity pattern: the symbolic factorisation is kept."""
         t0 = time.perf_counter()
-        P, q, A, b, G, h_l, h_u = self._split(qp)
-        _native("piqp could not be updated", self.solver.update, P=P, c=q, A=A, b=b, G=G, h_l=h_l, h_u=h_u)
+        P, q, A, b, G, h_l, h_u, x_l, x_u = self._split(qp)
+        _native("piqp could not be updated", self.solver.update, P=P, c=q, A=A, b=b, G=G, h_l=h_l, h_u=h_u,
+                x_l=x_l, x_u=x_u)
         self.setup_time = time.perf_counter() - t0
 
     def solve(self, warm: Solution | None = None) -> Solution:
@@ -247,8 +315,9 @@ class PiqpSolver:
         # OSQP's sign convention for the duals: y > 0 on an active upper bound, < 0 on a lower one.
         y = np.empty(len(self.eq))
         y[self.eq] = np.asarray(res.y)
-        y[~self.eq] = np.asarray(res.z_u) - np.asarray(res.z_l)
-        x = self.x_ref + np.asarray(res.x)
-        return Solution(x=x, y=y, status="solved", iterations=int(res.info.iter),
+        y[self.ineq] = np.asarray(res.z_u) - np.asarray(res.z_l)
+        y[self.box] = (np.asarray(res.z_bu) - np.asarray(res.z_bl))[self.box_cols] * self.box_sign
+        x = self.x_ref + self.D * np.asarray(res.x)
+        return Solution(x=x, y=self.E * y, status="solved", iterations=int(res.info.iter),
                         objective=float(res.info.primal_obj) + self.const, setup_time=self.setup_time,
                         solve_time=elapsed, raw={"solver": "piqp"})
