@@ -75,8 +75,10 @@ class Solution:
 TRUST_VIOLATION = 1e-6
 # The KKT system with its equality and inequality rows conditioned solved the keep-out rounds of the
 # 20 s benchmark shot in 42 ms against 61 (the same 19 iterations, objective within 1e-10).
-PIQP_SETTINGS = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter": 200, "preconditioner_iter": 0,
+PIQP_SETTINGS = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter": 200,
                  "kkt_solver": "sparse_ldlt_cond"}
+# Tried first (PiqpSolver): the bundled shots' QPs need 9-18 iterations this way.
+PIQP_QUICK = {"preconditioner_iter": 0, "max_iter": 40}
 
 
 class Solver:
@@ -237,26 +239,34 @@ def _scaled_csc(m: sp.csc_matrix, row: np.ndarray, col: np.ndarray) -> sp.csc_ma
 class PiqpSolver:
     """PIQP on the same QP, scaled as OSQP's (variables by their size, rows by their norm): rows with
     l == u become equalities, a row on one variable (a speed, thrust or gimbal range) a bound on that
-    variable, the rest two-sided inequalities. The bounds and the scaling, with no equilibration of
-    PIQP's own (preconditioner_iter 0) and the conditioned KKT solver, made its fallback solves 25-45%
-    faster on the bundled shots (flythrough 41 -> 30 ms, topdown 45 -> 24 ms; same iterations,
-    objectives within 1e-11)."""
+    variable, the rest two-sided inequalities. The bounds, the scaling and the conditioned KKT solver
+    made its fallback solves of the bundled shots 10-20% faster; leaving out PIQP's own
+    equilibration as well (PIQP_QUICK) 10-20% more (flythrough 41 -> 30 ms, topdown 45 -> 24 ms;
+    objectives within 1e-11). Without it, though, a badly conditioned QP (keyframes far out of
+    reach, objective 3e6, in a line search of uneven_city) ran to 200 iterations unsolved, where with
+    it 19 were enough: a quick solve that does not converge is set up again and solved with it."""
 
     name = "piqp"
 
     def __init__(self, qp, settings: dict | None = None):
-        import piqp
-
         t0 = time.perf_counter()
         self.eq = qp.l == qp.u
-        self.solver = piqp.SparseSolver()
-        opts = {**PIQP_SETTINGS, **(settings or {})}
-        for key, value in opts.items():
-            setattr(self.solver.settings, key, getattr(piqp.KKTSolver, value) if key == "kkt_solver" else value)
+        self.settings = {**PIQP_SETTINGS, **(settings or {})}
         self.pattern = sparsity_pattern(qp)
         self._layout(qp)
-        _native("piqp could not be set up", self.solver.setup, *self._split(qp))
+        self.data = self._split(qp)
+        self.quick = True
+        self.solver = self._setup(PIQP_QUICK)
         self.setup_time = time.perf_counter() - t0
+
+    def _setup(self, extra: dict):
+        import piqp
+
+        solver = piqp.SparseSolver()
+        for key, value in {**self.settings, **extra}.items():
+            setattr(solver.settings, key, getattr(piqp.KKTSolver, value) if key == "kkt_solver" else value)
+        _native("piqp could not be set up", solver.setup, *self.data)
+        return solver
 
     def _layout(self, qp) -> None:
         """Which inequality rows become variable bounds: those with one entry, on a variable no other
@@ -295,7 +305,7 @@ class PiqpSolver:
     def update(self, qp) -> None:
         """New numbers with the same sparsity pattern: the symbolic factorisation is kept."""
         t0 = time.perf_counter()
-        P, q, A, b, G, h_l, h_u, x_l, x_u = self._split(qp)
+        self.data = P, q, A, b, G, h_l, h_u, x_l, x_u = self._split(qp)
         _native("piqp could not be updated", self.solver.update, P=P, c=q, A=A, b=b, G=G, h_l=h_l, h_u=h_u,
                 x_l=x_l, x_u=x_u)
         self.setup_time = time.perf_counter() - t0
@@ -305,6 +315,10 @@ class PiqpSolver:
 
         t0 = time.perf_counter()
         status = _native("piqp", self.solver.solve)
+        if status == piqp.PIQP_MAX_ITER_REACHED and self.quick:
+            self.quick = False
+            self.solver = self._setup({})
+            status = _native("piqp", self.solver.solve)
         elapsed = time.perf_counter() - t0
         res = self.solver.result
         if status != piqp.PIQP_SOLVED:
