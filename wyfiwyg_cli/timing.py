@@ -56,6 +56,10 @@ SEARCH_STAGES = 500  # and at most this many stages, so that a three-minute shot
 # uneven_river (at 1, uneven_city's position jerk fell only 39%; the plain sum, None, raised the angular
 # jerk by 24-228%).
 CAMERA_WEIGHT = 0.5
+# The search stops when an iteration improves F by less than this, relative: at 1e-5 the last
+# half of uneven_coast's solves gained 1e-5 in all (the jerks the same to three digits), and once
+# the line search, fed gradients as exact as the solver, took 50 solves there.
+RTOL = 1e-4
 
 
 @dataclass
@@ -130,13 +134,17 @@ class _Param:
             n += len(self.d0) - self.trailing
         return n
 
-    def bounds(self) -> list[tuple[float, float]]:
-        """Box on z: softmax logits within +-30 (no overflow); a free segment at most ten times its
-        starting length plus 10 s (the time weight's pull is what stops it, this only keeps the
-        line search's trial steps finite)."""
-        out = [(-30.0, 30.0)] * sum(b - a for a, b, _ in self.groups)
+    def bounds(self) -> list[tuple[float | None, float | None]]:
+        """Bounds on z: none on the softmax logits (taken relative to the largest, they cannot
+        overflow); a free segment at most ten times its starting length plus 10 s (the time weight's
+        pull is what stops it, this only keeps the line search's trial steps finite). No variable has
+        both bounds: L-BFGS-B steps first by the whole gradient when every one is boxed, and the logits
+        once had +-30: uneven_coast's first trial times were 0.2, 0.4, 0.6 s (four of its 28 solves far
+        out of reach, PIQP's) and topdown's search took 45 solves; with a first step of unit length, 12
+        and 11."""
+        out: list[tuple[float | None, float | None]] = [(None, None)] * sum(b - a for a, b, _ in self.groups)
         if self.trailing is not None:
-            out += [(-30.0, math.log(10 * d + 10)) for d in self.d0[self.trailing:]]
+            out += [(None, math.log(10 * d + 10)) for d in self.d0[self.trailing:]]
         return out
 
     def z0(self) -> np.ndarray:
@@ -361,7 +369,7 @@ class _Objective:
 
 def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: float | None = None,
                    anchored: np.ndarray | None = None, gradient: str = "envelope", max_iter: int = 60,
-                   rtol: float = 1e-5, backend: str = "auto", search_dt: float | None = SEARCH_DT,
+                   rtol: float = RTOL, backend: str = "auto", search_dt: float | None = SEARCH_DT,
                    tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
                    camera_weight: float | None = CAMERA_WEIGHT) -> RetimeResult:
     """Re-time `shot`. `anchored` marks keyframes that keep their time (default: the first, and the
@@ -398,9 +406,8 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
         search_shot = dataclasses.replace(shot, timing=dataclasses.replace(shot.timing, dt=search_dt))
     obj = _Objective(search_shot, param, 0.0 if param.trailing is None else weight, gradient, backend,
                      camera_weight)
-    z0 = np.clip(param.z0(), [b[0] for b in param.bounds()], [b[1] for b in param.bounds()])
     try:
-        res = minimize(obj, z0, jac=True, method="L-BFGS-B", bounds=param.bounds(),
+        res = minimize(obj, param.z0(), jac=True, method="L-BFGS-B", bounds=param.bounds(),
                        options={"maxiter": max_iter, "ftol": rtol, "gtol": 1e-8, "maxls": 10})
     except (SolverError, InfeasibleError) as exc:
         return _unchanged(shot, before, obj, t_start, f"the search grid's first solve failed ({exc.message})")

@@ -51,8 +51,8 @@ def command(
     gradient: str = typer.Option("envelope", "--gradient",
                                  help="envelope (one solve per step) or fd (the paper's finite differences)."),
     max_iter: int = typer.Option(60, "--max-iter", help="Iteration cap of the descent.", min=1),
-    rtol: float = typer.Option(1e-5, "--rtol", help="Stop when the relative improvement falls below this.",
-                               min=0),
+    rtol: float | None = typer.Option(None, "--rtol", help="Stop when the relative improvement falls below this "
+                                      "(default 1e-4).", min=0),
     camera_weight: float | None = typer.Option(
         None, "--camera-weight", help="How much the camera's smoothness counts against the position's, each "
         "relative to its value at the start times, >= 0 (default 0.5; more favours the camera's rotation)."),
@@ -72,7 +72,7 @@ def command(
     from wyfiwyg_cli.planfile import checked_plan_dict
     from wyfiwyg_cli.retime_yaml import with_times
     from wyfiwyg_cli.shot import load_shot
-    from wyfiwyg_cli.timing import CAMERA_WEIGHT, optimize_times
+    from wyfiwyg_cli.timing import CAMERA_WEIGHT, RTOL, optimize_times
 
     if feasible and (keep_duration or time_weight is not None or camera_weight is not None):
         raise InputError("--feasible and --keep-duration, --time-weight or --camera-weight: give one or the other "
@@ -97,7 +97,8 @@ def command(
         result = fit_timing(original, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
     else:
         result = optimize_times(original, keep_duration=keep_duration, time_weight=time_weight, gradient=gradient,
-                                max_iter=max_iter, rtol=rtol, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg,
+                                max_iter=max_iter, rtol=RTOL if rtol is None else rtol, tolerance_m=tolerance_m,
+                                tolerance_deg=tolerance_deg,
                                 camera_weight=CAMERA_WEIGHT if camera_weight is None else camera_weight)
     text = read_input(shot, "a shot file").decode("utf-8")
     result.after.summary["file"] = shot_out
