@@ -162,7 +162,7 @@ def bench_bundled() -> str:
     if per_stage["osqp"] and per_stage["piqp"]:
         plain, fell = (statistics.median(per_stage[k]) * 1e6 for k in ("osqp", "piqp"))
         out += (f"\nup to 1 000 stages, per stage: {plain:.0f} us plain (OSQP), {fell:.0f} us where OSQP's attempt "
-                f"fell back to PIQP: {fell / plain:.1f}x")
+                f"gave up (at its probe, or failed) and PIQP solved: {fell / plain:.1f}x")
     return out
 
 

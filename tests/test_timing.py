@@ -119,6 +119,25 @@ def test_keep_duration_smooths_the_position_without_sacrificing_the_camera(name)
     assert result.objective_after < result.objective_before
 
 
+def test_the_search_s_trial_points_stay_near_its_path(monkeypatch):
+    """L-BFGS-B steps first by the whole gradient when every variable has both bounds: uneven_coast's
+    first trial points then squeezed 4 s segments to 0.2 s (far out of reach, PIQP's), and the search
+    took 28 solves. With a first step of unit length no trial squeezes a segment to less than half of
+    what the result gives it, and the search ends within 20 solves."""
+    from wyfiwyg_cli import timing
+
+    trials = []
+    real = timing._Objective.solve
+    monkeypatch.setattr(timing._Objective, "solve", lambda self, times: trials.append(times) or real(self, times))
+    shot = load_shot(COAST)
+    result = optimize_times(shot, keep_duration=True)
+    start = np.diff(shot.times)
+    least = min(float((np.diff(t) / start).min()) for t in trials)
+    assert least >= 0.5 * (np.diff(result.shot.times) / start).min()
+    assert result.evaluations == len(trials) <= 20
+    assert result.after.summary["mean_jerk_mps3"] <= 0.6 * result.before.summary["mean_jerk_mps3"]
+
+
 def test_the_camera_weight_leans_either_way():
     shot = load_shot(SHOTS_DIR / "uneven_river.yaml")
     position, camera = (optimize_times(shot, keep_duration=True, camera_weight=c).after.summary for c in (0.1, 3.0))
