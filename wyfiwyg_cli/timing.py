@@ -57,8 +57,9 @@ SEARCH_STAGES = 500  # and at most this many stages, so that a three-minute shot
 # jerk by 24-228%).
 CAMERA_WEIGHT = 0.5
 # The search stops when an iteration improves F by less than this, relative: at 1e-5 the last
-# half of uneven_coast's solves gained 1e-5 in all (the jerks the same to three digits), and once
-# the line search, fed gradients as exact as the solver, took 50 solves there.
+# half of uneven_coast's 28 solves gained 1e-5 in all (the jerks the same to three digits), and with
+# the first step of unit length (_Param.bounds) its line search, fed gradients only as exact as the
+# solver, took 50 solves to get there; at 1e-4, 12.
 RTOL = 1e-4
 
 
