@@ -129,3 +129,15 @@ def test_export_writes_the_sd_cards_files_and_the_mission(tmp_path):
     r = run_cli("export", str(SHOTS_DIR / "orbit.yaml"), "--format", "ardupilot-onboard", "--firmware", "px4",
                 "-o", str(tmp_path / "px4.zip"))
     assert r.exit_code == 2 and "ArduPilot" in r.stderr and not (tmp_path / "px4.zip").exists()
+
+
+def test_played_on_board_a_mission_keeps_the_plans_own_clearance(tmp_path):
+    from tests.conftest import SHOTS_DIR, planned, run_cli
+
+    r = run_cli("export", str(SHOTS_DIR / "reveal.yaml"), "--format", "ardupilot-onboard", "-o",
+                str(tmp_path / "reveal.zip"), "--json")
+    assert r.exit_code == 0, r.stderr
+    summary = json.loads(r.stdout)
+    # Its path is the plan's (not the take-off's legs to the first pose, 9 m from the wall).
+    assert summary["clearance_object"] == "wall"
+    assert summary["min_clearance_m"] == pytest.approx(planned("reveal").summary["min_clearance_m"], abs=0.02)

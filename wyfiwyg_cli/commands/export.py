@@ -125,10 +125,14 @@ def _print_table(summary: dict) -> None:
     if summary["mission_items"] is not None:
         rows.append(("mission items", str(summary["mission_items"])))
     if "min_clearance_m" in summary:
+        flown = "the plan" if (summary.get("predicted") or {}).get("onboard") else "the mission's straight legs"
         rows.append(("clearance", f"{summary['min_clearance_m']:.2f} m from {summary['clearance_object']} at the "
-                                  "closest (the mission's straight legs)"))
+                                  f"closest ({flown})"))
     p = summary.get("predicted")
-    if p is not None:
+    if p is not None and p.get("onboard"):
+        rows.append(("predicted flight", f"played on board: {p['duration_s']:.1f} s, on the plan's clock (copy the "
+                                         "zip's APM/scripts files to the SD card, SCR_ENABLE 1, reboot)"))
+    elif p is not None:
         rows.append(("predicted flight", f"ArduCopter's engine: {p['duration_s']:.1f} s of "
                                          f"{p['plan_duration_s']:.1f} s ({100 * p['duration_error']:+.0f}%), "
                                          f"{p['position_rms_m']:.2f} m rms and {p['position_max_m']:.2f} m at most "

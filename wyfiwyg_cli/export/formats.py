@@ -213,8 +213,10 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     else:
         data = trajectory_csv.trajectory_csv(traj, origin)
     # (The take-off's route keeps its own clearance: route.over, blocked when it cannot.)
-    clearance = mission_clearance(np.array([w.position for w in plan.waypoints]), objects, tuned) \
+    # Played on board, the mission flies the plan itself after its first waypoint.
+    path = traj.position if script is not None else np.array([w.position for w in plan.waypoints]) \
         if plan is not None else None
+    clearance = mission_clearance(path, objects, tuned) if path is not None else None
     if clips(clearance):
         problems += (clearance_words(clearance, tuned is not None),)
     return Export(fmt, data, plan, len(items) if items is not None else None, cap if fmt.waypoints else None,

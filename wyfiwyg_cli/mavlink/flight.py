@@ -154,7 +154,9 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
         if objects:
             from wyfiwyg_cli.export.formats import mission_clearance
 
-            clearance = mission_clearance(np.array([w.position for w in wp.waypoints]), objects, tuned)
+            path = np.array([w.position for w in wp.waypoints])
+            clearance = mission_clearance(path if onboard is None else np.vstack([path, traj.position]), objects,
+                                          tuned)
     if options.mode == "stream" and firmware == "ardupilot":
         params = drag_feedforward(shot.vehicle)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
