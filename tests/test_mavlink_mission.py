@@ -170,3 +170,12 @@ def test_any_connection_text_is_accepted_or_an_input_error(text):
         assert check_url(text) == text.strip()
     except InputError as exc:
         assert exc.message.startswith("--connect: expected")
+
+
+def test_a_commands_own_x_and_y_are_compared_as_integers():
+    """NAV_SCRIPT_TIME carries the setpoint file's tag in x and y; ArduPilot reads it back in frame 0."""
+    home = MissionItem(16, 0, x=47.0, y=8.0, z=400.0)
+    sent = [home, MissionItem(42702, 2, (1, 30, 0, 0), -9805, 12345)]
+    assert mp.compare(sent, [home, MissionItem(42702, 0, (1, 30, 0, 0), -9805e-7, 12345e-7)], "ardupilot") == []
+    problems = mp.compare(sent, [home, MissionItem(42702, 2, (1, 30, 0, 0), -9805, 0)], "ardupilot")
+    assert problems and "x, y -9805, 12345 -> -9805, 0" in problems[0]

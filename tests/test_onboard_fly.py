@@ -11,7 +11,7 @@ import pytest
 
 from tests.mav_peer import Peer
 from tests.test_fly import run, shot_file  # noqa: F401 - the fixture
-from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, script_item
+from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, script_item, tag_words
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
 from wyfiwyg_cli.mavlink.link import connect
@@ -40,6 +40,8 @@ def test_a_vehicle_that_runs_scripts_gets_the_plan_played_on_board(shot_file):  
     script = p.items[commands.index(NAV_SCRIPT_TIME)]
     assert commands.index(NAV_SCRIPT_TIME) > max(i for i, c in enumerate(commands) if c == NAV_WAYPOINT)
     assert script.params[1] == math.ceil(result.trajectory.duration + TIMEOUT_MARGIN_S)
+    # It carries the setpoint file's tag, which the script checks before it flies anything.
+    assert (script.x, script.y) == tag_words(p.onboard_data[1])
     assert p.onboard is not None and p.onboard.duration == pytest.approx(result.trajectory.duration, abs=0.06)
     assert p.prediction.onboard and p.prediction.duration_error == 0.0
     assert not any(name.startswith("WPNAV") for name in p.params)  # no waypoint engine to tune
@@ -55,8 +57,8 @@ def test_waypoints_are_still_there_for_the_asking_and_for_vehicles_without_scrip
 
 
 def test_long_shots_get_no_timeout_the_byte_cannot_hold():
-    assert script_item(200.0).params[1] == 210.0
-    assert script_item(250.0).params[1] == 0.0  # AP_Mission stores it in a uint8: 0 is "none"
+    assert script_item(200.0, "d9b3c8d7").params[1] == 210.0
+    assert script_item(250.0, "d9b3c8d7").params[1] == 0.0  # AP_Mission stores it in a uint8: 0 is "none"
 
 
 def test_a_vehicle_without_a_scripts_folder_fails_before_anything_is_uploaded(shot_file):  # noqa: F811
@@ -122,6 +124,7 @@ def test_export_writes_the_sd_cards_files_and_the_mission(tmp_path):
     assert rows[0].startswith("wyfiwyg-setpoints 1 ") and len(rows) == int(rows[0].split()[3]) + 1
     script = [m for m in mission if m[3] == str(NAV_SCRIPT_TIME)]
     assert len(script) == 1 and float(script[0][5]) == math.ceil(duration + TIMEOUT_MARGIN_S)
+    assert tuple(round(float(v)) for v in script[0][8:10]) == tag_words(rows[0].split()[2])
     # The same shot gives the same bytes (no time stamps in the zip).
     again = tmp_path / "again.zip"
     run_cli("export", str(SHOTS_DIR / "orbit.yaml"), "--format", "ardupilot-onboard", "-o", str(again))

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import planned
-from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, data_text, script_text
+from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, data_text, script_text, tag_words
 from wyfiwyg_cli.geo import enu_to_geodetic
 from wyfiwyg_cli.mavlink import legs
 from wyfiwyg_cli.mavlink.projection import to_north_east
@@ -67,15 +67,15 @@ class Vehicle:
     """AUTO with a NAV_SCRIPT_TIME item current from `item_at` (ms) until the script says it is done.
     (lupa passes a Python object's `vehicle:method()` calls without the object.)"""
 
-    def __init__(self, clock, item_at: float = 500.0):
-        self.clock, self.item_at = clock, item_at
+    def __init__(self, clock, tag: str, item_at: float = 500.0):
+        self.clock, self.item_at, self.args = clock, item_at, tag_words(tag)
         self.targets: list[tuple] = []
         self.done_at: float | None = None
 
     def nav_script_time(self):
         if self.clock[0] < self.item_at or self.done_at is not None:
             return None
-        return 7, 1, 0.0, 0.0, 0, 0
+        return 7, 1, 0.0, 0.0, *self.args
 
     def nav_script_time_done(self, ident):
         assert ident == 7
@@ -86,7 +86,7 @@ class Vehicle:
         return True
 
 
-def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=None):
+def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=None, item_tag: str = "0badf00d"):
     """Load the script as ArduPilot does (its chunk returns the first update and its delay), then
     call updates on their own schedule. Returns (vehicle, mount angles, texts)."""
     monkeypatch.chdir(tmp_path)
@@ -95,7 +95,7 @@ def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=Non
         (tmp_path / "scripts" / DATA_NAME).write_text(data)
     lua = lupa.LuaRuntime(unpack_returned_tuples=True)  # a binding returns several values, as in C++
     clock = [0.0]
-    vehicle, angles, texts = Vehicle(clock), [], []
+    vehicle, angles, texts = Vehicle(clock, item_tag), [], []
     g = lua.globals()
     lua.execute("""
         Vector3f = function()
@@ -134,7 +134,7 @@ def orbit():
 def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeypatch, orbit):
     sp, text, tag, frame = orbit
     vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 500.0 + 1000 * sp.duration + 1000,
-                                        frame.anchor)
+                                        frame.anchor, tag)
     assert texts[0].startswith(f"wyfiwyg: shot {tag} ready, {len(sp.t)} setpoints")
     assert f"wyfiwyg: shot {tag} started" in texts and f"wyfiwyg: shot {tag} flown" in texts
     # It hands the item back once, after the last setpoint (no later than one update after it).
@@ -189,3 +189,17 @@ def test_the_setpoint_file_holds_the_plan_in_wgs84(orbit):
     assert np.allclose(table[:, 1], lat * 1e7, atol=0.5) and np.allclose(table[:, 2], lon * 1e7, atol=0.5)
     assert np.allclose(table[:, 3], alt * 100, atol=0.5)
     assert np.allclose(table[:, 13], np.degrees(sp.gimbal_yaw_rad), atol=6e-3)
+
+
+def test_a_mission_for_another_shot_flies_nothing(tmp_path, monkeypatch, orbit):
+    _, text, tag, frame = orbit
+    vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 2000.0, frame.anchor, item_tag="12345678")
+    assert vehicle.targets == [] and angles == [] and vehicle.done_at is not None
+    assert any(f"not for shot {tag}" in t for t in texts)
+
+
+@pytest.mark.parametrize("tag", ["00000000", "7fff8000", "ffffffff", "8000ffff", "d9b3c8d7"])
+def test_the_tag_fits_the_items_two_signed_16_bit_words(tag):
+    hi, lo = tag_words(tag)
+    assert -32768 <= hi <= 32767 and -32768 <= lo <= 32767
+    assert f"{hi & 0xFFFF:04x}{lo & 0xFFFF:04x}" == tag

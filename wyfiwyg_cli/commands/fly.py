@@ -224,9 +224,9 @@ def _would_send(result, prepared, options) -> dict:
         sent["max_deviation_m"] = round(wp.max_deviation_m, 3)
         sent["max_deviation_deg"] = round(wp.max_deviation_deg, 3)
         if prepared.onboard is not None:
-            from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, data_text
+            from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME
 
-            data, tag = data_text(prepared.onboard, result.shot.origin)
+            data, tag = prepared.onboard_data
             sent["onboard_files"] = {SCRIPT_NAME: "the script shipped with wyfiwyg",
                                      DATA_NAME: f"{len(prepared.onboard.t)} setpoints, {len(data)} bytes, tag {tag}"}
     else:

@@ -18,6 +18,7 @@ a script that never runs costs the shot, not the vehicle: the item ends and the 
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 from importlib import resources
 
 import numpy as np
@@ -66,12 +67,21 @@ def data_text(sp, origin) -> tuple[str, str]:
     return f"{DATA_FORMAT} {tag} {len(table)} {sp.duration:.3f}\n{rows}", tag
 
 
-def script_item(duration_s: float) -> MissionItem:
-    """NAV_SCRIPT_TIME for our script: the shot's whole duration and a margin to time out. AP_Mission
-    stores the timeout in a byte: a longer shot gets none (0), and only the script ends the item."""
+def tag_words(tag: str) -> tuple[int, int]:
+    """The tag (8 hex digits) as the two signed 16-bit integers NAV_SCRIPT_TIME carries (its arg3, arg4)."""
+    value = int(tag, 16)
+    return tuple(((value >> shift & 0xFFFF) ^ 0x8000) - 0x8000 for shift in (16, 0))
+
+
+def script_item(duration_s: float, tag: str) -> MissionItem:
+    """NAV_SCRIPT_TIME for our script: the shot's whole duration and a margin to time out, and the
+    setpoint file's tag, which the script checks before it flies anything (a mission never flies
+    another shot's setpoints). AP_Mission stores the timeout in a byte: a longer shot gets none (0),
+    and only the script ends the item."""
     timeout = int(np.ceil(duration_s + TIMEOUT_MARGIN_S))
     timeout = timeout if timeout <= MAX_TIMEOUT_S else 0
-    return MissionItem(NAV_SCRIPT_TIME, FRAME_MISSION, (float(SCRIPT_COMMAND), float(timeout), 0.0, 0.0))
+    hi, lo = tag_words(tag)
+    return MissionItem(NAV_SCRIPT_TIME, FRAME_MISSION, (float(SCRIPT_COMMAND), float(timeout), 0.0, 0.0), x=hi, y=lo)
 
 
 def scripting_enabled(info) -> bool:
@@ -99,25 +109,35 @@ def onboard_prediction(traj):
     return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(traj.duration), float(traj.duration), onboard=True)
 
 
-def sd_card_zip(mission_wpl: str, traj, origin, vehicle_params: dict | None = None) -> bytes:
-    """`export --format ardupilot-onboard`: the mission (QGC WPL, for Mission Planner or QGroundControl)
-    and the two files for the SD card's APM/scripts folder, as a zip laid out like the card. The camera
-    angles are levelled for a servo mount without a roll servo where the vehicle's parameters say so."""
-    import io
-    import zipfile
+@dataclass(frozen=True)
+class SdCard:
+    """`export --format ardupilot-onboard`: the setpoint file (and its tag, for the mission item), then
+    the zip laid out like the SD card with the mission (QGC WPL, for Mission Planner or QGroundControl)."""
 
+    data: str
+    tag: str
+
+    def zip(self, mission_wpl: str) -> bytes:
+        import io
+        import zipfile
+
+        out = io.BytesIO()
+        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+            for name, text in (("mission.waypoints", mission_wpl), (f"APM/scripts/{SCRIPT_NAME}", script_text()),
+                               (f"APM/scripts/{DATA_NAME}", self.data), ("README.txt", SD_CARD_README)):
+                info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))  # the same shot, the same bytes
+                info.compress_type = zipfile.ZIP_DEFLATED
+                z.writestr(info, text)
+        return out.getvalue()
+
+
+def sd_card_files(traj, origin, vehicle_params: dict | None = None) -> SdCard:
+    """The setpoints of `traj` at SETPOINT_RATE_HZ, the camera angles levelled for a servo mount without
+    a roll servo where the vehicle's parameters say so."""
     from wyfiwyg_cli.mavlink import legs, mount
 
     sp = legs.from_trajectory(traj, SETPOINT_RATE_HZ)
     params = vehicle_params or {}
     if params.get("MNT1_TYPE") == mount.SERVO_MOUNT and not mount.has_roll_servo(params.get):
         sp = mount.levelled(sp)
-    data, _ = data_text(sp, origin)
-    out = io.BytesIO()
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, text in (("mission.waypoints", mission_wpl), (f"APM/scripts/{SCRIPT_NAME}", script_text()),
-                           (f"APM/scripts/{DATA_NAME}", data), ("README.txt", SD_CARD_README)):
-            info = zipfile.ZipInfo(name, date_time=(2020, 1, 1, 0, 0, 0))  # the same shot, the same bytes
-            info.compress_type = zipfile.ZIP_DEFLATED
-            z.writestr(info, text)
-    return out.getvalue()
+    return SdCard(*data_text(sp, origin))

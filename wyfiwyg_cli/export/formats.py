@@ -167,7 +167,8 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         if opts.firmware != "ardupilot":
             raise InputError(f"--format {fmt.name} is for ArduPilot (its Lua scripts), not --firmware {opts.firmware}")
         plan, prediction = ardupilot_script.start_plan(traj), ardupilot_script.onboard_prediction(traj)
-        script = ardupilot_script.script_item(traj.duration)
+        sd_card = ardupilot_script.sd_card_files(traj, origin, opts.vehicle_params)
+        script = ardupilot_script.script_item(traj.duration, sd_card.tag)
     elif mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
@@ -201,7 +202,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     elif fmt.name == "wpl":
         data = wpl.wpl_text(items, origin)
     elif fmt.name == "ardupilot-onboard":
-        data = ardupilot_script.sd_card_zip(wpl.wpl_text(items, origin), traj, origin, opts.vehicle_params)
+        data = sd_card.zip(wpl.wpl_text(items, origin))
     elif fmt.name == "litchi":
         data = litchi.litchi_csv(plan, origin, opts.video)
     elif fmt.name == "dji-kmz":

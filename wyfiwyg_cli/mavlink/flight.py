@@ -75,6 +75,7 @@ class Prepared:
     excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
     fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
     onboard: object = None  # legs.Setpoints of the shot that ArduPilot's script plays on board (ardupilot_script)
+    onboard_data: tuple[str, str] | None = None  # their setpoint file and its tag (ardupilot_script.data_text)
 
     @property
     def failed(self) -> list:
@@ -119,20 +120,21 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     objects = keep_out(shot.scene)
     route = approach_route(start, traj, shot.limits, objects)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
-    wp = items = prediction = tuned = clearance = script = onboard = None
+    wp = items = prediction = tuned = clearance = script = onboard = onboard_data = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
 
         if firmware == "ardupilot" and options.onboard and scripting_enabled(info):
-            from wyfiwyg_cli.export.ardupilot_script import onboard_prediction, script_item, start_plan
+            from wyfiwyg_cli.export.ardupilot_script import data_text, onboard_prediction, script_item, start_plan
 
             wp, prediction = start_plan(traj), onboard_prediction(traj)
-            script = script_item(traj.duration)
             onboard = legs.from_trajectory(traj, options.rate_hz)
             if info is not None and info.servo_mount_without_roll:
                 onboard = mount.levelled(onboard, shot.vehicle.drag)
+            onboard_data = data_text(onboard, shot.origin)
+            script = script_item(traj.duration, onboard_data[1])
             params = {**ARDUPILOT_MISSION_PARAMS, **drag_feedforward(shot.vehicle)}
         elif firmware == "ardupilot":
             from wyfiwyg_cli.export.ardupilot_mission import tune
@@ -163,7 +165,8 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                                   clearance, onboard=onboard is not None)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
                            prediction, options.accept_timing, options.tolerance_m)
-    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
+    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard,
+                        onboard_data=onboard_data)
     if options.fence and objects:
         from wyfiwyg_cli.mavlink.fence import exclusions
 
@@ -186,12 +189,12 @@ def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> 
     return paths
 
 
-def _load_onboard(link, prepared: Prepared, origin) -> dict:
+def _load_onboard(link, prepared: Prepared) -> dict:
     """The script and the shot's setpoints onto the vehicle, running."""
-    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, data_text, script_text
+    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, script_text
     from wyfiwyg_cli.mavlink import onboard
 
-    data, tag = data_text(prepared.onboard, origin)
+    data, tag = prepared.onboard_data
     return onboard.load(link, {DATA_NAME: data, SCRIPT_NAME: script_text()}, tag)
 
 
@@ -258,7 +261,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         if changed:
             summary["params_set"] = {name: list(v) for name, v in changed.items()}
         if prepared.onboard is not None:
-            summary.update(_load_onboard(link, prepared, shot.origin))
+            summary.update(_load_onboard(link, prepared))
         summary["upload_s"] = round(mission.upload_verified(link, prepared.items, mission.MISSION), 3)
         summary["mission_items"] = len(prepared.items)
         summary["verified"] = True

@@ -51,8 +51,9 @@ def mission_result_words(code: int) -> str:
 def _send_item(link, item: MissionItem, seq: int, mission_type: int) -> None:
     positional = item.frame != FRAME_MISSION
     frame = _TO_INT_FRAME.get(item.frame, item.frame)
-    x = round(item.x * 1e7) if positional else 0
-    y = round(item.y * 1e7) if positional else 0
+    # A command's own x and y (NAV_SCRIPT_TIME's arg3 and arg4) are integers as they are.
+    x = round(item.x * 1e7) if positional else round(item.x)
+    y = round(item.y * 1e7) if positional else round(item.y)
     link.mav.mission_item_int_send(
         link.target_system, link.target_component, seq, frame, item.command, 0, int(item.autocontinue),
         *(float(p) for p in item.params), x, y, float(item.z), mission_type)
@@ -61,7 +62,7 @@ def _send_item(link, item: MissionItem, seq: int, mission_type: int) -> None:
 def _item_from_msg(msg) -> MissionItem:
     is_int = msg.get_type() == "MISSION_ITEM_INT"
     frame = _FROM_INT_FRAME.get(msg.frame, msg.frame)
-    scale = 1e-7 if is_int else 1.0
+    scale = 1e-7 if is_int and frame != FRAME_MISSION else 1.0
     params = (msg.param1, msg.param2, msg.param3, msg.param4)
     return MissionItem(command=msg.command, frame=frame, params=params, x=msg.x * scale, y=msg.y * scale,
                        z=msg.z, autocontinue=bool(msg.autocontinue))
@@ -217,6 +218,11 @@ def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str,
                 diffs.append(f"position {a.x:.7f},{a.y:.7f} -> {b.x:.7f},{b.y:.7f}")
             if not _same(a.z, b.z, 0.01):  # ArduPilot stores centimetres
                 diffs.append(f"altitude {a.z:g} -> {b.z:g}")
+        else:
+            # ArduPilot reads a command back in frame 0, which our reader scales as degrees.
+            bx, by = (b.x * 1e7, b.y * 1e7) if b.is_positional else (b.x, b.y)
+            if (round(a.x), round(a.y)) != (round(bx), round(by)):
+                diffs.append(f"x, y {a.x:g}, {a.y:g} -> {bx:g}, {by:g}")
         if a.autocontinue != b.autocontinue and not (ardupilot and fence):
             diffs.append("autocontinue")
         if diffs:

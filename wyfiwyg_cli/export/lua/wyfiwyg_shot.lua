@@ -114,7 +114,13 @@ local function finish(text)
   gcs:send_text(INFO, text)
 end
 
-local function start(id)
+-- The tag's two halves as the signed 16-bit integers the mission item carries (its arg3, arg4).
+local function tag_word(hex)
+  local v = tonumber(hex, 16)
+  return v >= 32768 and v - 65536 or v
+end
+
+local function start(id, arg3, arg4)
   if file then
     file:close()
   end
@@ -126,6 +132,12 @@ local function start(id)
     finish("wyfiwyg: no setpoints to fly (" .. NAME .. ")")
     return
   end
+  if tag_word(header.tag:sub(1, 4)) ~= arg3 or tag_word(header.tag:sub(5, 8)) ~= arg4 then
+    running_id = id
+    now_row = nil
+    finish("wyfiwyg: the mission is not for shot " .. header.tag .. ", which " .. NAME .. " holds: not flying it")
+    return
+  end
   running_id = id
   start_ms = millis():tofloat()
   now_row = read_row(file)
@@ -134,13 +146,13 @@ local function start(id)
 end
 
 local function update()
-  local id = vehicle:nav_script_time()
+  local id, _, _, _, arg3, arg4 = vehicle:nav_script_time()
   if not id then
     running_id = nil
     return update, 100
   end
   if id ~= last_id then
-    start(id)
+    start(id, arg3, arg4)
   end
   if not now_row then
     if running_id then
