@@ -9,7 +9,7 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
@@ -229,6 +229,8 @@ def test_commands_are_listed_in_help():
 
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(-340.0, 340.0), min_size=1, max_size=12), st.floats(0.0, 359.9))
+# An exact half turn counterclockwise whose written headings differ by 180 plus a rounding bit.
+@example(deltas=[1.125, 1.78125, -1.96875, -180.0], start=255.34375)
 def test_written_headings_and_turns_reproduce_any_camera_turns(deltas, start):
     """Whatever the camera did between keyframes (short of a full circle), the shot file says it."""
     from wyfiwyg_cli.recordings.to_shot import ImportOptions, recording_to_shot

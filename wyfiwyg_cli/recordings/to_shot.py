@@ -16,7 +16,7 @@ import numpy as np
 from wyfiwyg_cli import __version__
 from wyfiwyg_cli.errors import InputError
 from wyfiwyg_cli.recordings.track import Recording
-from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing
+from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing, unwrap_headings
 from wyfiwyg_cli.vehicle import PROFILES
 
 # Regulatory ceiling in most countries (EU open category, US Part 107), the shot format's default.
@@ -181,7 +181,10 @@ def turns(heading_deg_written: np.ndarray, delta_true_deg: np.ndarray) -> list[s
         heading_deg_written[:-1], heading_deg_written[1:], delta_true_deg, strict=True
     ):
         d = (cur - prev) % 360.0
-        options = {None: d if d <= 180.0 else d - 360.0, "cw": d, "ccw": d - 360.0 if d > 0 else 0.0}
+        # Without a turn, what the shot's loader makes of the two written headings (its own rule, to
+        # the last bit: an exact half turn in the file is clockwise however the degrees round).
+        short = float(np.diff(np.degrees(unwrap_headings(np.radians([prev, cur]), [None, None])))[0])
+        options = {None: short, "cw": d, "ccw": d - 360.0 if d > 0 else 0.0}
         if abs(options[None] - want) < 0.05:
             out.append(None)
         else:
