@@ -113,7 +113,8 @@ def clip_near(polygon_cam: np.ndarray, near: float = NEAR) -> np.ndarray:
         return cur
     if not inside.any():
         return cur[:0]
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # Only the crossings of edges that cross are kept; the others may divide by 0 or overflow.
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         s = (near - cur[:, 2]) / (nxt[:, 2] - cur[:, 2])
         crossing = cur + s[:, None] * (nxt - cur)
     out = []
