@@ -49,6 +49,16 @@ class Location:
         return Vec(100 * ne[0], 100 * ne[1], self.alt_cm - 100 * self.ekf.alt)
 
 
+class Ahrs:
+    """Where the vehicle is (NED m from the EKF origin): `here`, or None for an AHRS without a position."""
+
+    def __init__(self, clock, here):
+        self.clock, self.here = clock, here
+
+    def get_relative_position_NED_origin(self):  # noqa: N802
+        return None if self.here is None else Vec(*self.here)
+
+
 class Vec:
     def __init__(self, x, y, z):
         self._v = (float(x), float(y), float(z))
@@ -86,7 +96,8 @@ class Vehicle:
         return True
 
 
-def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=None, item_tag: str = "0badf00d"):
+def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=None, item_tag: str = "0badf00d",
+               here=None):
     """Load the script as ArduPilot does (its chunk returns the first update and its delay), then
     call updates on their own schedule. Returns (vehicle, mount angles, texts)."""
     monkeypatch.chdir(tmp_path)
@@ -108,6 +119,7 @@ def run_script(tmp_path, monkeypatch, data: str | None, until_ms: float, ekf=Non
     """)
     g.vehicle = vehicle
     g.Location = lambda: Location(ekf)
+    g.ahrs = Ahrs(clock, here)
     g.mount = lua.table(set_angle_target=lambda _self, inst, roll, pitch, yaw, earth: angles.append(
         (clock[0], pitch, yaw, earth)))
     g.gcs = lua.table(send_text=lambda _self, severity, text: texts.append(text))
@@ -133,8 +145,9 @@ def orbit():
 
 def test_the_script_plays_the_setpoints_on_the_autopilot_clock(tmp_path, monkeypatch, orbit):
     sp, text, tag, frame = orbit
+    start = frame.to_local_ned(sp.position[0]) + [0.3, -0.2, 0.1]  # settled at the first pose
     vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 500.0 + 1000 * sp.duration + 1000,
-                                        frame.anchor, tag)
+                                        frame.anchor, tag, here=start)
     assert texts[0].startswith(f"wyfiwyg: shot {tag} ready, {len(sp.t)} setpoints")
     assert f"wyfiwyg: shot {tag} started" in texts and f"wyfiwyg: shot {tag} flown" in texts
     # It hands the item back once, after the last setpoint (no later than one update after it).
@@ -203,3 +216,11 @@ def test_the_tag_fits_the_items_two_signed_16_bit_words(tag):
     hi, lo = tag_words(tag)
     assert -32768 <= hi <= 32767 and -32768 <= lo <= 32767
     assert f"{hi & 0xFFFF:04x}{lo & 0xFFFF:04x}" == tag
+
+
+def test_a_vehicle_away_from_the_shots_start_is_not_flown_there(tmp_path, monkeypatch, orbit):
+    sp, text, tag, frame = orbit
+    away = frame.to_local_ned(sp.position[0]) + [6.0, 0.0, 0.0]  # a mission resumed elsewhere, say
+    vehicle, angles, texts = run_script(tmp_path, monkeypatch, text, 2000.0, frame.anchor, tag, here=away)
+    assert vehicle.targets == [] and angles == [] and vehicle.done_at is not None
+    assert any("6.0 m from the shot's start" in t for t in texts)

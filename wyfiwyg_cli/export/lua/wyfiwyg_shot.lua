@@ -14,6 +14,7 @@ local DIRS = { "/APM/scripts/", "scripts/", "./scripts/" }
 local PERIOD_MS = 10
 local INFO, WARNING = 6, 4
 local COLUMNS = 14
+local START_RADIUS_M = 5.0 -- how far from the shot's first setpoint the vehicle may be when the item starts
 
 local header = nil -- { tag, rows, duration }
 local file = nil
@@ -142,6 +143,17 @@ local function start(id, arg3, arg4)
   start_ms = millis():tofloat()
   now_row = read_row(file)
   next_row = read_row(file)
+  -- The shot starts where the mission stopped the vehicle; anywhere else (the mission resumed after
+  -- a pilot took over, say) its first setpoint would be a leap.
+  local here = ahrs:get_relative_position_NED_origin()
+  if now_row and here then
+    local off = math.sqrt((here:x() - now_row[2]) ^ 2 + (here:y() - now_row[3]) ^ 2 + (here:z() - now_row[4]) ^ 2)
+    if off > START_RADIUS_M then
+      now_row = nil
+      finish(string.format("wyfiwyg: the vehicle is %.1f m from the shot's start: not flying it", off))
+      return
+    end
+  end
   gcs:send_text(INFO, "wyfiwyg: shot " .. header.tag .. " started")
 end
 
