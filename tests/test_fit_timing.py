@@ -68,8 +68,8 @@ def test_the_asked_timing_misses_and_the_one_found_reaches(far_cli, one_short):
     assert not missed_keyframes(again, *TOLERANCE)
     assert again.summary["keyframe_times_s"] == report["keyframe_times_s"] == report["after"]["keyframe_times_s"]
     shot, result = one_short
-    assert missed_keyframes(plan_shot(shot), *TOLERANCE)
-    assert not missed_keyframes(plan_shot(result.shot), *TOLERANCE)
+    assert missed_keyframes(result.before, *TOLERANCE)
+    assert not missed_keyframes(result.after, *TOLERANCE)  # the plan fit_timing made of the times it found
 
 
 def test_only_the_short_segment_is_lengthened_and_strictly_nearer_than_any_uniform_stretch(one_short):

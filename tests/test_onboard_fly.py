@@ -41,8 +41,8 @@ def test_a_vehicle_that_runs_scripts_gets_the_plan_played_on_board(shot_file):  
     assert commands.index(NAV_SCRIPT_TIME) > max(i for i, c in enumerate(commands) if c == NAV_WAYPOINT)
     assert script.params[1] == math.ceil(result.trajectory.duration + TIMEOUT_MARGIN_S)
     # It carries the setpoint file's tag, which the script checks before it flies anything.
-    assert (script.x, script.y) == tag_words(p.onboard_data[1])
-    assert p.onboard is not None and p.onboard.duration == pytest.approx(result.trajectory.duration, abs=0.06)
+    assert (script.x, script.y) == tag_words(p.onboard.tag)
+    assert p.onboard is not None and p.onboard.setpoints.duration == pytest.approx(result.trajectory.duration, abs=0.06)
     assert p.prediction.onboard and p.prediction.duration_error == 0.0
     assert not any(name.startswith("WPNAV") for name in p.params)  # no waypoint engine to tune
     checks = {c.name: c for c in p.checks}

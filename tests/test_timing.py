@@ -108,8 +108,8 @@ def test_keep_duration_smooths_the_position_without_sacrificing_the_camera(name)
     angular jerk up <= 10% (down, on these shots, where the turns are uneven too)."""
     shot = load_shot(SHOTS_DIR / f"{name}.yaml")
     result = optimize_times(shot, keep_duration=True)
-    before = plan_shot(shot).summary
-    after = plan_shot(shot.with_times(result.shot.times)).summary
+    # result.after is that fresh plan (optimize_times plans the times found at the default tolerances).
+    before, after = result.before.summary, result.after.summary
     assert after["mean_jerk_mps3"] <= 0.6 * before["mean_jerk_mps3"]
     assert after["mean_angular_jerk_dps3"] <= 1.1 * before["mean_angular_jerk_dps3"]
     assert after["duration_s"] == pytest.approx(before["duration_s"], abs=1e-9)

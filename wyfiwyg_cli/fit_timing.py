@@ -40,13 +40,12 @@ from wyfiwyg_cli.planner import (
 )
 from wyfiwyg_cli.reach import segment_bounds
 from wyfiwyg_cli.shot import Shot
-from wyfiwyg_cli.timing import piqp_plans
+from wyfiwyg_cli.timing import TIME_DECIMALS, piqp_plans
 
 GROWTH = 1.5
 MAX_GROWTH = 100.0  # times the asked duration: beyond that, no timing is said to reach the keyframe
 RESOLUTION_S = 0.01
 RESOLUTION_REL = 0.005
-TIME_DECIMALS = 3  # durations are probed and written in milliseconds, rounded up
 
 
 @dataclass

@@ -226,9 +226,10 @@ def _would_send(result, prepared, options) -> dict:
         if prepared.onboard is not None:
             from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME
 
-            data, tag = prepared.onboard_data
+            shot = prepared.onboard
             sent["onboard_files"] = {SCRIPT_NAME: "the script shipped with wyfiwyg",
-                                     DATA_NAME: f"{len(prepared.onboard.t)} setpoints, {len(data)} bytes, tag {tag}"}
+                                     DATA_NAME: f"{len(shot.setpoints.t)} setpoints, {len(shot.data)} bytes, "
+                                                f"tag {shot.tag}"}
     else:
         sp = prepared.setpoints
         sent["setpoints"] = len(sp.t)

@@ -53,13 +53,12 @@ def data_text(sp, origin) -> tuple[str, str]:
     does not depend on where the vehicle's EKF origin is: the script places each row in the vehicle's
     frame with ArduPilot's own Location math. The tag (the first 8 hex digits of the rows' SHA-256) is
     what the script reports once it has read the file, so that `fly` knows the vehicle holds this shot."""
-    from wyfiwyg_cli.geo import enu_to_geodetic, enu_to_ned
-    from wyfiwyg_cli.mavlink.stream import wrap_pi
+    from wyfiwyg_cli.geo import enu_to_geodetic, enu_to_ned, wrap_deg_180
 
     lat, lon, alt = enu_to_geodetic(sp.position, origin)
     where = np.column_stack([np.round(lat * 1e7), np.round(lon * 1e7), np.round(alt * 100.0)]).astype(np.int64)
     table = np.column_stack([sp.t, enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration),
-                             np.degrees(wrap_pi(sp.yaw)), np.degrees(sp.yaw_rate),
+                             wrap_deg_180(np.degrees(sp.yaw)), np.degrees(sp.yaw_rate),
                              np.degrees(sp.gimbal_pitch_rad), np.degrees(sp.gimbal_yaw_rad)])
     fmt = "%.3f %d %d %d " + " ".join(["%.3f"] * 6 + ["%.2f"] * 4) + "\n"
     rows = "".join(fmt % (r[0], *w, *r[1:]) for r, w in zip(table, where, strict=True))
@@ -110,14 +109,16 @@ def onboard_prediction(traj):
 
 
 @dataclass(frozen=True)
-class SdCard:
-    """`export --format ardupilot-onboard`: the setpoint file (and its tag, for the mission item), then
-    the zip laid out like the SD card with the mission (QGC WPL, for Mission Planner or QGroundControl)."""
+class OnboardShot:
+    """What the vehicle plays: the setpoints, their file and its tag (for the mission item)."""
 
+    setpoints: object  # legs.Setpoints of the shot, from t = 0
     data: str
     tag: str
 
     def zip(self, mission_wpl: str) -> bytes:
+        """`export --format ardupilot-onboard`: the files laid out like the SD card, with the mission
+        (QGC WPL, for Mission Planner or QGroundControl)."""
         import io
         import zipfile
 
@@ -131,13 +132,13 @@ class SdCard:
         return out.getvalue()
 
 
-def sd_card_files(traj, origin, vehicle_params: dict | None = None) -> SdCard:
-    """The setpoints of `traj` at SETPOINT_RATE_HZ, the camera angles levelled for a servo mount without
-    a roll servo where the vehicle's parameters say so."""
+def onboard_shot(traj, origin, rate_hz: float = SETPOINT_RATE_HZ, servo_without_roll: bool = False,
+                 drag: float = 0.0) -> OnboardShot:
+    """The setpoints of `traj` at `rate_hz` and their file, the camera angles levelled (with the
+    vehicle's `drag`) for a servo mount without a roll servo."""
     from wyfiwyg_cli.mavlink import legs, mount
 
-    sp = legs.from_trajectory(traj, SETPOINT_RATE_HZ)
-    params = vehicle_params or {}
-    if params.get("MNT1_TYPE") == mount.SERVO_MOUNT and not mount.has_roll_servo(params.get):
-        sp = mount.levelled(sp)
-    return SdCard(*data_text(sp, origin))
+    sp = legs.from_trajectory(traj, rate_hz)
+    if servo_without_roll:
+        sp = mount.levelled(sp, drag)
+    return OnboardShot(sp, *data_text(sp, origin))

@@ -167,8 +167,12 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         if opts.firmware != "ardupilot":
             raise InputError(f"--format {fmt.name} is for ArduPilot (its Lua scripts), not --firmware {opts.firmware}")
         plan, prediction = ardupilot_script.start_plan(traj), ardupilot_script.onboard_prediction(traj)
-        sd_card = ardupilot_script.sd_card_files(traj, origin, opts.vehicle_params)
-        script = ardupilot_script.script_item(traj.duration, sd_card.tag)
+        from wyfiwyg_cli.mavlink.mount import SERVO_MOUNT, has_roll_servo
+
+        params = opts.vehicle_params or {}
+        onboard = ardupilot_script.onboard_shot(
+            traj, origin, servo_without_roll=params.get("MNT1_TYPE") == SERVO_MOUNT and not has_roll_servo(params.get))
+        script = ardupilot_script.script_item(traj.duration, onboard.tag)
     elif mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
@@ -202,7 +206,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     elif fmt.name == "wpl":
         data = wpl.wpl_text(items, origin)
     elif fmt.name == "ardupilot-onboard":
-        data = sd_card.zip(wpl.wpl_text(items, origin))
+        data = onboard.zip(wpl.wpl_text(items, origin))
     elif fmt.name == "litchi":
         data = litchi.litchi_csv(plan, origin, opts.video)
     elif fmt.name == "dji-kmz":

@@ -74,8 +74,7 @@ class Prepared:
     route: object = None  # route.Route: the approach over the keep-out objects
     excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
     fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
-    onboard: object = None  # legs.Setpoints of the shot that ArduPilot's script plays on board (ardupilot_script)
-    onboard_data: tuple[str, str] | None = None  # their setpoint file and its tag (ardupilot_script.data_text)
+    onboard: object = None  # ardupilot_script.OnboardShot: what ArduPilot's script plays on board
 
     @property
     def failed(self) -> list:
@@ -110,7 +109,6 @@ def approach_vehicle(vehicle, info):
 
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     from wyfiwyg_cli.export.ardupilot_script import scripting_enabled
-    from wyfiwyg_cli.mavlink import legs, mount
     from wyfiwyg_cli.mavlink.stream import approach_route, flight_setpoints
     from wyfiwyg_cli.scene import keep_out
 
@@ -120,21 +118,19 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     objects = keep_out(shot.scene)
     route = approach_route(start, traj, shot.limits, objects)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
-    wp = items = prediction = tuned = clearance = script = onboard = onboard_data = None
+    wp = items = prediction = tuned = clearance = script = onboard = None
     params: dict[str, float] = {}
     if options.mode == "mission":
         from wyfiwyg_cli.export.mavlink_items import mission_items
         from wyfiwyg_cli.export.waypoints import choose_waypoints, mission_engine
 
         if firmware == "ardupilot" and options.onboard and scripting_enabled(info):
-            from wyfiwyg_cli.export.ardupilot_script import data_text, onboard_prediction, script_item, start_plan
+            from wyfiwyg_cli.export.ardupilot_script import onboard_prediction, onboard_shot, script_item, start_plan
 
             wp, prediction = start_plan(traj), onboard_prediction(traj)
-            onboard = legs.from_trajectory(traj, options.rate_hz)
-            if info is not None and info.servo_mount_without_roll:
-                onboard = mount.levelled(onboard, shot.vehicle.drag)
-            onboard_data = data_text(onboard, shot.origin)
-            script = script_item(traj.duration, onboard_data[1])
+            onboard = onboard_shot(traj, shot.origin, options.rate_hz,
+                                   info is not None and info.servo_mount_without_roll, shot.vehicle.drag)
+            script = script_item(traj.duration, onboard.tag)
             params = {**ARDUPILOT_MISSION_PARAMS, **drag_feedforward(shot.vehicle)}
         elif firmware == "ardupilot":
             from wyfiwyg_cli.export.ardupilot_mission import tune
@@ -165,8 +161,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                                   clearance, onboard=onboard is not None)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
                            prediction, options.accept_timing, options.tolerance_m)
-    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard,
-                        onboard_data=onboard_data)
+    prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
     if options.fence and objects:
         from wyfiwyg_cli.mavlink.fence import exclusions
 
@@ -194,15 +189,15 @@ def _load_onboard(link, prepared: Prepared) -> dict:
     from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, script_text
     from wyfiwyg_cli.mavlink import onboard
 
-    data, tag = prepared.onboard_data
-    return onboard.load(link, {DATA_NAME: data, SCRIPT_NAME: script_text()}, tag)
+    shot = prepared.onboard
+    return onboard.load(link, {DATA_NAME: shot.data, SCRIPT_NAME: script_text()}, shot.tag)
 
 
 def _mission_path(prepared: Prepared, start) -> np.ndarray:
     """What the mission flies: up, the approach, its waypoints, and the setpoints played on board."""
     from wyfiwyg_cli.mavlink.watch import mission_path
 
-    then = prepared.onboard.position if prepared.onboard is not None else ()
+    then = prepared.onboard.setpoints.position if prepared.onboard is not None else ()
     return mission_path(start, prepared.route.cruise, prepared.waypoint_plan.waypoints, prepared.route.via, then)
 
 

@@ -49,11 +49,10 @@ def mission_result_words(code: int) -> str:
 
 
 def _send_item(link, item: MissionItem, seq: int, mission_type: int) -> None:
-    positional = item.frame != FRAME_MISSION
     frame = _TO_INT_FRAME.get(item.frame, item.frame)
     # A command's own x and y (NAV_SCRIPT_TIME's arg3 and arg4) are integers as they are.
-    x = round(item.x * 1e7) if positional else round(item.x)
-    y = round(item.y * 1e7) if positional else round(item.y)
+    scale = 1e7 if item.is_positional else 1
+    x, y = round(item.x * scale), round(item.y * scale)
     link.mav.mission_item_int_send(
         link.target_system, link.target_component, seq, frame, item.command, 0, int(item.autocontinue),
         *(float(p) for p in item.params), x, y, float(item.z), mission_type)
@@ -220,7 +219,7 @@ def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str,
                 diffs.append(f"altitude {a.z:g} -> {b.z:g}")
         else:
             # ArduPilot reads a command back in frame 0, which our reader scales as degrees.
-            bx, by = (b.x * 1e7, b.y * 1e7) if b.is_positional else (b.x, b.y)
+            bx, by = (b.x * 1e7, b.y * 1e7) if do_frame_zeroed else (b.x, b.y)
             if (round(a.x), round(a.y)) != (round(bx), round(by)):
                 diffs.append(f"x, y {a.x:g}, {a.y:g} -> {bx:g}, {by:g}")
         if a.autocontinue != b.autocontinue and not (ardupilot and fence):

@@ -176,15 +176,14 @@ def _split_full_turns(times: np.ndarray, heading: np.ndarray, gap: float) -> np.
 def turns(heading_deg_written: np.ndarray, delta_true_deg: np.ndarray) -> list[str | None]:
     """Per keyframe, the `turn` that makes the shot format's rule (short way, an exact half turn
     clockwise) reproduce the recorded change from the previous keyframe; None where the rule does."""
+    # Without a turn, what the shot's loader makes of the written headings (its own rule, to the last
+    # bit: an exact half turn in the file is clockwise however the degrees round).
+    short = np.diff(np.degrees(unwrap_headings(np.radians(heading_deg_written), [None] * len(heading_deg_written))))
     out: list[str | None] = [None]
-    for prev, cur, want in zip(
-        heading_deg_written[:-1], heading_deg_written[1:], delta_true_deg, strict=True
-    ):
+    for prev, cur, want, s in zip(heading_deg_written[:-1], heading_deg_written[1:], delta_true_deg, short,
+                                  strict=True):
         d = (cur - prev) % 360.0
-        # Without a turn, what the shot's loader makes of the two written headings (its own rule, to
-        # the last bit: an exact half turn in the file is clockwise however the degrees round).
-        short = float(np.diff(np.degrees(unwrap_headings(np.radians([prev, cur]), [None, None])))[0])
-        options = {None: short, "cw": d, "ccw": d - 360.0 if d > 0 else 0.0}
+        options = {None: float(s), "cw": d, "ccw": d - 360.0 if d > 0 else 0.0}
         if abs(options[None] - want) < 0.05:
             out.append(None)
         else:

@@ -66,7 +66,7 @@ def _scene_object(o) -> dict:
     from wyfiwyg_cli import scene
 
     d = {"kind": o.kind, "name": o.name, "center": None if o.center is None else _r(o.center, 2)}
-    if o.kind in ("box", "cylinder"):
+    if o.solid:
         d["footprint"] = _r(scene.outline(o), 2)
         d["grown"] = _r(scene.outline(o, o.clearance), 2) if o.keep_out else None
     return d
