@@ -21,11 +21,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from wyfiwyg_cli.planner import solve_checked  # noqa: E402
-from wyfiwyg_cli.qp import build_qp  # noqa: E402
-from wyfiwyg_cli.shot import load_shot, parse_shot  # noqa: E402
-from wyfiwyg_cli.solver import PiqpSolver, Solver  # noqa: E402
-from wyfiwyg_cli.yamlmarks import Marks  # noqa: E402
+from wyfiwyg_cli.optimiser.planner import solve_checked  # noqa: E402
+from wyfiwyg_cli.optimiser.qp import build_qp  # noqa: E402
+from wyfiwyg_cli.optimiser.solver import PiqpSolver, Solver  # noqa: E402
+from wyfiwyg_cli.shotfile.load import load_shot, parse_shot  # noqa: E402
+from wyfiwyg_cli.shotfile.yamlmarks import Marks  # noqa: E402
 
 AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream", "bench_watch"]
 
@@ -182,7 +182,7 @@ def timing_shots() -> list[tuple[str, object]]:
 
 
 def bench_timing() -> str:
-    from wyfiwyg_cli.timing import optimize_times
+    from wyfiwyg_cli.optimiser.timing import optimize_times
 
     rows = []
     ratios = []
@@ -216,7 +216,8 @@ def bench_timing() -> str:
 
 def bench_keepout() -> str:
     """Keep-out rounds against the same shot without them (its objects keep_out: false)."""
-    from wyfiwyg_cli import keepout, scene
+    from wyfiwyg_cli.optimiser import keepout
+    from wyfiwyg_cli.shotfile import scene
 
     cases = [("synthetic 20 s, 3 objects", scene_shot(), scene_shot(keep_out=False))]
     for path in sorted((ROOT / "shots").glob("*.yaml")):

@@ -67,8 +67,8 @@ def long_trajectory(minutes: float = 10.0, dt: float = 0.05):
 
 
 def _bundled(name: str):
-    from wyfiwyg_cli.planner import plan_shot
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.optimiser.planner import plan_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     return plan_shot(load_shot(ROOT / "shots" / f"{name}.yaml")).trajectory
 

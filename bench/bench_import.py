@@ -47,7 +47,7 @@ def _window(rec, start: float, duration: float, dt: float = 0.05):
     only positions and angles matter to compare)."""
     import numpy as np
 
-    from wyfiwyg_cli.trajectory import Trajectory
+    from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
     n = int(round(duration / dt))
     t = np.arange(n + 1) * dt

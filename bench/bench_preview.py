@@ -15,10 +15,10 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from _common import median_s, print_rows  # noqa: E402
 
-from wyfiwyg_cli.planner import plan_shot  # noqa: E402
+from wyfiwyg_cli.optimiser.planner import plan_shot  # noqa: E402
 from wyfiwyg_cli.preview import contact, plots, video  # noqa: E402
 from wyfiwyg_cli.preview.camera import SceneRenderer, View  # noqa: E402
-from wyfiwyg_cli.shot import load_shot  # noqa: E402
+from wyfiwyg_cli.shotfile.load import load_shot  # noqa: E402
 
 SHEET_BUDGET_S = 5.0
 VIDEO_BUDGET_S = 60.0

@@ -21,11 +21,12 @@ from _common import print_rows  # noqa: E402
 from tests.mav_peer import Faults, Peer  # noqa: E402
 from tests.test_fly import line  # noqa: E402
 from tests.test_mavlink_mission import items  # noqa: E402
-from wyfiwyg_cli.mavlink import legs, mission  # noqa: E402
+from wyfiwyg_cli.base.geo import Origin  # noqa: E402
+from wyfiwyg_cli.mavlink import mission  # noqa: E402
 from wyfiwyg_cli.mavlink.link import connect  # noqa: E402
 from wyfiwyg_cli.mavlink.state import survey  # noqa: E402
 from wyfiwyg_cli.mavlink.stream import StreamOptions, stream  # noqa: E402
-from wyfiwyg_cli.shot import Origin  # noqa: E402
+from wyfiwyg_cli.mission import legs  # noqa: E402
 
 RATES = (10.0, 20.0, 50.0)
 REPEATS = 3

@@ -18,9 +18,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from wyfiwyg_cli.planner import plan_shot  # noqa: E402
+from wyfiwyg_cli.optimiser.planner import plan_shot  # noqa: E402
 from wyfiwyg_cli.preview import contact, plots  # noqa: E402
-from wyfiwyg_cli.shot import load_shot  # noqa: E402
+from wyfiwyg_cli.shotfile.load import load_shot  # noqa: E402
 
 IMAGES = ROOT / "docs" / "images"
 SHOT = ROOT / "shots" / "reveal.yaml"

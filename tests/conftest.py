@@ -32,8 +32,8 @@ def cwd(tmp_path, monkeypatch):
 @functools.cache
 def planned(name: str):
     """The plan of shots/<name>.yaml, computed once per test session."""
-    from wyfiwyg_cli.planner import plan_shot
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.optimiser.planner import plan_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     return plan_shot(load_shot(SHOTS_DIR / f"{name}.yaml"))
 

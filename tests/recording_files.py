@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.geo import Origin
 
 ORIGIN = Origin(47.397742, 8.545594, 488.0)  # take-off point, AMSL
 T0_UNIX = 1_765_000_000.0  # the tlog's first record, s since 1970

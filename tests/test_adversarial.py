@@ -249,7 +249,7 @@ def _run(code: str, tmp: Path) -> subprocess.CompletedProcess:
 def test_what_native_code_prints_never_reaches_stdout(tmp_path):
     """printf from C (as OSQP prints its setup errors) is captured, through a pipe's C buffer too."""
     proc = _run("import ctypes\n"
-                "from wyfiwyg_cli.interrupt import native_output\n"
+                "from wyfiwyg_cli.base.interrupt import native_output\n"
                 "with native_output() as printed:\n"
                 "    ctypes.CDLL(None).printf(b'ERROR in LDL_factor: non-convex\\n')\n"
                 "print('ours', repr(printed[0]))\n", tmp_path)
@@ -373,9 +373,9 @@ def test_hostile_earth_studio_values(tmp_path_factory, frame, part, axis, value)
 
 @functools.cache
 def _plan_dict() -> dict:
-    from wyfiwyg_cli.planfile import plan_to_dict
-    from wyfiwyg_cli.planner import plan_shot
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.optimiser.planfile import plan_to_dict
+    from wyfiwyg_cli.optimiser.planner import plan_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     return json.loads(json.dumps(plan_to_dict(plan_shot(load_shot("hostile.yaml", text=_dump(_base_shot()))))))
 

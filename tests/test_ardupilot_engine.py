@@ -18,13 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wyfiwyg_cli.export.ardupilot_engine import (
-    ArduPilotInternalError,
-    EngineFlight,
-    SCurve,
-    WpnavParams,
-    fly,
-)
+from wyfiwyg_cli.mission.ardupilot_engine import ArduPilotInternalError, EngineFlight, SCurve, WpnavParams, fly
 
 DEFAULTS = WpnavParams()
 LOOP = 1.0 / DEFAULTS.loop_rate_hz  # one ArduCopter main loop (SCHED_LOOP_RATE 400 Hz)

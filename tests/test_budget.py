@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from tests.conftest import SHOTS_DIR, run_cli
-from wyfiwyg_cli import budget
+from wyfiwyg_cli.optimiser import budget
 
 ROOT = Path(__file__).resolve().parent.parent
 REVEAL = SHOTS_DIR / "reveal.yaml"
@@ -42,8 +42,8 @@ def test_the_bench_sizes_stay_allowed_without_a_word():
 
 
 def test_a_huge_shot_is_refused_before_solving(cwd, monkeypatch):
-    import wyfiwyg_cli.planner as planner
-    import wyfiwyg_cli.timing  # noqa: F401 - imported before the patch, which it would keep
+    import wyfiwyg_cli.optimiser.planner as planner
+    import wyfiwyg_cli.optimiser.timing  # noqa: F401 - imported before the patch, which it would keep
 
     calls = []
     monkeypatch.setattr(planner, "solve_checked", lambda *a, **k: calls.append(a))

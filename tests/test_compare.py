@@ -11,10 +11,11 @@ import pytest
 from typer.testing import CliRunner
 
 from tests import recording_files as rf
+from wyfiwyg_cli.base.fileio import write_json_atomic
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.fileio import write_json_atomic
-from wyfiwyg_cli.planfile import plan_to_dict
-from wyfiwyg_cli.planner import plan_shot
+from wyfiwyg_cli.optimiser.planfile import plan_to_dict
+from wyfiwyg_cli.optimiser.planner import plan_shot
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.recordings import load_recording
 from wyfiwyg_cli.recordings.deviation import (
     ARRIVAL_RADIUS,
@@ -24,9 +25,8 @@ from wyfiwyg_cli.recordings.deviation import (
     fit_offset,
     path_distance,
 )
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.trajectory import Trajectory
-from wyfiwyg_cli.vehicle import G
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.vehicle import G
 
 T, DT = 20.0, 0.05
 P0, V = np.array([-30.0, 10.0, 25.0]), np.array([3.0, 0.0, 0.0])  # east at 3 m/s

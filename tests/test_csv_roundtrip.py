@@ -10,8 +10,8 @@ from tests.conftest import SHOTS_DIR, planned, run_cli
 
 
 def _exported(tmp_path) -> tuple:
-    from wyfiwyg_cli.fileio import write_json_atomic
-    from wyfiwyg_cli.planfile import plan_to_dict
+    from wyfiwyg_cli.base.fileio import write_json_atomic
+    from wyfiwyg_cli.optimiser.planfile import plan_to_dict
 
     result = planned("reveal")
     plan = tmp_path / "reveal.plan.json"
@@ -38,7 +38,7 @@ def test_the_trajectory_csv_reads_back_as_the_same_flight(tmp_path):
 
 
 def test_import_flight_and_compare_take_an_exported_csv(tmp_path):
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     result, plan, csv = _exported(tmp_path)
     shot = tmp_path / "again.yaml"

@@ -35,8 +35,9 @@ def _schema_keys(node, out: set[str]) -> set[str]:
 
 
 def test_every_key_of_a_shot_file_is_documented():
-    from wyfiwyg_cli import shot, vehicle
-    from wyfiwyg_cli.schema import shot_schema
+    from wyfiwyg_cli.shotfile import checks as shot
+    from wyfiwyg_cli.shotfile import vehicle
+    from wyfiwyg_cli.shotfile.schema import shot_schema
 
     keys = _schema_keys(shot_schema(), set()) | set(shot.TOP_KEYS) | set(shot.KEYFRAME_KEYS) | set(vehicle.FILE_KEYS)
     missing = sorted(keys - _code_words(SHOT_FORMAT))
@@ -53,7 +54,7 @@ def _yaml_blocks():
 
 @pytest.mark.parametrize(("doc", "block"), list(_yaml_blocks()))
 def test_every_yaml_example_is_a_valid_shot(doc, block):
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     load_shot(f"{doc}.yaml", text=block)
 
@@ -83,7 +84,7 @@ def test_every_command_and_option_is_documented():
 
 
 def test_every_summary_key_and_plan_file_column_is_documented():
-    from wyfiwyg_cli.planfile import plan_to_dict
+    from wyfiwyg_cli.optimiser.planfile import plan_to_dict
 
     plan = plan_to_dict(planned("reveal"))
     keys = set(plan) | set(plan["summary"]) | set(plan["samples"]) | set(plan["generator"]) | {"output"}
@@ -93,7 +94,7 @@ def test_every_summary_key_and_plan_file_column_is_documented():
 
 
 def test_the_exit_codes_are_the_documented_ones():
-    from wyfiwyg_cli import errors
+    from wyfiwyg_cli.base import errors
 
     table = dict(re.findall(r"^\| (\d) \| (.*) \|$", CLI, re.M))
     assert {errors.InputError.exit_code, errors.ResultError.exit_code, errors.SolverError.exit_code} <= {
@@ -105,7 +106,7 @@ def test_the_exit_codes_are_the_documented_ones():
 def test_docs_are_linked_from_the_readme_and_the_code():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     assert "docs/shot-format.md" in readme and "docs/cli.md" in readme
-    assert "shared/spec" not in (ROOT / "wyfiwyg_cli" / "shot.py").read_text(encoding="utf-8")
+    assert not any("shared/spec" in p.read_text(encoding="utf-8") for p in (ROOT / "wyfiwyg_cli").rglob("*.py"))
 
 
 def test_the_readme_pictures_show_a_fresh_plan():

@@ -7,8 +7,8 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from wyfiwyg_cli.base.fileio import write_json_atomic
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.fileio import write_json_atomic
 
 SHOT = """version: 1
 name: little reveal
@@ -28,7 +28,7 @@ def run(*args):
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    from wyfiwyg_cli.planfile import load_shot_or_plan, plan_to_dict
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan, plan_to_dict
 
     d = tmp_path_factory.mktemp("export")
     shot = d / "reveal.yaml"

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from wyfiwyg_cli.shot import Origin
-from wyfiwyg_cli.trajectory import GRAVITY, Trajectory
+from wyfiwyg_cli.base.geo import Origin
+from wyfiwyg_cli.optimiser.trajectory import GRAVITY, Trajectory
 
 ORIGIN = Origin(47.3977419, 8.5455938, 488.0)
 MASS = 1.5

@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 from lxml import etree
 
 from tests.test_export_common import ORIGIN, arc_trajectory
+from wyfiwyg_cli.base.geo import geodetic_to_enu
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
 from wyfiwyg_cli.export.wpl import wpl_text
-from wyfiwyg_cli.geo import geodetic_to_enu
-from wyfiwyg_cli.mission import MissionItem
-from wyfiwyg_cli.shot import Limits
+from wyfiwyg_cli.mission.items import MissionItem
+from wyfiwyg_cli.shotfile.types import Limits
 
 GOLDEN = Path(__file__).parent / "golden" / "export"
 FENCE = np.array([[-20.0, -20.0], [50.0, -20.0], [50.0, 50.0], [-20.0, 50.0]])

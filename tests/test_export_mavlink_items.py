@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from tests.test_export_common import ORIGIN, arc_trajectory
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import geodetic_to_enu
 from wyfiwyg_cli.export import mavlink_items as mi
 from wyfiwyg_cli.export.waypoints import choose_waypoints
-from wyfiwyg_cli.geo import geodetic_to_enu
-from wyfiwyg_cli.mission import FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION
 
 
 @pytest.fixture(scope="module")

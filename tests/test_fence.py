@@ -15,10 +15,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import run_cli
-from wyfiwyg_cli import budget
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.fence import MAX_FENCE_SIDES, depth, simplify
-from wyfiwyg_cli.shot import load_shot, polygon_halfplanes
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.optimiser import budget
+from wyfiwyg_cli.shotfile.fence import MAX_FENCE_SIDES, depth, simplify
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.polygons import polygon_halfplanes
 
 
 def _ellipse(n: int, a: float, b: float, turn: float, angles: np.ndarray | None = None) -> np.ndarray:

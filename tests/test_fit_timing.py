@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from tests.conftest import run_cli
-from wyfiwyg_cli.fit_timing import fit_timing, times_for
-from wyfiwyg_cli.planner import missed_keyframes, plan_shot
-from wyfiwyg_cli.reach import segment_bounds
-from wyfiwyg_cli.shot import load_shot
+from wyfiwyg_cli.optimiser.fit_timing import fit_timing, times_for
+from wyfiwyg_cli.optimiser.planner import missed_keyframes, plan_shot
+from wyfiwyg_cli.optimiser.reach import segment_bounds
+from wyfiwyg_cli.shotfile.load import load_shot
 
 # The issue's impossible shot: 200 m in 5 s.
 FAR = """version: 1
@@ -189,7 +189,7 @@ def test_plans_warning_quotes_a_segment_time_that_reaches_and_the_command(monkey
     """From the bound alone: a plain plan stays one solve."""
     import re
 
-    from wyfiwyg_cli import planner
+    from wyfiwyg_cli.optimiser import planner
 
     calls = []
     real = planner.solve_checked

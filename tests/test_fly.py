@@ -13,17 +13,18 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.mav_peer import PX4, Faults, Peer
+from wyfiwyg_cli.base.errors import LinkError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.errors import LinkError
-from wyfiwyg_cli.mavlink import legs
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver, holds_on_failure
 from wyfiwyg_cli.mavlink.link import connect, mavutil
 from wyfiwyg_cli.mavlink.projection import to_north_east
 from wyfiwyg_cli.mavlink.state import survey
 from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream, stream
-from wyfiwyg_cli.shot import Limits, Origin
-from wyfiwyg_cli.trajectory import GRAVITY, Trajectory
-from wyfiwyg_cli.vehicle import PROFILES
+from wyfiwyg_cli.mission import legs
+from wyfiwyg_cli.optimiser.trajectory import GRAVITY, Trajectory
+from wyfiwyg_cli.shotfile.types import Limits
+from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
 pytestmark = pytest.mark.timeout(30)
 EKF = (47.3977, 8.5456, 488.0)
@@ -213,7 +214,7 @@ def test_approach_climbs_then_flies_straight_within_cruise_speed():
 
 
 def test_preflight_flags_the_fence_and_band():
-    from wyfiwyg_cli import preflight
+    from wyfiwyg_cli.mavlink import preflight
 
     class FakeShot:
         origin = Origin(*EKF)
@@ -417,8 +418,8 @@ def test_ctrl_c_in_a_streamed_flight_holds_and_exits_130(shot_file):
 
 
 def test_endurance_counts_the_approach_and_the_return():
-    from wyfiwyg_cli import preflight
-    from wyfiwyg_cli.vehicle import with_overrides
+    from wyfiwyg_cli.mavlink import preflight
+    from wyfiwyg_cli.shotfile.vehicle import with_overrides
 
     short = with_overrides(VEHICLE, {"max_flight_time": 30.0})
 

@@ -17,7 +17,7 @@ from tests import recording_files as rf
 from tests.test_recordings import SUFFIX, WRITERS, wrapped_deg
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.recordings.to_shot import turns
-from wyfiwyg_cli.shot import load_shot, unwrap_headings
+from wyfiwyg_cli.shotfile.load import load_shot, unwrap_headings
 
 
 def run(*args):
@@ -205,7 +205,7 @@ def test_broken_logs_exit_2_without_traceback(tmp_path):
 
 
 def test_planning_the_imported_shot_keeps_the_positions(tmp_path):
-    from wyfiwyg_cli.planner import plan_shot
+    from wyfiwyg_cli.optimiser.planner import plan_shot
 
     truth = rf.orbit_flight(duration=40.0)
     log = rf.write_ulog(tmp_path / "f.ulg", truth)

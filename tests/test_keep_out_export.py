@@ -14,8 +14,8 @@ from tests.test_export_common import arc_trajectory
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.export.ardupilot_mission import tune
 from wyfiwyg_cli.export.waypoints import choose_waypoints
-from wyfiwyg_cli.scene import closest_approach, signed_distance
-from wyfiwyg_cli.shot import SceneObject
+from wyfiwyg_cli.shotfile.scene import closest_approach, signed_distance
+from wyfiwyg_cli.shotfile.types import SceneObject
 
 CLEARANCE = 2.0
 

@@ -10,11 +10,12 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.mav_peer import Peer
-from wyfiwyg_cli import route, scene
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.mavlink import legs
-from wyfiwyg_cli.shot import SceneObject, load_shot
-from wyfiwyg_cli.vehicle import PROFILES
+from wyfiwyg_cli.mission import legs, route
+from wyfiwyg_cli.shotfile import scene
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.types import SceneObject
+from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
 pytestmark = pytest.mark.timeout(60)
 EKF = (47.3977, 8.5456, 488.0)

@@ -15,10 +15,10 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import BUNDLED, assert_within_bounds, run_cli
-from wyfiwyg_cli import scene
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.planner import plan_shot
-from wyfiwyg_cli.shot import load_shot
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.optimiser.planner import plan_shot
+from wyfiwyg_cli.shotfile import scene
+from wyfiwyg_cli.shotfile.load import load_shot
 
 MEASURE = 0.05  # m inside a clearance the finely sampled plan may come (the measure)
 

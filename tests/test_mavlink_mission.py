@@ -9,10 +9,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.mav_peer import Faults, Peer
-from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.mavlink import mission as mp
 from wyfiwyg_cli.mavlink.link import check_url, connect
-from wyfiwyg_cli.mission import MissionItem
+from wyfiwyg_cli.mission.items import MissionItem
 
 pytestmark = pytest.mark.timeout(20)
 FAST = mp.Timeouts(default=0.15, item=0.05, retries=5)
@@ -117,7 +117,7 @@ def test_connection_strings_accepted(url):
 
 @pytest.mark.parametrize("url", ["flight.tlog", "udpin:14550", "http://x"])
 def test_bad_connection_strings_are_input_errors(url):
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     with pytest.raises(InputError, match="--connect: expected"):
         check_url(url)
@@ -164,7 +164,7 @@ def test_gcs_listening_with_udpin_hears_a_vehicle_that_sends():
 
 @given(st.text(max_size=40))
 def test_any_connection_text_is_accepted_or_an_input_error(text):
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     try:
         assert check_url(text) == text.strip()

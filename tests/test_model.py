@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wyfiwyg_cli import model
-from wyfiwyg_cli.trajectory import Trajectory
-from wyfiwyg_cli.vehicle import G
+from wyfiwyg_cli.optimiser import model
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
+from wyfiwyg_cli.shotfile.vehicle import G
 
 MASS, INERTIA = 1.5, 0.03
 

@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wyfiwyg_cli.mavlink.mount import FADE_END, lean_from_acceleration, servo_targets
+from wyfiwyg_cli.mission.mount import FADE_END, lean_from_acceleration, servo_targets
 
 
 def _rot(axis: int, a: float) -> np.ndarray:
@@ -60,8 +60,8 @@ def test_near_the_nadir_the_angles_are_left_alone():
 
 
 def test_the_drag_of_a_sideways_flight_is_a_bank_the_pan_answers():
-    from wyfiwyg_cli.mavlink.legs import Setpoints
-    from wyfiwyg_cli.mavlink.mount import levelled
+    from wyfiwyg_cli.mission.legs import Setpoints
+    from wyfiwyg_cli.mission.mount import levelled
 
     n = 3
     sp = Setpoints(np.arange(n) * 0.1, np.zeros((n, 3)), np.tile([5.0, 0.0, 0.0], (n, 1)), np.zeros((n, 3)),

@@ -16,8 +16,8 @@ from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
 from wyfiwyg_cli.mavlink.link import connect
 from wyfiwyg_cli.mavlink.state import survey
-from wyfiwyg_cli.planner import plan_shot
-from wyfiwyg_cli.shot import load_shot
+from wyfiwyg_cli.optimiser.planner import plan_shot
+from wyfiwyg_cli.shotfile.load import load_shot
 
 pytestmark = pytest.mark.timeout(60)
 SCRIPTING = {"SCR_ENABLE": 1.0}

@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 from tests.conftest import planned
+from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic
 from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, data_text, script_text, tag_words
-from wyfiwyg_cli.geo import enu_to_geodetic
-from wyfiwyg_cli.mavlink import legs
 from wyfiwyg_cli.mavlink.projection import to_north_east
 from wyfiwyg_cli.mavlink.state import VehicleFrame
-from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.mission import legs
 
 lupa = pytest.importorskip("lupa.lua53")
 

@@ -15,13 +15,13 @@ from hypothesis import strategies as st
 
 from tests import recording_files as rf
 from tests.conftest import BUNDLED, planned, run_cli
-from wyfiwyg_cli import metrics, model
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.plan_check import UNITS, PlanDamage
-from wyfiwyg_cli.planfile import checked_plan_dict, load_plan
-from wyfiwyg_cli.shot import parse_shot
-from wyfiwyg_cli.trajectory import Trajectory
-from wyfiwyg_cli.yamlmarks import Marks
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.optimiser import metrics, model
+from wyfiwyg_cli.optimiser.plan_check import UNITS, PlanDamage
+from wyfiwyg_cli.optimiser.planfile import checked_plan_dict, load_plan
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
+from wyfiwyg_cli.shotfile.load import parse_shot
+from wyfiwyg_cli.shotfile.yamlmarks import Marks
 
 HOP = """version: 1
 name: short hop
@@ -102,7 +102,7 @@ def test_a_plan_of_an_imported_flight_verifies(tmp_path):
 
 
 def test_a_long_plan_is_not_re_planned_and_says_why(hop, monkeypatch):
-    import wyfiwyg_cli.plan_check as plan_check
+    import wyfiwyg_cli.optimiser.plan_check as plan_check
 
     monkeypatch.setattr(plan_check, "REPLAN_MAX_STAGES", 50)
     data, d = hop
@@ -290,7 +290,7 @@ def test_a_shot_whose_plan_cannot_be_read_back_is_exit_2_and_nothing_is_written(
 
 
 def test_a_plan_the_planner_got_wrong_is_exit_1_and_not_written(tmp_path, monkeypatch):
-    import wyfiwyg_cli.planfile as planfile
+    import wyfiwyg_cli.optimiser.planfile as planfile
 
     real = planfile.plan_to_dict
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHOTS_DIR, run_cli
-from wyfiwyg_cli.errors import InputError, SolverError
+from wyfiwyg_cli.base.errors import InputError, SolverError
 
 REVEAL = str(SHOTS_DIR / "reveal.yaml")
 COAST = str(SHOTS_DIR / "uneven_coast.yaml")
@@ -192,7 +192,7 @@ def test_min_thrust_above_hover_is_exit_2_naming_the_limits(cwd):
 
 
 def test_an_absurdly_long_shot_is_exit_2_before_building_the_qp(cwd, monkeypatch):
-    import wyfiwyg_cli.planner as planner
+    import wyfiwyg_cli.optimiser.planner as planner
 
     def refuse(shot, times=None, stages=None):
         raise AssertionError(f"a QP for a {shot.duration:.0f} s shot was built")
@@ -232,7 +232,7 @@ def test_exit_0_writes_the_default_plan_file(cwd):
 
 
 def _fail_solvers(monkeypatch):
-    from wyfiwyg_cli import solver
+    from wyfiwyg_cli.optimiser import solver
 
     def boom(self, *args, **kwargs):
         raise SolverError("the QP solver failed: maximum iterations reached after 1000 iterations")
@@ -293,7 +293,7 @@ def test_strict_passes_on_a_reachable_shot(cwd):
 
 
 def test_out_with_several_shots_is_exit_2_before_solving(cwd, monkeypatch):
-    import wyfiwyg_cli.planner as planner
+    import wyfiwyg_cli.optimiser.planner as planner
 
     calls = []
     monkeypatch.setattr(planner, "plan_shot", lambda *a, **k: calls.append(a))
@@ -305,7 +305,7 @@ def test_out_with_several_shots_is_exit_2_before_solving(cwd, monkeypatch):
 
 
 def test_colliding_outputs_are_exit_2_before_solving(cwd, monkeypatch):
-    import wyfiwyg_cli.planner as planner
+    import wyfiwyg_cli.optimiser.planner as planner
 
     for d in ("a", "b"):
         (cwd / d).mkdir()
@@ -344,7 +344,7 @@ def test_several_shots_one_failing_the_others_are_written(cwd):
 
 
 def test_several_shots_solver_failure_is_the_worst(cwd, monkeypatch):
-    import wyfiwyg_cli.planner as planner
+    import wyfiwyg_cli.optimiser.planner as planner
 
     real = planner.plan_shot
 
@@ -430,9 +430,9 @@ def test_plan_file_format(reveal_plan):
 
 
 def test_plan_file_read_back_is_the_same_trajectory(reveal_plan):
-    from wyfiwyg_cli.planfile import is_plan_file, load_shot_or_plan
-    from wyfiwyg_cli.planner import plan_shot
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.optimiser.planfile import is_plan_file, load_shot_or_plan
+    from wyfiwyg_cli.optimiser.planner import plan_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     _, path = reveal_plan
     assert is_plan_file(path) and not is_plan_file(REVEAL)
@@ -453,7 +453,7 @@ def test_plan_file_read_back_is_the_same_trajectory(reveal_plan):
 
 
 def test_a_plan_file_of_another_version_is_exit_2(tmp_path, reveal_plan):
-    from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
 
     _, path = reveal_plan
     plan = json.loads(path.read_text())
@@ -498,7 +498,7 @@ def _bad_shot(plan):
     _no_samples, _bad_shot, _cut_column, _text_value, _samples_list, _one_sample, _summary_null,
 ])
 def test_a_damaged_plan_file_is_an_input_error(tmp_path, reveal_plan, damage):
-    from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
 
     _, path = reveal_plan
     plan = json.loads(path.read_text())
@@ -553,7 +553,7 @@ def test_validate_mixed_exit_code_and_json(cwd):
 
 
 def test_profiles():
-    from wyfiwyg_cli.vehicle import PROFILES
+    from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
     text = run_cli("profiles")
     assert text.exit_code == 0
@@ -568,7 +568,7 @@ def test_profiles():
 
 
 def test_schema_command():
-    from wyfiwyg_cli.schema import shot_schema
+    from wyfiwyg_cli.shotfile.schema import shot_schema
 
     result = run_cli("schema")
     assert result.exit_code == 0

@@ -6,9 +6,9 @@ from pathlib import Path
 
 from typer.testing import CliRunner
 
-from wyfiwyg_cli import planner
+from wyfiwyg_cli.base.errors import InfeasibleError
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.errors import InfeasibleError
+from wyfiwyg_cli.optimiser import planner
 
 SHOT = Path(__file__).resolve().parents[1] / "shots" / "flythrough.yaml"
 

@@ -20,7 +20,7 @@ from wyfiwyg_cli.preview.camera import (
     horizon_row,
     project,
 )
-from wyfiwyg_cli.shot import SceneObject
+from wyfiwyg_cli.shotfile.types import SceneObject
 
 INTR = Intrinsics.for_camera(math.radians(72), 16 / 9, 320)
 angles = st.floats(-math.pi * 4, math.pi * 4, allow_nan=False)

@@ -7,10 +7,10 @@ import textwrap
 
 import numpy as np
 
-from wyfiwyg_cli.metrics import summary_figures
-from wyfiwyg_cli.planner import PlanResult
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.trajectory import GRAVITY, Trajectory
+from wyfiwyg_cli.optimiser.metrics import summary_figures
+from wyfiwyg_cli.optimiser.planner import PlanResult
+from wyfiwyg_cli.optimiser.trajectory import GRAVITY, Trajectory
+from wyfiwyg_cli.shotfile.load import load_shot
 
 CHURCH = """\
 version: 1

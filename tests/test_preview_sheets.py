@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 
 from tests.test_preview_fixtures import CHURCH, make_result
-from wyfiwyg_cli.metrics import force_use as summary_force_use
+from wyfiwyg_cli.optimiser.metrics import force_use as summary_force_use
 from wyfiwyg_cli.preview import contact, plots, series
 from wyfiwyg_cli.preview.camera import TARGET
 

@@ -11,9 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import BUNDLED, assert_within_bounds, run_cli
-from wyfiwyg_cli.planner import plan_shot
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.vehicle import PROFILES
+from wyfiwyg_cli.optimiser.planner import plan_shot
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
 PROFILE_NAMES = sorted(PROFILES)
 coordinate = st.floats(-50, 50, allow_nan=False).map(lambda v: round(v, 2))
@@ -57,7 +57,7 @@ def shots(draw):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(text=shots())
 def test_random_valid_shots_plan_within_every_limit(text):
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     try:
         shot = load_shot("random.yaml", text)
@@ -139,7 +139,7 @@ def test_damaged_files_get_a_clean_answer(damaged_file, text):
 @settings(max_examples=40, deadline=None)
 @given(text=damaged())
 def test_damaged_text_raises_only_input_errors(text):
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     try:
         shot = load_shot("d.yaml", text)
@@ -158,7 +158,7 @@ def test_damaged_text_raises_only_input_errors(text):
 @given(headings=st.lists(st.floats(-1000, 1000, allow_nan=False), min_size=2, max_size=8),
        turns=st.lists(st.sampled_from([None, None, "cw", "ccw"]), min_size=8, max_size=8))
 def test_unwrapped_headings_follow_the_turn_rules(headings, turns):
-    from wyfiwyg_cli.shot import unwrap_headings
+    from wyfiwyg_cli.shotfile.load import unwrap_headings
 
     turns = [None] + turns[1:len(headings)]
     out = np.degrees(unwrap_headings(np.radians(headings), turns))

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from tests.conftest import assert_within_bounds, bound_violations, keyframe_errors, planned
-from wyfiwyg_cli import model
-from wyfiwyg_cli.errors import InfeasibleError
-from wyfiwyg_cli.planner import missed_keyframes, plan_shot
-from wyfiwyg_cli.qp import build_qp
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.vehicle import G
+from wyfiwyg_cli.base.errors import InfeasibleError
+from wyfiwyg_cli.optimiser import model
+from wyfiwyg_cli.optimiser.planner import missed_keyframes, plan_shot
+from wyfiwyg_cli.optimiser.qp import build_qp
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.vehicle import G
 
 # Shots that press against the limits, with the limits they must touch.
 STRESS = {

@@ -13,10 +13,10 @@ import pytest
 from typer.testing import CliRunner
 
 from wyfiwyg_cli.cli import app
-from wyfiwyg_cli.planner import plan_shot
+from wyfiwyg_cli.optimiser.planner import plan_shot
 from wyfiwyg_cli.recordings import load_recording, read_track
 from wyfiwyg_cli.recordings.deviation import deviation, summary
-from wyfiwyg_cli.shot import load_shot
+from wyfiwyg_cli.shotfile.load import load_shot
 
 DATA = Path(__file__).parent / "data" / "sitl"
 ORBIT_LOG = DATA / "orbit-stream-gcs.trimmed.tlog"

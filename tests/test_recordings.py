@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests import recording_files as rf
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings import detect_format, load_recording, read_track
 from wyfiwyg_cli.recordings.earth_studio import camera_angles
-from wyfiwyg_cli.shot import Origin
 
 # The one-frame file from a real Earth Studio export quoted in the reference notes.
 REAL_FRAME = {

@@ -21,17 +21,18 @@ import pytest
 from tests.conftest import run_cli
 from tests.mav_peer import PX4, Faults, Peer
 from tests.test_export_common import ORIGIN, arc_trajectory, build
-from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.base.errors import LinkError
+from wyfiwyg_cli.base.geo import Origin, geodetic_to_enu
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
 from wyfiwyg_cli.export.mavlink_items import ARDUPILOT_SETTLE_S, mission_items
 from wyfiwyg_cli.export.waypoints import Waypoint, WaypointPlan, choose_waypoints
-from wyfiwyg_cli.geo import geodetic_to_enu
 from wyfiwyg_cli.mavlink import mission as mp
 from wyfiwyg_cli.mavlink.flight import FlyOptions, home_item, prepare
 from wyfiwyg_cli.mavlink.link import connect
 from wyfiwyg_cli.mavlink.state import VehicleInfo
-from wyfiwyg_cli.mission import FRAME_GLOBAL_RELATIVE_ALT
-from wyfiwyg_cli.shot import Limits, Origin, load_shot
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL_RELATIVE_ALT
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.types import Limits
 
 pytestmark = pytest.mark.timeout(20)
 FAST = mp.Timeouts(default=0.15, item=0.05, retries=5)

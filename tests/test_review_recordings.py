@@ -15,10 +15,11 @@ import pytest
 from tests import recording_files as rf
 from tests.conftest import run_cli
 from tests.test_compare import flown_line, line_plan
-from wyfiwyg_cli import geo
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings import load_recording
 from wyfiwyg_cli.recordings.angles import interp_angle
-from wyfiwyg_cli.shot import Origin, load_shot
+from wyfiwyg_cli.shotfile.load import load_shot
 
 # ---- helpers: logs with what real autopilots write before the GPS has a fix
 
@@ -343,8 +344,8 @@ def test_a_log_cut_mid_message_imports_what_came_before(tmp_path, writer):
 
 
 def _hover_trajectory(heading_deg: float, duration: float = 10.0, dt: float = 0.05):
-    from wyfiwyg_cli.trajectory import Trajectory
-    from wyfiwyg_cli.vehicle import G
+    from wyfiwyg_cli.optimiser.trajectory import Trajectory
+    from wyfiwyg_cli.shotfile.vehicle import G
 
     n = int(duration / dt)
     t = np.arange(n + 1) * dt
@@ -397,7 +398,7 @@ def test_compare_a_tlog_finds_the_start_and_the_error(tmp_path):
 
 
 def test_planned_import_of_a_landing_stays_above_the_ground(tmp_path):
-    from wyfiwyg_cli.planner import plan_shot
+    from wyfiwyg_cli.optimiser.planner import plan_shot
 
     t = np.arange(0.0, 40.0, 0.1)
     up = np.interp(t, [0, 3, 8, 30, 34, 40], [0, 0, 30, 30, 0, 0])

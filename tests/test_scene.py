@@ -10,8 +10,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from wyfiwyg_cli import scene
-from wyfiwyg_cli.shot import SceneObject
+from wyfiwyg_cli.shotfile import scene
+from wyfiwyg_cli.shotfile.types import SceneObject
 
 
 def box(center, size, heading_deg=0.0, clearance=2.0):
@@ -103,7 +103,7 @@ def test_closest_approach_names_the_object_and_where():
 
 
 def test_keep_out_objects_of_a_version_2_shot(tmp_path):
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     text = ("version: 2\nlimits: {clearance: 3}\nkeyframes:\n  - {position: [0, -30, 10], heading: 0}\n"
             "  - {position: [0, 30, 10], heading: 0}\nscene:\n"

@@ -8,10 +8,11 @@ import pytest
 import yaml
 
 from tests.conftest import BUNDLED
-from wyfiwyg_cli import shot as shot_mod
-from wyfiwyg_cli import vehicle as vehicle_mod
-from wyfiwyg_cli.schema import shot_schema
-from wyfiwyg_cli.shot import load_shot
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.shotfile import checks, types
+from wyfiwyg_cli.shotfile import vehicle as vehicle_mod
+from wyfiwyg_cli.shotfile.load import load_shot
+from wyfiwyg_cli.shotfile.schema import shot_schema
 
 
 @pytest.fixture(scope="module")
@@ -24,24 +25,24 @@ def validator():
 def test_key_sets_equal_the_validators():
     schema = shot_schema()
     props = schema["properties"]
-    assert set(props) == set(shot_mod.TOP_KEYS)
+    assert set(props) == set(checks.TOP_KEYS)
     assert set(schema["required"]) == {"version", "keyframes"}
     keyframe = props["keyframes"]["items"]
-    assert set(keyframe["properties"]) == set(shot_mod.KEYFRAME_KEYS)
+    assert set(keyframe["properties"]) == set(checks.KEYFRAME_KEYS)
     assert keyframe["required"] == ["position"]
     mapping = next(s for s in props["vehicle"]["oneOf"] if s.get("type") == "object")
     assert set(mapping["properties"]) == set(vehicle_mod.FILE_KEYS) | {"base"}
     assert set(mapping["properties"]["base"]["enum"]) == set(vehicle_mod.PROFILES)
     profiles = next(s for s in props["vehicle"]["oneOf"] if "enum" in s)
     assert set(profiles["enum"]) == set(vehicle_mod.PROFILES)
-    assert set(props["weights"]["properties"]) == set(shot_mod.DEFAULT_WEIGHTS)
-    for key, value in shot_mod.DEFAULT_WEIGHTS.items():
+    assert set(props["weights"]["properties"]) == set(types.DEFAULT_WEIGHTS)
+    for key, value in types.DEFAULT_WEIGHTS.items():
         assert props["weights"]["properties"][key]["default"] == value
-    assert set(props["timing"]["properties"]) == set(shot_mod.DEFAULT_TIMING)
+    assert set(props["timing"]["properties"]) == set(types.DEFAULT_TIMING)
     assert set(props["limits"]["properties"]) == {"min_altitude", "max_altitude", "fence", "max_distance",
                                                   "clearance"}
     scene_item = props["scene"]["items"]
-    assert set(scene_item["properties"]) == {"name", "clearance", "keep_out", *shot_mod.SCENE_KINDS}
+    assert set(scene_item["properties"]) == {"name", "clearance", "keep_out", *types.SCENE_KINDS}
 
 
 @pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
@@ -106,7 +107,7 @@ def test_schema_rejects_what_the_validator_rejects(validator, data, tmp_path):
     assert not validator.is_valid(data)
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
-    with pytest.raises(shot_mod.InputError):
+    with pytest.raises(InputError):
         load_shot(path)
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from tests.conftest import BUNDLED
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.shot import load_shot, look_at_angles, parse_shot, unwrap_headings
-from wyfiwyg_cli.yamlmarks import Marks
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.shotfile.load import load_shot, look_at_angles, parse_shot, unwrap_headings
+from wyfiwyg_cli.shotfile.yamlmarks import Marks
 
 
 def _shot(keyframes: str, head: str = "") -> str:
@@ -336,7 +336,7 @@ def test_exponent_numbers_are_numbers():
 
 
 def test_nested_aliases_are_not_expanded_while_marking_positions():
-    from wyfiwyg_cli.yamlmarks import load_yaml
+    from wyfiwyg_cli.shotfile.yamlmarks import load_yaml
 
     lines = ["version: 1", "a0: &a0 [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]"]
     lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 4)]

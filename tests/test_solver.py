@@ -11,10 +11,10 @@ import pytest
 import scipy.sparse as sp
 
 from tests.conftest import SHOTS_DIR, planned
-from wyfiwyg_cli.errors import SolverError
-from wyfiwyg_cli.qp import build_qp
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.solver import PROBE_ITER, PiqpSolver, Solver
+from wyfiwyg_cli.base.errors import SolverError
+from wyfiwyg_cli.optimiser.qp import build_qp
+from wyfiwyg_cli.optimiser.solver import PROBE_ITER, PiqpSolver, Solver
+from wyfiwyg_cli.shotfile.load import load_shot
 
 
 def test_osqp_gives_up_after_the_probe_where_an_inequality_binds():

@@ -116,7 +116,7 @@ def test_an_input_that_is_not_a_regular_file_is_exit_2_without_a_read(cwd, comma
 
 
 def test_inputs_larger_than_the_cap_are_exit_2(cwd):
-    from wyfiwyg_cli.fileio import MAX_INPUT_BYTES
+    from wyfiwyg_cli.base.fileio import MAX_INPUT_BYTES
 
     big = cwd / "big.yaml"
     big.write_text(REVEAL.read_text() + "#" * MAX_INPUT_BYTES)

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHOTS_DIR, run_cli
-from wyfiwyg_cli.planner import plan_shot, solve_checked
-from wyfiwyg_cli.shot import load_shot
-from wyfiwyg_cli.timing import Blend, _Objective, _Param, optimize_times, optimize_untimed
+from wyfiwyg_cli.optimiser.planner import plan_shot, solve_checked
+from wyfiwyg_cli.optimiser.timing import Blend, _Objective, _Param, optimize_times, optimize_untimed
+from wyfiwyg_cli.shotfile.load import load_shot
 
 COAST = SHOTS_DIR / "uneven_coast.yaml"
 CITY = SHOTS_DIR / "uneven_city.yaml"
@@ -124,7 +124,7 @@ def test_the_search_s_trial_points_stay_near_its_path(monkeypatch):
     first trial points then squeezed 4 s segments to 0.2 s (far out of reach, PIQP's), and the search
     took 28 solves. With a first step of unit length no trial squeezes a segment to less than half of
     what the result gives it, and the search ends within 20 solves."""
-    from wyfiwyg_cli import timing
+    from wyfiwyg_cli.optimiser import timing
 
     trials = []
     real = timing._Objective.solve
@@ -173,7 +173,7 @@ def test_time_weight_must_be_positive(tmp_path, weight):
 
 
 def test_time_weight_zero_in_the_library_is_an_input_error():
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     with pytest.raises(InputError):
         optimize_times(load_shot("short.yaml", SHORT), time_weight=0.0)
@@ -328,7 +328,7 @@ def test_keep_duration_keeps_a_filled_in_duration_to_the_millisecond():
 def test_a_search_retries_osqp_after_1_2_4_fallbacks_in_a_row(monkeypatch):
     """Where a limit binds for long, OSQP's attempt fails every time: after n fallbacks in a row it is
     tried again only when n is a power of two (the others go to PIQP at once)."""
-    from wyfiwyg_cli import solver as solver_mod
+    from wyfiwyg_cli.optimiser import solver as solver_mod
 
     text = (SHOTS_DIR / "uneven_city.yaml").read_text().replace(
         "vehicle: default", "vehicle: {base: default, max_horizontal_speed: 7}")

@@ -35,7 +35,7 @@ def _replanner(files, optimize_time=False):
 
 
 def test_a_save_publishes_the_plan_with_its_summary_and_samples(shot):
-    from wyfiwyg_cli.fileio import dumps_strict_json
+    from wyfiwyg_cli.base.fileio import dumps_strict_json
 
     hub, replanner = _replanner([shot])
     replanner.saved(0)

@@ -53,14 +53,14 @@ def test_a_limit_touched_twice_is_two_episodes(cwd):
 
 
 def test_episodes_split_at_gaps_of_more_than_a_stage():
-    from wyfiwyg_cli.planner import episodes
+    from wyfiwyg_cli.optimiser.planner import episodes
 
     t = np.r_[np.arange(0, 1.01, 0.05), np.arange(3, 3.21, 0.05), [5.0]]
     np.testing.assert_allclose(episodes(t, 0.05), [(0, 1), (3, 3.2), (5, 5)], atol=1e-9)
 
 
 def test_mission_headings_are_wrapped_and_rounded(cwd):
-    from wyfiwyg_cli.geo import wrap_deg_360
+    from wyfiwyg_cli.base.geo import wrap_deg_360
 
     assert float(wrap_deg_360(-1e-14)) == 0.0
     (cwd / "edge.yaml").write_text(EDGE, encoding="utf-8")
@@ -72,8 +72,8 @@ def test_mission_headings_are_wrapped_and_rounded(cwd):
 
 
 def test_a_path_on_the_fence_has_no_negative_room():
-    from wyfiwyg_cli.preflight import _fence
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.mavlink.preflight import _fence
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     shot = load_shot("edge.yaml", EDGE)
     on_edge = SimpleNamespace(position=np.array([[0.0, 50.0 + 1e-4, 10.0]]), t=np.zeros(1))

@@ -8,7 +8,7 @@ def run() -> None:
     import sys
 
     try:
-        from wyfiwyg_cli import interrupt
+        from wyfiwyg_cli.base import interrupt
     except KeyboardInterrupt:  # before our handlers exist: Python's own turned the Ctrl-C into this
         import os
 

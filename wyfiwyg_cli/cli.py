@@ -8,8 +8,8 @@ import re
 import typer
 from typer.core import TyperArgument, TyperCommand, TyperOption
 
-from wyfiwyg_cli import __version__
-from wyfiwyg_cli.commands._common import STATE
+from wyfiwyg_cli.base import __version__
+from wyfiwyg_cli.commands._common import STATE, show_debug_log
 
 REFERENCE = ("Reference: docs/cli.md (commands, options, exit codes, outputs) and docs/shot-format.md "
              "(shot files) in the wyfiwyg repository.")
@@ -117,6 +117,7 @@ def _root(
     version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="Print the version."),
 ):
     STATE["debug"] = debug
+    show_debug_log(debug)
     if not debug:
         import warnings
 
@@ -148,8 +149,8 @@ def main() -> None:
     """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
     import sys
 
+    from wyfiwyg_cli.base.interrupt import leave
     from wyfiwyg_cli.commands._common import STDOUT_CLOSED, stdout_closed
-    from wyfiwyg_cli.interrupt import leave
 
     code = 0
     try:

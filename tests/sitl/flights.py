@@ -51,7 +51,7 @@ def binary(sitl_dir: Path) -> Path:
 
 def shot_home(shot: Path) -> tuple[tuple[float, float, float], bool]:
     """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin)."""
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     o = load_shot(shot).origin
     return ((o.lat, o.lon, o.alt), True) if o is not None else (DEFAULT_HOME, False)
@@ -147,9 +147,10 @@ def compare(plan: Path, log: Path, origin: list[str]) -> dict:
 def flown_clearance(shot: Path, log: Path, home) -> dict | None:
     """The whole flight's closest approach (take-off, approach and end too) to the shot's keep-out
     objects, from the autopilot's own log: what `fly` routed, not only the shot that compare measures."""
-    from wyfiwyg_cli import scene
+    from wyfiwyg_cli.base.geo import Origin
     from wyfiwyg_cli.recordings import load_recording
-    from wyfiwyg_cli.shot import Origin, load_shot
+    from wyfiwyg_cli.shotfile import scene
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     s = load_shot(shot)
     objects = scene.keep_out(s.scene)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import functools
+import logging
 import sys
 import traceback
 
 import typer
 
-from wyfiwyg_cli import budget
-from wyfiwyg_cli.errors import WyfiwygError
+from wyfiwyg_cli.base.errors import WyfiwygError
+from wyfiwyg_cli.optimiser import budget
 
 STATE = {"debug": False, "stdout_taken": False}
 
@@ -44,6 +45,21 @@ def err(message: str = "") -> None:
     typer.echo(message, err=True)
 
 
+class _DebugLog(logging.Handler):
+    """The library's debug log (what a solver printed) on stderr, where our own messages go."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        err(self.format(record))
+
+
+def show_debug_log(debug: bool) -> None:
+    """--debug shows the package's debug log; without it, nothing below a warning."""
+    log = logging.getLogger("wyfiwyg_cli")
+    if not any(isinstance(h, _DebugLog) for h in log.handlers):
+        log.addHandler(_DebugLog())
+    log.setLevel(logging.DEBUG if debug else logging.WARNING)
+
+
 def warn(source, message: str) -> None:
     """A warning about one input, worded the same way by every command."""
     err(f"{source}: warning: {message}")
@@ -65,7 +81,7 @@ def take_stdout(output, as_json: bool) -> None:
     if str(output) != "-":
         return
     if as_json:
-        from wyfiwyg_cli.errors import InputError
+        from wyfiwyg_cli.base.errors import InputError
 
         raise InputError("-o - and --json: both would be written to stdout; give -o a file name")
     STATE["stdout_taken"] = True
@@ -77,7 +93,7 @@ def out(message: str = "") -> None:
 
 
 def out_json(obj) -> None:
-    from wyfiwyg_cli.fileio import dumps_strict_json
+    from wyfiwyg_cli.base.fileio import dumps_strict_json
 
     out(dumps_strict_json(obj, indent=2))
 
@@ -126,11 +142,11 @@ def report_error(exc: BaseException) -> int:
         if STATE["debug"]:
             traceback.print_exception(exc, file=sys.stderr)
         return exc.exit_code
-    from wyfiwyg_cli.interrupt import interrupt_in
+    from wyfiwyg_cli.base.interrupt import interrupt_in
 
     exc = interrupt_in(exc) or exc
     if isinstance(exc, KeyboardInterrupt):
-        from wyfiwyg_cli.interrupt import Terminated, exit_code
+        from wyfiwyg_cli.base.interrupt import Terminated, exit_code
 
         err("terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)")
         return exit_code(exc)

@@ -4,6 +4,7 @@ import math
 
 import typer
 
+from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.commands._common import (
     err,
     force_large_option,
@@ -14,7 +15,6 @@ from wyfiwyg_cli.commands._common import (
     out_json,
     warn,
 )
-from wyfiwyg_cli.errors import InputError
 
 # Comparisons per second: more than a log's finest rate only costs memory (a 1 h plan: 3.6 M samples).
 MAX_RATE = 1000.0
@@ -102,8 +102,8 @@ def command(
     plus the time the plan itself spends inside that metre. The start is fitted by that match, which
     keeps the order but not the pace, so a slow mission still starts where it started, then refined
     by least squares; --offset gives it instead."""
-    from wyfiwyg_cli import geo
-    from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.base import geo
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
     from wyfiwyg_cli.recordings import FORMATS, load_recording, read_track
     from wyfiwyg_cli.recordings.clean import prepare
     from wyfiwyg_cli.recordings.deviation import MIN_COVERAGE, deviation, plot, summary
@@ -111,7 +111,7 @@ def command(
     if not (math.isfinite(rate) and rate <= MAX_RATE):
         raise InputError(f"--rate: expected comparisons per second in [0.1, {MAX_RATE:g}], found {rate:g}")
     if plot_path:
-        from wyfiwyg_cli.fileio import check_outputs
+        from wyfiwyg_cli.base.fileio import check_outputs
 
         check_outputs([("--plot", plot_path)], [plan, log])
     frame = geo.parse_origin_option(origin) if origin is not None else None

@@ -23,7 +23,7 @@ _FORMATS_HELP = "qgc-plan, wpl, litchi, dji-kmz, kml, csv, geojson"
 
 
 def _default_output(source: Path, suffix: str, fmt: str) -> Path:
-    from wyfiwyg_cli.fileio import file_stem
+    from wyfiwyg_cli.base.fileio import file_stem
 
     stem = file_stem(source)
     # Litchi and the trajectory are both CSV; keep their default names apart.
@@ -59,13 +59,13 @@ def command(
     CSV or GeoJSON. Waypoint missions are chosen so that the flight a waypoint engine makes from them
     stays within --tolerance-m / --tolerance-deg of the plan; the largest deviation is reported, and a
     tolerance the format's limits cannot meet is exit 3 with nothing written."""
-    from wyfiwyg_cli.errors import ResultError
+    from wyfiwyg_cli.base.errors import ResultError
+    from wyfiwyg_cli.base.fileio import check_outputs, write_atomic
+    from wyfiwyg_cli.base.geo import parse_origin_option
     from wyfiwyg_cli.export.formats import ExportOptions, export_trajectory, get_format
     from wyfiwyg_cli.export.mavlink_items import check_options
-    from wyfiwyg_cli.fileio import check_outputs, write_atomic
-    from wyfiwyg_cli.geo import parse_origin_option
-    from wyfiwyg_cli.planfile import load_shot_or_plan
-    from wyfiwyg_cli.scene import keep_out
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
+    from wyfiwyg_cli.shotfile.scene import keep_out
 
     fmt = get_format(format_name)
     check_options(firmware, gimbal, end)

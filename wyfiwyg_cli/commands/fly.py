@@ -82,10 +82,10 @@ def command(
     --arm, starts it and watches it to its last waypoint); --mode stream sends the timed trajectory
     as position+velocity+acceleration+yaw setpoints with gimbal commands.
     Ctrl-C, a lost link or leaving the corridor commands a hold and exits 1."""
-    from wyfiwyg_cli.errors import InputError, ResultError
-    from wyfiwyg_cli.geo import parse_origin_option
+    from wyfiwyg_cli.base.errors import InputError, ResultError
+    from wyfiwyg_cli.base.geo import parse_origin_option
     from wyfiwyg_cli.mavlink.flight import FIRMWARE_CHOICES, FlyOptions, prepare
-    from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
                          tolerance_deg, gimbal, video, param_record, accept_timing, onboard)
@@ -101,7 +101,7 @@ def command(
 
         check_url(connect, baud)  # a dry run too: the string it checks is the one that will fly
     if tlog is not None:
-        from wyfiwyg_cli.fileio import check_outputs
+        from wyfiwyg_cli.base.fileio import check_outputs
 
         check_outputs([("--tlog", str(tlog))], [source])  # before the vehicle is spoken to
     origin_opt = parse_origin_option(origin) if origin is not None else None
@@ -128,7 +128,7 @@ def command(
     with contextlib.ExitStack() as stack:
         stack.callback(link.close)
         if tlog is not None:
-            from wyfiwyg_cli.fileio import growing_file
+            from wyfiwyg_cli.base.fileio import growing_file
 
             link.record(stack.enter_context(growing_file(tlog)))
             stack.callback(err, f"wrote {tlog}")
@@ -145,7 +145,7 @@ def command(
 def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, ready_deadline: float,
          ready_timeout: float) -> dict:
     """Survey, preflight, confirm (`ask` is the question, None for no prompt), then fly."""
-    from wyfiwyg_cli.errors import ResultError, WyfiwygError
+    from wyfiwyg_cli.base.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.mavlink.flight import execute, prepare
     from wyfiwyg_cli.mavlink.onboard import enable_scripting, wants_scripting
     from wyfiwyg_cli.mavlink.state import survey
@@ -191,7 +191,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
 def _confirm(question: str) -> bool:
     import sys
 
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     if not is_terminal(sys.stdin):
         # Scripts and CI never get a prompt: they must say --yes.

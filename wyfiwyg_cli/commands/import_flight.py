@@ -47,13 +47,13 @@ def command(
     import math
     from pathlib import Path
 
-    from wyfiwyg_cli import geo
-    from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.fileio import check_outputs, write_atomic
-    from wyfiwyg_cli.plannable import precheck
+    from wyfiwyg_cli.base import geo
+    from wyfiwyg_cli.base.errors import InputError
+    from wyfiwyg_cli.base.fileio import check_outputs, write_atomic
+    from wyfiwyg_cli.optimiser.plannable import precheck
     from wyfiwyg_cli.recordings import load_recording
     from wyfiwyg_cli.recordings.to_shot import ImportOptions, check_options, recording_to_shot
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     opts = ImportOptions(interval=interval, adaptive=adaptive, tight=tight, vehicle=vehicle, name=name)
     check_options(opts)

@@ -4,15 +4,7 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import (
-    force_large_option,
-    handles_errors,
-    out,
-    out_json,
-    take_stdout,
-    warn,
-    wrote,
-)
+from wyfiwyg_cli.commands._common import force_large_option, handles_errors, out, out_json, take_stdout, warn, wrote
 
 # label, summary key, unit, format, whether a relative change means something
 COMPARE = [
@@ -67,12 +59,12 @@ def command(
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
     from pathlib import Path
 
-    from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.fileio import check_outputs, file_stem, read_input, write_atomic, write_json_atomic
-    from wyfiwyg_cli.planfile import checked_plan_dict
-    from wyfiwyg_cli.retime_yaml import with_times
-    from wyfiwyg_cli.shot import load_shot
-    from wyfiwyg_cli.timing import CAMERA_WEIGHT, RTOL, optimize_times
+    from wyfiwyg_cli.base.errors import InputError
+    from wyfiwyg_cli.base.fileio import check_outputs, file_stem, read_input, write_atomic, write_json_atomic
+    from wyfiwyg_cli.optimiser.planfile import checked_plan_dict
+    from wyfiwyg_cli.optimiser.timing import CAMERA_WEIGHT, RTOL, optimize_times
+    from wyfiwyg_cli.shotfile.load import load_shot
+    from wyfiwyg_cli.shotfile.retime_yaml import with_times
 
     if feasible and (keep_duration or time_weight is not None or camera_weight is not None):
         raise InputError("--feasible and --keep-duration, --time-weight or --camera-weight: give one or the other "
@@ -92,7 +84,7 @@ def command(
     check_outputs([("the re-timed shot", shot_out), ("its plan", plan_out)], [shot])
     original = load_shot(shot)
     if feasible:
-        from wyfiwyg_cli.fit_timing import fit_timing
+        from wyfiwyg_cli.optimiser.fit_timing import fit_timing
 
         result = fit_timing(original, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
     else:

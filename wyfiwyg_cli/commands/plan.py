@@ -51,9 +51,9 @@ def _workers(shots: list[str], wanted: int, vehicle: str | None) -> int:
     """Parallel jobs within the cores asked for and the memory there is (the note says when fewer)."""
     if wanted <= 1 or len(shots) <= 1:
         return wanted
-    from wyfiwyg_cli.budget import parallel_jobs, shot_estimate
-    from wyfiwyg_cli.errors import WyfiwygError
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.base.errors import WyfiwygError
+    from wyfiwyg_cli.optimiser.budget import parallel_jobs, shot_estimate
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     estimates = []
     for s in shots:
@@ -85,15 +85,15 @@ def command(
     force_large: bool = force_large_option(),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
-    from wyfiwyg_cli.batch import PlanJob, output_paths, run_jobs
-    from wyfiwyg_cli.errors import worst_exit_code
+    from wyfiwyg_cli.base.errors import worst_exit_code
+    from wyfiwyg_cli.commands.batch import PlanJob, output_paths, run_jobs
 
     if vehicle is not None:
-        from wyfiwyg_cli.vehicle import profile
+        from wyfiwyg_cli.shotfile.vehicle import profile
 
         profile(vehicle)  # a wrong name is exit 2 before anything is solved
     if optimize_time and fit_timing:
-        from wyfiwyg_cli.errors import InputError
+        from wyfiwyg_cli.base.errors import InputError
 
         raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import typer
 
+from wyfiwyg_cli.base.fileio import check_out_dir, check_outputs, file_stem
 from wyfiwyg_cli.commands._common import (
     err,
     force_large_option,
@@ -18,12 +19,11 @@ from wyfiwyg_cli.commands._common import (
     report_error,
     warn,
 )
-from wyfiwyg_cli.fileio import check_out_dir, check_outputs, file_stem
 
 
 def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | None) -> dict:
     """Every file each input will produce; inputs whose outputs would collide are exit 2 up front."""
-    from wyfiwyg_cli.errors import InputError
+    from wyfiwyg_cli.base.errors import InputError
 
     stems = [file_stem(p) for p in inputs]
     seen: dict[str, str] = {}
@@ -43,8 +43,8 @@ def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | No
 
 def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: float) -> list:
     """Every input, or exit with the worst code after reporting each failure (no partial overlay)."""
-    from wyfiwyg_cli.errors import WyfiwygError, worst_exit_code
-    from wyfiwyg_cli.planfile import load_shot_or_plan
+    from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
+    from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
 
     results, codes = [], []
     for path in inputs:
@@ -90,8 +90,8 @@ def command(
     curves, speeds, angles and force use against their limits), a keyframe contact sheet (the frame
     asked for beside the frame delivered), a Google Earth tour (KML) when the shot has an origin, and
     with --video an MP4 of the camera's view. Several inputs are overlaid on one sheet."""
-    from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.geo import parse_origin_option
+    from wyfiwyg_cli.base.errors import InputError
+    from wyfiwyg_cli.base.geo import parse_origin_option
     from wyfiwyg_cli.preview import plots
     from wyfiwyg_cli.preview import video as video_mod
 
@@ -105,7 +105,7 @@ def command(
     origin_opt = parse_origin_option(origin) if origin is not None else None
     results = _load_all(inputs, origin_opt, tolerance_m, tolerance_deg)
     if video:
-        from wyfiwyg_cli.budget import check
+        from wyfiwyg_cli.optimiser.budget import check
 
         for r in results:  # every video's, before the first file is written
             check(video_mod.cost(r, fps, width, video_fmt))
@@ -130,9 +130,9 @@ def command(
 
 
 def _per_input(path: str, result, files: dict, fmt: str, dpi: float, wrote) -> None:
+    from wyfiwyg_cli.base.fileio import write_atomic
     from wyfiwyg_cli.export.formats import require_finite_trajectory
     from wyfiwyg_cli.export.kml import kml_document
-    from wyfiwyg_cli.fileio import write_atomic
     from wyfiwyg_cli.preview import contact, plots
 
     wrote("contact", plots.save_figure(contact.contact_sheet(result, dpi=dpi), files["contact"], fmt), path)

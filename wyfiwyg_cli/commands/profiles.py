@@ -8,7 +8,7 @@ from wyfiwyg_cli.commands._common import handles_errors, out, out_json
 @handles_errors
 def command(as_json: bool = typer.Option(False, "--json", help="Print the profiles as JSON (file units).")):
     """List the vehicle profiles a shot's `vehicle:` can name, with their limits."""
-    from wyfiwyg_cli.vehicle import PROFILES
+    from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
     if as_json:
         out_json({name: {"description": p.description, **p.to_file_dict()} for name, p in PROFILES.items()})

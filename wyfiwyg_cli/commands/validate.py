@@ -27,9 +27,9 @@ def command(
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
 ):
     """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
-    from wyfiwyg_cli.errors import WyfiwygError, worst_exit_code
-    from wyfiwyg_cli.plannable import precheck
-    from wyfiwyg_cli.shot import load_shot
+    from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
+    from wyfiwyg_cli.optimiser.plannable import precheck
+    from wyfiwyg_cli.shotfile.load import load_shot
 
     codes, results = [], []
     for path in shots:

@@ -69,9 +69,9 @@ def command(
     shot's map, altitude and progress, its keyframes asked and delivered, the summary and every warning,
     and a timeline that shows the camera's view at any time. A save that does not load or plan shows its
     errors and keeps the last good plan. Ctrl-C ends it."""
+    from wyfiwyg_cli.base.errors import InputError, OutputError
+    from wyfiwyg_cli.base.interrupt import abandon
     from wyfiwyg_cli.commands.plan import format_table
-    from wyfiwyg_cli.errors import InputError, OutputError
-    from wyfiwyg_cli.interrupt import abandon
     from wyfiwyg_cli.watch.replan import Hub, PlanOptions, Replanner
 
     for path in shots:

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.export.ardupilot_engine import WpnavParams, fly
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
+from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams, fly
 
 # The engine's limits for the flight. Its legs are s-curves that speed up and slow down around every
 # waypoint, so it needs more jerk and acceleration than the plan itself uses to keep the plan's pace:
@@ -230,7 +230,7 @@ def score(p: Prediction) -> float:
 def _clearance(flight, objects: list):
     """The closest the engine's flight (its s-curves cut the corners of the straight legs) comes to a
     keep-out object, or None."""
-    from wyfiwyg_cli.scene import closest_approach
+    from wyfiwyg_cli.shotfile.scene import closest_approach
 
     return closest_approach(flight.position, list(objects), legs=False) if flight is not None else None
 
@@ -243,7 +243,7 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     parameters as they are), and the prediction. The engine slows for every waypoint it passes, so
     the waypoints of the tolerances are only where the search starts: coarser ones (LADDER times the
     tolerances) often keep the plan's pace far better, and the one that scores best is kept."""
-    from wyfiwyg_cli.scene import clips
+    from wyfiwyg_cli.shotfile.scene import clips
 
     params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
     engine = WpnavParams.from_params({**(vehicle_params or {}), **params})

@@ -24,7 +24,7 @@ from importlib import resources
 import numpy as np
 
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME
-from wyfiwyg_cli.mission import FRAME_MISSION, MissionItem
+from wyfiwyg_cli.mission.items import FRAME_MISSION, MissionItem
 
 SCRIPT_NAME = "wyfiwyg_shot.lua"
 DATA_NAME = "wyfiwyg_shot.txt"
@@ -53,7 +53,7 @@ def data_text(sp, origin) -> tuple[str, str]:
     does not depend on where the vehicle's EKF origin is: the script places each row in the vehicle's
     frame with ArduPilot's own Location math. The tag (the first 8 hex digits of the rows' SHA-256) is
     what the script reports once it has read the file, so that `fly` knows the vehicle holds this shot."""
-    from wyfiwyg_cli.geo import enu_to_geodetic, enu_to_ned, wrap_deg_180
+    from wyfiwyg_cli.base.geo import enu_to_geodetic, enu_to_ned, wrap_deg_180
 
     lat, lon, alt = enu_to_geodetic(sp.position, origin)
     where = np.column_stack([np.round(lat * 1e7), np.round(lon * 1e7), np.round(alt * 100.0)]).astype(np.int64)
@@ -136,7 +136,7 @@ def onboard_shot(traj, origin, rate_hz: float = SETPOINT_RATE_HZ, servo_without_
                  drag: float = 0.0) -> OnboardShot:
     """The setpoints of `traj` at `rate_hz` and their file, the camera angles levelled (with the
     vehicle's `drag`) for a servo mount without a roll servo."""
-    from wyfiwyg_cli.mavlink import legs, mount
+    from wyfiwyg_cli.mission import legs, mount
 
     sp = legs.from_trajectory(traj, rate_hz)
     if servo_without_roll:

@@ -14,9 +14,9 @@ import zipfile
 
 import numpy as np
 
+from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_180
 from wyfiwyg_cli.export._text import xml_text
 from wyfiwyg_cli.export.waypoints import WaypointPlan
-from wyfiwyg_cli.geo import enu_to_geodetic, wrap_deg_180
 
 WPML_NS = "http://www.dji.com/wpmz/1.0.2"
 KML_NS = "http://www.opengis.net/kml/2.2"

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import require_origin
 from wyfiwyg_cli.export import litchi
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
-from wyfiwyg_cli.geo import require_origin
-from wyfiwyg_cli.scene import closest_approach
-from wyfiwyg_cli.trajectory import Trajectory
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
+from wyfiwyg_cli.shotfile.scene import closest_approach
 
 
 @dataclass(frozen=True)
@@ -104,7 +104,7 @@ def require_finite(name: str, what: str, t, values: np.ndarray, origin=None) -> 
     """The one check of every format: no position, angle or speed that is not a number reaches a file
     (JSON would say null, text nan), nor, with an origin, a latitude or longitude. `values` (k, m)
     per time, positions (ENU) in the first three columns."""
-    from wyfiwyg_cli.geo import enu_to_geodetic
+    from wyfiwyg_cli.base.geo import enu_to_geodetic
 
     sets = [(what, values)]
     if origin is not None and np.all(np.isfinite(values[:, :3])):
@@ -140,7 +140,7 @@ def clearance_words(near, engine: bool) -> str:
     for ArduCopter's waypoint engine."""
     model = ("as ArduCopter's waypoint engine is predicted to fly it" if engine else
              "flown straight between its waypoints")
-    from wyfiwyg_cli.route import object_words
+    from wyfiwyg_cli.mission.route import object_words
 
     return (f"the mission ({model}) comes {near.distance:.2f} m from {object_words(near.object)} "
             f"(clearance {near.object.clearance:g} m): a smaller --tolerance-m adds waypoints near it")
@@ -151,7 +151,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     """Render `traj` in `fmt` (origin may be None only for non-geographic formats); a waypoint
     mission's legs, and a MAVLink mission's take-off, keep clear of the keep-out `objects`."""
     from wyfiwyg_cli.export import dji_kmz, geojson, kml, mavlink_items, qgc_plan, trajectory_csv, wpl
-    from wyfiwyg_cli.scene import clips
+    from wyfiwyg_cli.shotfile.scene import clips
 
     opts = options or ExportOptions()
     if fmt.geographic:
@@ -167,7 +167,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         if opts.firmware != "ardupilot":
             raise InputError(f"--format {fmt.name} is for ArduPilot (its Lua scripts), not --firmware {opts.firmware}")
         plan, prediction = ardupilot_script.start_plan(traj), ardupilot_script.onboard_prediction(traj)
-        from wyfiwyg_cli.mavlink.mount import SERVO_MOUNT, has_roll_servo
+        from wyfiwyg_cli.mission.mount import SERVO_MOUNT, has_roll_servo
 
         params = opts.vehicle_params or {}
         onboard = ardupilot_script.onboard_shot(
@@ -191,7 +191,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
                                  for w in plan.waypoints]), origin if fmt.geographic else None)
     if mavlink:
         # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first waypoint.
-        from wyfiwyg_cli.route import route_to
+        from wyfiwyg_cli.mission.route import route_to
 
         route = route_to(np.zeros(3), plan.waypoints[0].position, list(objects),
                          limits.max_altitude if limits is not None else math.inf,

@@ -14,9 +14,9 @@ import json
 
 import numpy as np
 
+from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_360
 from wyfiwyg_cli.export.waypoints import WaypointPlan
-from wyfiwyg_cli.geo import enu_to_geodetic, wrap_deg_360
-from wyfiwyg_cli.trajectory import Trajectory
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
 
 def _positions(enu, origin) -> list[list[float]]:

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_360
 from wyfiwyg_cli.export._text import format_table, xml_text
-from wyfiwyg_cli.geo import enu_to_geodetic, wrap_deg_360
-from wyfiwyg_cli.trajectory import Trajectory
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
 TOUR_RATE_HZ = 5.0
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_180, wrap_deg_360
 from wyfiwyg_cli.export.waypoints import WaypointPlan
-from wyfiwyg_cli.geo import enu_to_geodetic, wrap_deg_180, wrap_deg_360
 
 MAX_WAYPOINTS = 99  # Litchi Hub's import limit
 ACTION_SLOTS = 15

@@ -22,10 +22,10 @@ import math
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_180, wrap_deg_360
 from wyfiwyg_cli.export.waypoints import WaypointPlan
-from wyfiwyg_cli.geo import enu_to_geodetic, wrap_deg_180, wrap_deg_360
-from wyfiwyg_cli.mission import FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
 
 # MAV_CMD
 NAV_WAYPOINT = 16

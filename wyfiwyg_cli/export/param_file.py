@@ -7,14 +7,14 @@ from __future__ import annotations
 import math
 import re
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
 
 _NAME = re.compile(r"^[A-Z][A-Z0-9_]{0,15}$")  # AP_Param names: at most 16 characters
 MAX_BYTES = 4 << 20
 
 
 def read_param_file(path) -> dict[str, float]:
-    from wyfiwyg_cli.fileio import read_input
+    from wyfiwyg_cli.base.fileio import read_input
 
     data = read_input(path, "an ArduPilot parameter file", cap=MAX_BYTES)
     try:

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from wyfiwyg_cli.fileio import dumps_strict_json
-from wyfiwyg_cli.geo import enu_to_geodetic
-from wyfiwyg_cli.mission import FIRMWARE_ARDUPILOT, FIRMWARE_PX4, MissionItem
+from wyfiwyg_cli.base.fileio import dumps_strict_json
+from wyfiwyg_cli.base.geo import enu_to_geodetic
+from wyfiwyg_cli.mission.items import FIRMWARE_ARDUPILOT, FIRMWARE_PX4, MissionItem
 
 MAV_TYPE_QUADROTOR = 2
 ALTITUDE_MODE_RELATIVE = 1

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from wyfiwyg_cli.base.geo import enu_to_geodetic
 from wyfiwyg_cli.export._text import format_table
-from wyfiwyg_cli.geo import enu_to_geodetic
-from wyfiwyg_cli.trajectory import Trajectory
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
 
 def trajectory_columns(traj: Trajectory, origin=None) -> dict[str, np.ndarray]:

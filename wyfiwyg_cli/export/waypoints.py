@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.trajectory import Trajectory
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
 # engine -> (heading steps at leg start, gimbal pitch steps at leg start); otherwise linear over the leg.
 ENGINES = {"straight": (False, False), "mavlink-ardupilot": (False, True), "mavlink-px4": (True, True)}
@@ -201,7 +201,7 @@ def _clearance_error(pos: np.ndarray, objects: list, tolerance_m: float):
     sample to split it at and the error there (above 1 when the leg comes too close, else 0)."""
     if not objects:
         return None
-    from wyfiwyg_cli.scene import CLEARANCE_TOLERANCE_M, clearances, segment_distance, signed_distance
+    from wyfiwyg_cli.shotfile.scene import CLEARANCE_TOLERANCE_M, clearances, segment_distance, signed_distance
 
     own = signed_distance(pos, objects, grown=False)  # (n, K) the plan's distance to each object
     clearance = clearances(objects)

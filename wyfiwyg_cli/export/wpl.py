@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from wyfiwyg_cli.mission import FRAME_GLOBAL, MissionItem
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL, MissionItem
 
 HEADER = "QGC WPL 110"
 _NAV_WAYPOINT = 16

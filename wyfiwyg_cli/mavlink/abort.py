@@ -7,7 +7,7 @@ import contextlib
 import signal
 import threading
 
-from wyfiwyg_cli.errors import LinkError, WyfiwygError
+from wyfiwyg_cli.base.errors import LinkError, WyfiwygError
 from wyfiwyg_cli.mavlink.modes import HOLD, set_mode
 
 HOLD_TIMEOUT = 0.3

@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 
-from wyfiwyg_cli.geo import enu_to_geodetic
-from wyfiwyg_cli.mission import FRAME_GLOBAL, MissionItem
+from wyfiwyg_cli.base.geo import enu_to_geodetic
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL, MissionItem
 
 NAV_FENCE_POLYGON_VERTEX_INCLUSION = 5001
 NAV_FENCE_POLYGON_VERTEX_EXCLUSION = 5002
@@ -44,8 +44,8 @@ def _densified(path: np.ndarray) -> np.ndarray:
 def exclusions(objects: list, paths: list) -> tuple[list, list[str]]:
     """The keep-out objects that can be exclusion zones for a flight along `paths` (polylines of (N, 3)
     ENU points), and why each other one cannot."""
-    from wyfiwyg_cli.route import object_words
-    from wyfiwyg_cli.scene import signed_distance
+    from wyfiwyg_cli.mission.route import object_words
+    from wyfiwyg_cli.shotfile.scene import signed_distance
 
     points = np.vstack([_densified(p) for p in paths]) if paths else np.zeros((0, 3))
     kept, notes = [], []
@@ -63,7 +63,7 @@ def exclusions(objects: list, paths: list) -> tuple[list, list[str]]:
 
 
 def exclusion_items(objects: list, origin) -> list[MissionItem]:
-    from wyfiwyg_cli.scene import outline
+    from wyfiwyg_cli.shotfile.scene import outline
 
     items = []
     for obj in objects:
@@ -125,7 +125,7 @@ def altitude_params(limits, firmware: str) -> dict[str, float]:
 def upload_fence(link, limits, origin, timeouts=None, excluded: list = ()) -> dict:
     """Upload and verify the fence items (with the `excluded` objects' zones), then set and read back
     the altitude parameters."""
-    from wyfiwyg_cli.errors import LinkError
+    from wyfiwyg_cli.base.errors import LinkError
     from wyfiwyg_cli.mavlink import mission
     from wyfiwyg_cli.mavlink.state import read_param, set_param
 

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli import preflight
-from wyfiwyg_cli.errors import InputError
-from wyfiwyg_cli.geo import enu_to_geodetic
-from wyfiwyg_cli.mission import FRAME_GLOBAL, MissionItem
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import enu_to_geodetic
+from wyfiwyg_cli.mavlink import preflight
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL, MissionItem
 
 MODES = ("mission", "stream")
 FIRMWARE_CHOICES = ("auto", "ardupilot", "px4")
@@ -94,7 +94,7 @@ def home_item(origin) -> MissionItem:
 def approach_vehicle(vehicle, info):
     """The profile with its approach speeds capped by the firmware's own limits, where reported: the
     legs we add must never be what trips a speed check."""
-    from wyfiwyg_cli.vehicle import with_overrides
+    from wyfiwyg_cli.shotfile.vehicle import with_overrides
 
     if info is None or not info.speed_limits:
         return vehicle
@@ -110,7 +110,7 @@ def approach_vehicle(vehicle, info):
 def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     from wyfiwyg_cli.export.ardupilot_script import scripting_enabled
     from wyfiwyg_cli.mavlink.stream import approach_route, flight_setpoints
-    from wyfiwyg_cli.scene import keep_out
+    from wyfiwyg_cli.shotfile.scene import keep_out
 
     shot, traj = result.shot, result.trajectory
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
@@ -173,7 +173,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
 def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> list[np.ndarray]:
     """Polylines of everything the vehicle flies: the setpoints (approach and plan), a mission's
     straight legs, and an RTL's way home from the last pose."""
-    from wyfiwyg_cli.preflight import home_enu
+    from wyfiwyg_cli.mavlink.preflight import home_enu
 
     sp = prepared.setpoints
     paths = [sp.position]
@@ -242,7 +242,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
     from wyfiwyg_cli.mavlink.watch import in_mission_mode
-    from wyfiwyg_cli.scene import keep_out
+    from wyfiwyg_cli.shotfile.scene import keep_out
 
     shot = result.shot
     summary: dict = {}

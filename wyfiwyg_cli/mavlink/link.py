@@ -12,7 +12,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 
-from wyfiwyg_cli.errors import InputError, LinkError
+from wyfiwyg_cli.base.errors import InputError, LinkError
 
 GCS_HEARTBEAT_PERIOD = 1.0
 _FIRMWARES = {3: "ardupilot", 12: "px4"}  # MAV_AUTOPILOT

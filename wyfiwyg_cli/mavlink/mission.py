@@ -11,8 +11,8 @@ import math
 import time
 from dataclasses import dataclass
 
-from wyfiwyg_cli.errors import LinkError
-from wyfiwyg_cli.mission import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
+from wyfiwyg_cli.base.errors import LinkError
+from wyfiwyg_cli.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
 
 MISSION = 0
 FENCE = 1

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.base.errors import LinkError
 
 CMD_DO_SET_MODE = 176
 CUSTOM_MODE_ENABLED = 1

@@ -12,7 +12,7 @@ from __future__ import annotations
 import io
 import time
 
-from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.base.errors import LinkError
 
 SCRIPT_DIRS = ("/APM/scripts", "/scripts")
 MAV_CMD_SCRIPTING = 42701

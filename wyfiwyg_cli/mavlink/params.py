@@ -16,8 +16,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from wyfiwyg_cli.errors import InputError, LinkError
-from wyfiwyg_cli.fileio import write_json_atomic
+from wyfiwyg_cli.base.errors import InputError, LinkError
+from wyfiwyg_cli.base.fileio import write_json_atomic
 
 RECORD_FORMAT = "wyfiwyg-param-record"
 SAME_VALUE = 1e-4  # relative: PARAM_VALUE carries a float32

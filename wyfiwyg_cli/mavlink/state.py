@@ -14,11 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wyfiwyg_cli.errors import LinkError
-from wyfiwyg_cli.geo import enu_to_geodetic, geodetic_to_enu
-from wyfiwyg_cli.mavlink import mount
+from wyfiwyg_cli.base.errors import LinkError
+from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic, geodetic_to_enu
 from wyfiwyg_cli.mavlink.projection import from_north_east, to_north_east
-from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.mission import mount
 
 MSG_GPS_GLOBAL_ORIGIN = 49
 MSG_HOME_POSITION = 242
@@ -230,7 +229,7 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
             capabilities[name] = value * scale
     engine = {}
     if link.firmware == "ardupilot":
-        from wyfiwyg_cli.export.ardupilot_engine import WpnavParams
+        from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
 
         for name in WpnavParams.PARAM_NAMES:
             value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)

@@ -16,9 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.errors import LinkError
-from wyfiwyg_cli.geo import enu_to_ned
-from wyfiwyg_cli.mavlink import legs, mount
+from wyfiwyg_cli.base.errors import LinkError
+from wyfiwyg_cli.base.geo import enu_to_ned
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
 from wyfiwyg_cli.mavlink.link import result_words
 from wyfiwyg_cli.mavlink.modes import (
@@ -31,6 +30,7 @@ from wyfiwyg_cli.mavlink.modes import (
     set_mode,
 )
 from wyfiwyg_cli.mavlink.state import VehicleFrame, VehicleInfo, current_position
+from wyfiwyg_cli.mission import legs, mount
 
 TYPE_MASK_POS_VEL_ACC_YAW_RATE = 0
 FRAME_LOCAL_NED = 1
@@ -202,7 +202,7 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
 
 def approach_route(start: np.ndarray, traj, limits, objects: list):
     """The approach from `start` (shot ENU) to the plan's first pose, over the keep-out `objects`."""
-    from wyfiwyg_cli.route import route_to
+    from wyfiwyg_cli.mission.route import route_to
 
     return route_to(start, traj.position[0], objects, limits.max_altitude, limits.halfplanes())
 

@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from wyfiwyg_cli.errors import LinkError
+from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
 from wyfiwyg_cli.mavlink.modes import custom_mode, mode_name

@@ -151,7 +151,7 @@ class Solid:
 
     @classmethod
     def of(cls, obj, colour) -> Solid:
-        from wyfiwyg_cli import scene
+        from wyfiwyg_cli.shotfile import scene
 
         if obj.kind == "box":
             faces = scene.box_corners(obj)[_BOX_FACES]

@@ -36,7 +36,7 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
     """Figure: rows of (asked | delivered) pairs, two pairs a row when there are more than three."""
     import matplotlib
 
-    from wyfiwyg_cli.metrics import keyframe_errors
+    from wyfiwyg_cli.optimiser.metrics import keyframe_errors
     from wyfiwyg_cli.preview.plots import RC, new_figure
     from wyfiwyg_cli.preview.series import compass_text
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli.fileio import write_atomic
+from wyfiwyg_cli.base.fileio import write_atomic
 from wyfiwyg_cli.preview import labels, series
 
 FORMATS = ("png", "svg", "pdf")
@@ -49,7 +49,7 @@ def sheet_title(result) -> str:
     """The figures a shot sheet quotes at its top, one line per plan: each speed beside its own limit."""
     s = result.summary
     if "speed_limits_mps" not in s:  # a plan of an older version
-        from wyfiwyg_cli.metrics import summary_figures
+        from wyfiwyg_cli.optimiser.metrics import summary_figures
 
         s = {**summary_figures(result.trajectory, result.shot), **s}
     lim = s["speed_limits_mps"]
@@ -111,7 +111,7 @@ def _map(ax, r, colour, vmax: float, first: bool):
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Polygon, Rectangle
 
-    from wyfiwyg_cli import scene
+    from wyfiwyg_cli.shotfile import scene
 
     traj, shot = r.trajectory, r.shot
     en = traj.position[:, :2]
@@ -169,7 +169,8 @@ def _map(ax, r, colour, vmax: float, first: bool):
 def _closest_on_map(ax, r) -> list:
     """The plan's closest approach to a keep-out object: a cross on the path, a line to the object's
     surface and a label (to be placed with the others)."""
-    from wyfiwyg_cli import keepout, scene
+    from wyfiwyg_cli.optimiser import keepout
+    from wyfiwyg_cli.shotfile import scene
 
     found = keepout.closest(r.trajectory, scene.keep_out(r.shot.scene))
     if found is None:

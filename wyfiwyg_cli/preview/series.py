@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.geo import wrap_deg_180
-from wyfiwyg_cli.vehicle import G
+from wyfiwyg_cli.base.geo import wrap_deg_180
+from wyfiwyg_cli.shotfile.vehicle import G
 
 
 def compass_deg(deg):

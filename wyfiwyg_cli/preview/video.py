@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli.errors import OutputError
-from wyfiwyg_cli.fileio import write_atomic
+from wyfiwyg_cli.base.errors import OutputError
+from wyfiwyg_cli.base.fileio import write_atomic
 from wyfiwyg_cli.preview.camera import SceneRenderer, View, font
 
 VIDEO_WIDTH = 640
@@ -36,7 +36,7 @@ def frame_count(traj, fps: float) -> int:
 
 def cost(result, fps: float, width: int, fmt: str):
     """The budget's estimate of rendering `result` (before any frame is)."""
-    from wyfiwyg_cli.budget import render_estimate
+    from wyfiwyg_cli.optimiser.budget import render_estimate
 
     count = int(result.trajectory.duration * fps) + 1
     return render_estimate(result.shot.name, count, width, round(width / result.shot.camera.aspect), fmt == "gif")

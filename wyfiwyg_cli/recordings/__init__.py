@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.track import Recording, Track
-from wyfiwyg_cli.shot import Origin
 
 # --format name -> what it is (the order is the order of detection).
 FORMATS = {
@@ -24,7 +24,7 @@ __all__ = ["FORMATS", "Recording", "Track", "detect_format", "load_recording", "
 
 
 def detect_format(path: str) -> str:
-    from wyfiwyg_cli.fileio import read_input
+    from wyfiwyg_cli.base.fileio import read_input
     from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, tlog, ulog
 
     head = read_input(path, "a flight log", limit=4096)
@@ -61,7 +61,7 @@ def read_track(path: str, fmt: str | None = None, pitch_deg: float = 0.0) -> Tra
     elif fmt not in FORMATS:
         raise InputError(f"--format: expected one of {', '.join(FORMATS)}, found {fmt!r}")
     else:
-        from wyfiwyg_cli.fileio import check_input
+        from wyfiwyg_cli.base.fileio import check_input
 
         check_input(path, "a flight log")
     pitch = math.radians(pitch_deg)

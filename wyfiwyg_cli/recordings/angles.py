@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.shot import NADIR_TOLERANCE
+from wyfiwyg_cli.shotfile.types import NADIR_TOLERANCE
 
 # GIMBAL_DEVICE_FLAGS (MAVLink, and PX4's gimbal_device_attitude_status): the frame of the yaw.
 FLAG_YAW_LOCK, FLAG_YAW_IN_VEHICLE_FRAME, FLAG_YAW_IN_EARTH_FRAME = 16, 32, 64

@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.track import Recording, Track
-from wyfiwyg_cli.shot import MAX_COORDINATE_M, Origin
+from wyfiwyg_cli.shotfile.types import MAX_COORDINATE_M
 
 # A jump faster than this between two samples is a GPS glitch: no camera drone flies at 60 m/s.
 MAX_PLAUSIBLE_SPEED = 60.0  # m/s

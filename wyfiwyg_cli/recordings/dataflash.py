@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, ardupilot_mount, camera_angles, euler_quaternion
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
-from wyfiwyg_cli.shot import Origin
 
 # One list for every call: DFReader caches the type set of its first recv_match.
 TYPES = ["POS", "GPS", "ATT", "MNT", "PARM"]

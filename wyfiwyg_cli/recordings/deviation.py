@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.recordings.track import Recording
-from wyfiwyg_cli.trajectory import Trajectory
 
 COARSE_RATE = 2.0  # Hz, plan samples matched by the time warping
 ALIGN_RATE = 4.0  # Hz, log samples matched by it: finer than the plan's, so a slower flight is matched

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
+from wyfiwyg_cli.base.textread import load_json
 from wyfiwyg_cli.recordings.angles import camera_heading
 from wyfiwyg_cli.recordings.textfile import read_text
 from wyfiwyg_cli.recordings.track import Track
-from wyfiwyg_cli.shot import Origin
-from wyfiwyg_cli.textread import load_json
 
 SPHERE_RADIUS = 6371010.0  # m
 # The Local export mode is undocumented; a radius this far from R + altitude means it was used.

@@ -9,10 +9,10 @@ import math
 
 import numpy as np
 
-from wyfiwyg_cli import geo
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.textfile import read_table, read_text
 from wyfiwyg_cli.recordings.track import Track
-from wyfiwyg_cli.shot import Origin
 
 REQUIRED = ("latitude", "longitude", "altitude(m)", "heading(deg)")
 OPTIONAL = (

@@ -10,8 +10,8 @@ import math
 
 import numpy as np
 
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.recordings.textfile import read_table, read_text
 from wyfiwyg_cli.recordings.track import Track
 
@@ -61,7 +61,7 @@ def read(path: str, default_pitch: float) -> Track:
 
 def _origin_of(enu: np.ndarray, geodetic: np.ndarray):
     """The geodetic point of ENU zero, from the sample nearest to it (where the frames' tilt matters least)."""
-    from wyfiwyg_cli.shot import Origin
+    from wyfiwyg_cli.base.geo import Origin
 
     ok = np.all(np.isfinite(enu), axis=1) & np.all(np.isfinite(geodetic), axis=1)
     if not np.any(ok):

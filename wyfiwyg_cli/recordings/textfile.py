@@ -13,11 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base.errors import InputError
 
 
 def read_text(path: str) -> str:
-    from wyfiwyg_cli.textread import decode_utf8
+    from wyfiwyg_cli.base.textread import decode_utf8
 
     try:
         data = Path(path).read_bytes()

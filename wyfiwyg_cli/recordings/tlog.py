@@ -20,8 +20,9 @@ import struct
 
 import numpy as np
 
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.angles import (
     Attitude,
     Gimbal,
@@ -32,7 +33,6 @@ from wyfiwyg_cli.recordings.angles import (
 )
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
-from wyfiwyg_cli.shot import Origin
 
 TYPES = [
     "GLOBAL_POSITION_INT",

@@ -13,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from wyfiwyg_cli import __version__
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import __version__
+from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.recordings.track import Recording
-from wyfiwyg_cli.shot import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, POLYGON_SIDES, Timing, unwrap_headings
-from wyfiwyg_cli.vehicle import PROFILES
+from wyfiwyg_cli.shotfile.load import unwrap_headings
+from wyfiwyg_cli.shotfile.polygons import POLYGON_SIDES
+from wyfiwyg_cli.shotfile.types import DEFAULT_LIMITS, DEFAULT_TIMING, DEFAULT_WEIGHTS, Timing
+from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
 # Regulatory ceiling in most countries (EU open category, US Part 107), the shot format's default.
 CEILING = DEFAULT_LIMITS["max_altitude"]

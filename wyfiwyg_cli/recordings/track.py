@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wyfiwyg_cli.shot import Origin
+from wyfiwyg_cli.base.geo import Origin
 
 
 @dataclass

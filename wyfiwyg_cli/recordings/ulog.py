@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from wyfiwyg_cli import geo
-from wyfiwyg_cli.errors import InputError
+from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, body_yaw, camera_angles, flag_frames
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
-from wyfiwyg_cli.shot import Origin
 
 TOPICS = [
     "vehicle_local_position",

@@ -21,7 +21,7 @@ def _r(values, digits: int = 3) -> list:
 
 def plan_payload(result, table: str) -> dict:
     """The page's data of `result` (a PlanResult); `table` is its summary as `plan` prints it."""
-    from wyfiwyg_cli.metrics import keyframe_errors
+    from wyfiwyg_cli.optimiser.metrics import keyframe_errors
     from wyfiwyg_cli.preview.series import path_progress, turn_progress
 
     traj, shot = result.trajectory, result.shot
@@ -63,7 +63,7 @@ def plan_payload(result, table: str) -> dict:
 def _scene_object(o) -> dict:
     """A scene object for the map: a solid's footprint (turned boxes and cylinders as they stand) and,
     for one kept out, the footprint grown by its clearance, as the preview's map draws them."""
-    from wyfiwyg_cli import scene
+    from wyfiwyg_cli.shotfile import scene
 
     d = {"kind": o.kind, "name": o.name, "center": None if o.center is None else _r(o.center, 2)}
     if o.solid:

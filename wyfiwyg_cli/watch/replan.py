@@ -84,7 +84,7 @@ class Outcome:
 
 def error_lines(exc: BaseException) -> list[str]:
     """An error as the page shows it: the lines `validate` and `plan` print."""
-    from wyfiwyg_cli.errors import WyfiwygError
+    from wyfiwyg_cli.base.errors import WyfiwygError
 
     lines = exc.lines() if isinstance(exc, WyfiwygError) else [f"internal error: {type(exc).__name__}: {exc}"]
     return [line if line.startswith(("error", "warning")) else f"error: {line}" for line in lines]
@@ -148,8 +148,8 @@ class Replanner:
     def _solve(self, shot_or_file):
         """(result, None) of planning a shot (or loading then planning a file), or (None, the error):
         never raises but for an interrupt."""
-        from wyfiwyg_cli.planner import plan_shot
-        from wyfiwyg_cli.shot import load_shot
+        from wyfiwyg_cli.optimiser.planner import plan_shot
+        from wyfiwyg_cli.shotfile.load import load_shot
 
         try:
             shot = load_shot(shot_or_file) if isinstance(shot_or_file, str) else shot_or_file
@@ -204,7 +204,7 @@ class Replanner:
             self.hub.cond.notify_all()
 
     def _retimed(self, section: Section, generation: int, shot, answer: dict) -> None:
-        from wyfiwyg_cli.errors import WyfiwygError
+        from wyfiwyg_cli.base.errors import WyfiwygError
 
         if "error" in answer:
             lines = [f"--optimize-time: {line}" for line in answer["error"]]

@@ -10,8 +10,8 @@ import sys
 
 
 def main(argv: list[str]) -> int:
-    from wyfiwyg_cli.errors import WyfiwygError
-    from wyfiwyg_cli.timing import optimize_untimed
+    from wyfiwyg_cli.base.errors import WyfiwygError
+    from wyfiwyg_cli.optimiser.timing import optimize_untimed
 
     shot = pickle.load(sys.stdin.buffer)  # noqa: S301 - written by our own parent process
     try:

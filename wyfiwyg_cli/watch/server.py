@@ -15,8 +15,8 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from urllib.parse import parse_qs, urlsplit
 
-from wyfiwyg_cli.errors import OutputError
-from wyfiwyg_cli.fileio import dumps_strict_json
+from wyfiwyg_cli.base.errors import OutputError
+from wyfiwyg_cli.base.fileio import dumps_strict_json
 from wyfiwyg_cli.watch.replan import Hub
 
 HOST = "127.0.0.1"

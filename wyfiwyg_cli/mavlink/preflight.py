@@ -1,0 +1,387 @@
+"""Preflight checks, each reported pass / fail / skipped, run before anything is sent to a vehicle.
+
+They check the whole flight: the approach from where the vehicle is (or from the take-off point in a
+dry run) to the first pose, the plan, and the end action. A check that needs a vehicle is skipped
+when there is none (dry run) or the vehicle does not report what it needs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from wyfiwyg_cli.base.geo import geodetic_to_enu
+from wyfiwyg_cli.mavlink.state import READY_PARTS
+
+PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
+BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
+FENCE_TOLERANCE_M = 0.01
+ANGLE_TOLERANCE = math.radians(0.5)  # gimbal ranges: parameters are whole degrees
+JERK_WINDOW_S = 0.2  # s over which a stream's jerk is judged against the autopilot's shaping
+G = 9.80665
+FIRMWARE_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4"}
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    status: str
+    detail: str
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class FlightPlan:
+    """What preflight looks at: the streamed or flown positions, in the shot's ENU frame."""
+
+    setpoints: object  # legs.Setpoints: approach phases then the plan
+    end: str
+    mode: str
+    arm: bool
+    objects: tuple | list = ()  # the shot's keep-out objects (scene.keep_out)
+    route: object = None  # route.Route of the approach over them
+    firmware: str = "ardupilot"
+    mission_clearance: object = None  # scene.Approach: a mission's closest to an object, as its engine flies it
+    onboard: bool = False  # an ArduPilot mission that plays the setpoints on board (GUIDED's controller)
+
+
+def failures(checks: list[Check]) -> list[Check]:
+    return [c for c in checks if c.status == FAIL]
+
+
+def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
+        waypoint_plan=None, params: dict[str, float] | None = None, prediction=None,
+        accept_timing: bool = False, tolerance_m: float | None = None) -> list[Check]:
+    """All checks; `info` is the vehicle's VehicleInfo (None in a dry run), `params` what fly sets for
+    the flight (raw ArduPilot units), so that the vehicle is judged as it will fly; `tolerance_m` the
+    mission tolerance asked for (ArduPilot's waypoints may be chosen at a multiple of it)."""
+    checks = [_origin(shot), _home(shot, info, max_home_distance_m)]
+    checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
+    checks.append(_endurance(shot, flight, info))
+    checks.append(_end_action(shot, flight.end, info))
+    if flight.objects:
+        home = home_enu(shot, info)
+        checks.append(_keep_out(flight, home))
+        if flight.end == "rtl":
+            checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
+        checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
+    checks.append(_speeds(flight.setpoints, info))
+    # A mission played on board is flown by GUIDED's controller, as a stream is.
+    control = "stream" if flight.onboard else flight.mode
+    checks.append(_capabilities(flight.setpoints, info, control, params or {}, shot.vehicle.drag))
+    if waypoint_plan is not None:
+        checks.append(_waypoints(waypoint_plan))
+    if prediction is not None:
+        asked = waypoint_plan.tolerance_m if tolerance_m is None else tolerance_m
+        checks.append(_timing(prediction, asked, accept_timing))
+    checks.append(_frame(info))
+    if flight.mode == "stream":
+        checks.append(_arming(flight.arm, info))
+    return checks
+
+
+def _origin(shot) -> Check:
+    o = shot.origin
+    if o is None:
+        return Check("origin", FAIL, "the shot has no origin (add one, or pass --origin LAT,LON,ALT)")
+    return Check("origin", PASS, f"{o.lat:.7f}, {o.lon:.7f}, {o.alt:.1f} m AMSL")
+
+
+def _home(shot, info, limit: float) -> Check:
+    name = "origin near home"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle")
+    if info.home is None or shot.origin is None:
+        return Check(name, SKIPPED, "the vehicle reports no home position")
+    home = geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin)
+    dist = float(np.hypot(home[0], home[1]))
+    detail = f"home is {dist:.1f} m from the shot origin (limit {limit:g} m), {home[2]:+.1f} m in altitude"
+    return Check(name, PASS if dist <= limit else FAIL, detail)
+
+
+def _band(shot, sp) -> Check:
+    lim = shot.limits
+    tol = BAND_TOLERANCE * (lim.max_altitude - lim.min_altitude)
+    # The vertical climb from the take-off point necessarily starts below a band that is off the ground.
+    in_air = np.ones(len(sp.t), bool)
+    for name, a, b in sp.phases:
+        if name == "climb":
+            in_air &= ~((sp.t >= a - 1e-9) & (sp.t <= b + 1e-9))
+    up = sp.position[in_air, 2]
+    low, high = float(np.min(up)), float(np.max(up))
+    ok = low >= lim.min_altitude - tol and high <= lim.max_altitude + tol
+    return Check("altitude band", PASS if ok else FAIL,
+                 f"flies {low:.1f} to {high:.1f} m, band {lim.min_altitude:g} to {lim.max_altitude:g} m")
+
+
+def _fence(shot, sp) -> Check:
+    g, h = shot.limits.halfplanes()
+    if not len(h):
+        return Check("fence", SKIPPED, "the shot has no fence or max_distance")
+    excess = sp.position[:, :2] @ g.T - h
+    worst = float(np.max(excess))
+    if worst <= FENCE_TOLERANCE_M:
+        return Check("fence", PASS, f"inside the fence with {max(-worst, 0.0):.1f} m to spare")
+    first = int(np.argmax(np.max(excess, axis=1) > FENCE_TOLERANCE_M))
+    return Check("fence", FAIL, f"{worst:.1f} m outside the fence, first at t = {sp.t[first]:.1f} s of the flight")
+
+
+def home_enu(shot, info) -> np.ndarray:
+    """The vehicle's home in the shot's frame (the origin without a vehicle)."""
+    if info is not None and info.home is not None and shot.origin is not None:
+        return np.asarray(geodetic_to_enu(info.home.lat, info.home.lon, info.home.alt, shot.origin), float)
+    return np.zeros(3)
+
+
+def _endurance(shot, flight, info) -> Check:
+    from wyfiwyg_cli.mission.legs import exit_duration
+
+    sp = flight.setpoints
+    vehicle = shot.vehicle
+    plan = sp.phase_duration("shot")
+    approach = sum(b - a for phase, a, b in sp.phases if phase != "shot")
+    home = home_enu(shot, info)
+    leave = exit_duration(vehicle, flight.end, sp.position[-1], home)
+    total = approach + plan + leave
+    detail = (f"approach {approach:.0f} s + shot {plan:.0f} s + {flight.end} {leave:.0f} s = {total:.0f} s "
+              f"of {vehicle.max_flight_time:.0f} s ({vehicle.name})")
+    return Check("endurance", PASS if total <= vehicle.max_flight_time else FAIL, detail)
+
+
+def _end_action(shot, end: str, info) -> Check:
+    name = f"end action ({end})"
+    if end == "hold":
+        return Check(name, PASS, "holds at the last pose")
+    if end == "land":
+        return Check(name, PASS, "descends vertically from the last pose")
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (its RTL altitude)")
+    if info.rtl_altitude is None:
+        return Check(name, SKIPPED, "the vehicle reports no RTL altitude")
+    param, alt = info.rtl_altitude
+    lim = shot.limits
+    if alt == 0:
+        return Check(name, PASS, f"{param} = 0: returns at the altitude it is at")
+    ok = lim.min_altitude <= alt <= lim.max_altitude
+    return Check(name, PASS if ok else FAIL, f"returns at {alt:g} m ({param}), band {lim.min_altitude:g} to "
+                                              f"{lim.max_altitude:g} m")
+
+
+def _keep_out(flight, home: np.ndarray) -> Check:
+    """The approach's route, the plan (as streamed, or as the mission is predicted to fly it) and a
+    landing's descent against the keep-out objects, each grown by its clearance."""
+    from wyfiwyg_cli.mission.route import keeps, object_words
+    from wyfiwyg_cli.shotfile.scene import CLEARANCE_TOLERANCE_M, clips, closest_approach, segment_distance
+
+    name = "keep-out"
+    route = flight.route
+    if route is not None and route.blocked:
+        return Check(name, FAIL, route.blocked)
+    sp = flight.setpoints
+    objects = list(flight.objects)
+    if flight.end == "land":
+        last = sp.position[-1]
+        ground = np.array([last[0], last[1], min(home[2], last[2])])
+        d, _ = segment_distance(last[None], ground[None], objects, grown=False)
+        short = d[0] - keeps(objects, last)
+        if np.min(short) < -CLEARANCE_TOLERANCE_M:
+            hit = objects[int(np.argmin(short))]
+            return Check(name, FAIL, f"the landing descends from the last pose onto {object_words(hit)} (end with "
+                                     "--end hold or rtl, or end the shot beside it)")
+    # The approach's legs are the route's (judged by route_to); the plan is judged here.
+    shot = np.zeros(len(sp.t), bool)
+    for phase, a, b in sp.phases:
+        shot |= (phase == "shot") & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
+    near = closest_approach(sp.position[shot], objects, legs=False)
+    if clips(near):
+        k = int(np.flatnonzero(shot)[near.index])
+        return Check(name, FAIL, f"the flight comes {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                                 f"{near.object.clearance:g} m) at t = {sp.t[k]:.1f} s ({sp.phase_at(float(sp.t[k]))})")
+    mission = flight.mission_clearance
+    if clips(mission):
+        from wyfiwyg_cli.export.formats import clearance_words
+
+        return Check(name, FAIL, clearance_words(mission, flight.firmware == "ardupilot")
+                     + ", or fly --mode stream")
+    if mission is not None and mission.margin < near.margin:
+        near = mission
+    over = ""
+    if route is not None and route.over:
+        over = (f"the approach crosses at {route.cruise:.1f} m, over "
+                + ", ".join(object_words(o) for o in route.over) + "; ")
+    if route is not None and route.around:
+        over += (f"the approach turns at {len(route.points) - 4} corner(s) around "
+                 + ", ".join(object_words(o) for o in route.around) + "; ")
+    if route is not None and route.inside:
+        over += ("the take-off point is inside " + ", ".join(object_words(o) for o in route.inside)
+                 + " (left out of the approach); ")
+    return Check(name, PASS, f"{over}closest {near.distance:.1f} m from {object_words(near.object)} (clearance "
+                             f"{near.object.clearance:g} m)")
+
+
+def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
+    """An RTL from the shot's end (`sp` None) or, for a failsafe, from any point of the flight, against
+    the keep-out objects: the autopilot flies it at its own RTL altitude."""
+    from wyfiwyg_cli.mission.route import RTL_CONE_SLOPE, RTL_DEFAULTS, object_words, rtl
+
+    firmware = info.firmware if info is not None else flight.firmware
+    default = RTL_DEFAULTS.get(firmware, RTL_DEFAULTS["ardupilot"])
+    param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else default
+    said = "" if info is not None and info.rtl_altitude is not None else \
+        f", {FIRMWARE_NAMES.get(firmware, firmware)}'s default"
+    cone = 0.0
+    if firmware == "ardupilot":
+        cone = info.capabilities.get("RTL_CONE_SLOPE", RTL_CONE_SLOPE) if info is not None else RTL_CONE_SLOPE
+    back = rtl(points, home, list(flight.objects), alt, cone)
+    where = "from the shot's end" if sp is None else "from any point of the flight"
+    if not back.blocked:
+        return Check(name, PASS, f"{param} {alt:g} m{said}: the return {where} clears every keep-out object")
+    at = "" if sp is None else f" from t = {sp.t[back.index]:.1f} s ({sp.phase_at(float(sp.t[back.index]))})"
+    fix = f"{param} >= {back.needed:.1f} m"
+    if param == "RTL_ALT":
+        fix += f" ({math.ceil(back.needed * 100 - 0.01)} cm)"
+    if back.capped:
+        fix += " and RTL_CONE_SLOPE 0 (its cone keeps the return lower near home)"
+    return Check(name, FAIL, f"an RTL{at} at {param} {alt:g} m{said} crosses {object_words(back.object)}: it needs "
+                             f"{fix}")
+
+
+def _speeds(sp, info) -> Check:
+    name = "speeds"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (firmware speed limits)")
+    if not info.speed_limits:
+        return Check(name, SKIPPED, "the vehicle reports no speed limits")
+    flown = {"horizontal": float(np.max(np.linalg.norm(sp.velocity[:, :2], axis=1))),
+             "ascent": max(0.0, float(np.max(sp.velocity[:, 2]))),
+             "descent": max(0.0, float(np.max(-sp.velocity[:, 2])))}
+    parts, ok = [], True
+    for param, (kind, limit) in info.speed_limits.items():
+        within = flown[kind] <= limit * (1 + 1e-3)
+        ok &= within
+        parts.append(f"{kind} {flown[kind]:.1f} {'<=' if within else '>'} {limit:.1f} m/s ({param})")
+    return Check(name, PASS if ok else FAIL, ", ".join(parts))
+
+
+def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0.0) -> Check:
+    """The flight against what the vehicle says it can do: tilt, its gimbal and the gimbal's ranges,
+    for a stream the jerk GUIDED's shaping allows, and for a mission the acceleration AUTO's waypoint
+    engine is limited to. (GUIDED limits only its
+    corrections to WPNAV_ACCEL, not the plan's own acceleration: AC_PosControl::input_pos_vel_accel_NE
+    with limit_output false.)"""
+    name = "vehicle limits"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (ANGLE_MAX, WPNAV_ACCEL, MNT1_*)")
+    from wyfiwyg_cli.mavlink.state import CAPABILITY_PARAMS
+
+    scale = CAPABILITY_PARAMS.get(info.firmware, {})
+    cap = {**info.capabilities, **{k: v * scale[k] for k, v in params.items() if k in scale}}
+    if not cap:
+        return Check(name, SKIPPED, "the vehicle reports none of its limits")
+    accel = float(np.max(np.linalg.norm(sp.acceleration[:, :2], axis=1))) if len(sp.t) else 0.0
+    # The tilt holds the drag of the vehicle's own motion too (the profile's drag).
+    lean = sp.acceleration[:, :2] + drag * sp.velocity[:, :2]
+    tilt = math.atan2(float(np.max(np.linalg.norm(lean, axis=1))), G) if len(sp.t) else 0.0
+    deg = math.degrees
+    parts, bad = [], []
+
+    def check(ok: bool, text: str) -> None:
+        (parts if ok else bad).append(text)
+
+    for param in ("ANGLE_MAX", "MPC_TILTMAX_AIR"):
+        if param in cap:
+            check(tilt <= cap[param] * (1 + 1e-3), f"tilt {deg(tilt):.1f} {'<=' if tilt <= cap[param] else '>'} "
+                                                   f"{deg(cap[param]):.1f} deg ({param})")
+    if "WPNAV_ACCEL" in cap and mode == "mission":
+        limit = cap["WPNAV_ACCEL"]
+        check(accel <= limit * (1 + 1e-3), f"acceleration {accel:.2f} {'<=' if accel <= limit else '>'} "
+                                           f"{limit:.2f} m/s^2 (WPNAV_ACCEL)")
+    if mode == "stream" and len(sp.t) > 1:
+        # GUIDED shapes its desired acceleration to change no faster than these; a plan that asks for
+        # more is flown with its corners cut. Judged over JERK_WINDOW_S: the plan's acceleration is
+        # constant per stage, and the step between two stages, spread by the shaper, costs centimetres.
+        w = max(1, int(round(JERK_WINDOW_S / float(np.median(np.diff(sp.t))))))
+        w = min(w, len(sp.t) - 1)
+        jerk = (sp.acceleration[w:] - sp.acceleration[:-w]) / (sp.t[w:] - sp.t[:-w])[:, None]
+        for param, kind, peak in (("PSC_JERK_XY", "horizontal", np.max(np.linalg.norm(jerk[:, :2], axis=1))),
+                                  ("PSC_JERK_Z", "vertical", np.max(np.abs(jerk[:, 2])))):
+            if param in cap:
+                limit = cap[param]
+                check(peak <= limit * (1 + 1e-3), f"{kind} jerk {peak:.1f} {'<=' if peak <= limit else '>'} "
+                                                  f"{limit:.1f} m/s^3 ({param})")
+    pitch, yaw = sp.gimbal_pitch_rad, sp.gimbal_yaw_rad
+    moves = len(pitch) and (np.ptp(pitch) > 1e-3 or np.max(np.abs(pitch)) > 1e-3 or np.max(np.abs(yaw)) > 1e-3)
+    if cap.get("MNT1_TYPE") == 0:
+        check(not moves, "no gimbal (MNT1_TYPE 0)" + (", and the plan moves one" if moves else ""))
+    elif len(pitch):
+        for axis, values, lo, hi in (("pitch", pitch, "MNT1_PITCH_MIN", "MNT1_PITCH_MAX"),
+                                     ("yaw", yaw, "MNT1_YAW_MIN", "MNT1_YAW_MAX")):
+            if lo in cap and hi in cap:
+                a, b = float(np.min(values)), float(np.max(values))
+                ok = a >= cap[lo] - ANGLE_TOLERANCE and b <= cap[hi] + ANGLE_TOLERANCE
+                check(ok, f"gimbal {axis} {deg(a):.0f}..{deg(b):.0f} {'within' if ok else 'outside'} "
+                          f"{deg(cap[lo]):.0f}..{deg(cap[hi]):.0f} deg ({lo}, {hi})")
+    if bad:
+        return Check(name, FAIL, "planned for more than the vehicle can do: " + ", ".join(bad)
+                     + " (plan for this vehicle, e.g. --vehicle sitl-copter, or change the parameter)")
+    return Check(name, PASS, ", ".join(parts))
+
+
+
+
+def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
+    """What a mission keeps of the plan's timing as ArduCopter's engine is predicted to fly it: the
+    duration, and the position at equal time (the mission tolerance, when that is larger)."""
+    from wyfiwyg_cli.export.ardupilot_mission import GOAL_DURATION, GOAL_RMS_M
+    from wyfiwyg_cli.export.ardupilot_script import SCRIPT_WORDS
+
+    p = prediction
+    if p.onboard:
+        return Check("mission timing", PASS, f"the vehicle plays the plan's setpoints on board ({SCRIPT_WORDS}): "
+                                             f"{p.duration_s:.1f} s, on the plan's clock")
+    limit = max(GOAL_RMS_M, tolerance_m)
+    ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
+    detail = (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
+              f"({100 * p.duration_error:+.0f}%, limit 5%), {p.position_rms_m:.2f} m rms and {p.position_max_m:.2f} m "
+              f"at most from the plan at equal time (limit {limit:g} m rms), heading {p.heading_rms_deg:.1f} deg rms")
+    if ok:
+        return Check("mission timing", PASS, detail)
+    if accept:
+        return Check("mission timing", PASS, detail + "; accepted (--accept-timing)")
+    return Check("mission timing", FAIL, detail + "; fly --mode stream keeps the plan's timing, or pass "
+                                                  "--accept-timing")
+
+
+def _waypoints(wp) -> Check:
+    detail = (f"{len(wp.waypoints)} waypoints, deviation up to {wp.max_deviation_m:.2f} m and "
+              f"{wp.max_deviation_deg:.2f} deg (tolerance {wp.tolerance_m:g} m, {wp.tolerance_deg:g} deg)")
+    return Check("mission tolerance", PASS if wp.within_tolerance else FAIL, detail)
+
+
+def _frame(info) -> Check:
+    name = "vehicle ready"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (EKF origin, home, local position)")
+    if info.missing:
+        have = [w for k, w in READY_PARTS.items() if k not in info.missing]
+        return Check(name, FAIL, f"after {info.waited_s:.0f} s the vehicle has not reported "
+                                 f"{info.missing_words()}" + (f"; it has reported {', '.join(have)}" if have else "")
+                                 + " (wait for its GPS and EKF, or give --ready-timeout more seconds)")
+    e, n, u = info.position_enu
+    waited = f" after {info.waited_s:.0f} s" if info.waited_s >= 1 else ""
+    return Check(name, PASS, f"ready{waited}; placed through its {info.frame.source}; the vehicle is at "
+                             f"E {e:.1f}, N {n:.1f}, U {u:.1f} m from the shot origin")
+
+
+def _arming(arm: bool, info) -> Check:
+    if info is None:
+        return Check("armed", PASS if arm else SKIPPED, "would arm and take off (--arm)" if arm else "needs a vehicle")
+    if info.armed:
+        return Check("armed", PASS, "the vehicle is armed")
+    if arm:
+        return Check("armed", PASS, "disarmed; will arm and take off after confirmation (--arm)")
+    return Check("armed", FAIL, "the vehicle is disarmed: pass --arm to arm and take off, or arm it yourself")

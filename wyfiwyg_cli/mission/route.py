@@ -1,0 +1,233 @@
+"""Routes for the legs the plan does not cover, past a version 2 shot's keep-out objects (each grown by
+its clearance): the approach from take-off to the first pose, and the autopilot's return home (RTL).
+
+The approach climbs at the start, crosses at one altitude and descends onto the first pose, as the
+autopilot flies a take-off then waypoints. Each crossing altitude (the first pose's, and each object's
+grown top) below the ceiling gets its shortest way around the objects that reach that high (over the
+corners of their grown footprints, inside the fence); the shortest of these routes is flown: over a
+low wall, around a tall tower. Both ends are points the vehicle is at anyway: where one is already
+inside an object's clearance (a take-off beside a wall), the route keeps from that object the distance
+it has there instead.
+
+ArduCopter's RTL (ModeRTL::compute_return_target) climbs where it is to max(RTL_ALT, its altitude),
+capped near home by RTL_CONE_SLOPE (default 3: at most 3 m up per metre from home, never below the
+altitude it is at), flies straight home at that altitude and descends there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wyfiwyg_cli.shotfile import scene
+
+SAME_POINT_M = 0.05  # m: two route points closer than this are one (no leg between them)
+CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing altitude) is clear
+AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
+RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
+RTL_MIN_CONE_SLOPE = 0.5  # ArduCopter flies no cone below this (config.h)
+RTL_DEFAULTS = {"ardupilot": ("RTL_ALT", 15.0), "px4": ("RTL_RETURN_ALT", 60.0)}  # m above home
+
+
+def object_words(obj) -> str:
+    return f"scene {obj.kind} '{obj.name}'"
+
+
+@dataclass(frozen=True)
+class Route:
+    """(K, 3) ENU vertices, K >= 4: the start, the top of the climb there, the crossing's corners (around
+    objects) at `cruise` m, its end above the end, the end (legs may have no length); `blocked` why it
+    cannot be flown (None when it can); `over` the objects the crossing altitude was raised for,
+    `around` those it turns around."""
+
+    points: np.ndarray
+    cruise: float
+    blocked: str | None = None
+    over: tuple = ()
+    around: tuple = ()
+    inside: tuple = ()  # objects holding the start, left out: the vehicle is there, the scene is wrong there
+
+    @property
+    def via(self) -> np.ndarray:
+        """The vertices after the climb's top that a mission flies as waypoints before the end."""
+        descends = np.linalg.norm(self.points[-2] - self.points[-1]) >= SAME_POINT_M
+        return self.points[2:-1] if descends else self.points[2:-2]
+
+
+def _vertices(start: np.ndarray, end: np.ndarray, cruise: float, corners=np.zeros((0, 2))) -> np.ndarray:
+    level = np.column_stack([corners, np.full(len(corners), cruise)])
+    return np.vstack([start, [start[0], start[1], cruise], level, [end[0], end[1], cruise], end])
+
+
+def holding(objects: list, point) -> tuple:
+    """The objects (not grown) that hold or touch `point` ((3,)): where the vehicle is, or its home, an
+    object can only be a drawing that is wrong there (the tower the take-off is drawn in, the roof it
+    took off from), not kept out of."""
+    d = scene.signed_distance(np.asarray(point, float)[None], objects, grown=False)[0] if objects else ()
+    return tuple(o for o, dist in zip(objects, d, strict=True) if dist <= CLEAR_M)  # on the ground: its bottom
+
+
+def keeps(objects: list, at) -> np.ndarray:
+    """(..., K) the distance a path must keep from each object: its clearance, or less where the point
+    of `at` ((..., 3), where the vehicle is anyway) is already closer."""
+    return np.minimum(scene.clearances(objects), scene.signed_distance(np.asarray(at, float), objects, grown=False))
+
+
+def _margins(points: np.ndarray, objects: list, keep: np.ndarray) -> np.ndarray:
+    """(K,) each object's smallest distance from the straight legs, less what they must keep."""
+    d, _ = scene.segment_distance(points[:-1], points[1:], objects, grown=False)
+    return np.min(d, axis=0) - keep
+
+
+def _inside(xy: np.ndarray, halfplanes) -> np.ndarray:
+    if halfplanes is None or not len(halfplanes[1]):
+        return np.ones(len(xy), bool)
+    g, h = halfplanes
+    return np.all(xy @ g.T <= h + 1e-9, axis=1)
+
+
+def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplanes):
+    """(C, 2) the corners of the shortest crossing at `cruise` from above `start` to above `end` that
+    keeps clear of `objects` and inside `halfplanes` (the fence), or None: a shortest path over the
+    corners of the objects' grown footprints (a visibility graph; the fence is convex, so legs
+    between points inside it stay inside)."""
+    from scipy.sparse.csgraph import csgraph_from_dense, dijkstra
+
+    ranges = [scene.vertical_range(o, k) for o, k in zip(objects, keep, strict=True)]
+    near = [j for j, (low, high) in enumerate(ranges) if low < cruise < high]
+    corners = [scene.outline(objects[j], keep[j] + AROUND_MARGIN_M, arc_sides=2) for j in near]
+    nodes = np.vstack([start[:2], end[:2], *corners])
+    level = np.column_stack([nodes, np.full(len(nodes), cruise)])
+    ok = _inside(nodes, halfplanes) & np.all(scene.signed_distance(level, objects, grown=False) - keep >= -CLEAR_M,
+                                             axis=1)
+    ok[:2] = True  # where the vehicle climbs to and descends from anyway
+    idx = np.flatnonzero(ok)
+    i, j = np.triu_indices(len(idx), 1)
+    a, b = idx[i], idx[j]
+    d, _ = scene.segment_distance(level[a], level[b], objects, grown=False)
+    clear = np.all(d - keep >= -CLEAR_M, axis=1)
+    length = np.full((len(nodes), len(nodes)), np.inf)
+    step = np.linalg.norm(nodes[a] - nodes[b], axis=1)
+    length[a[clear], b[clear]] = length[b[clear], a[clear]] = step[clear]
+    dist, back = dijkstra(csgraph_from_dense(length, null_value=np.inf), indices=0, return_predecessors=True)
+    if not math.isfinite(dist[1]):
+        return None
+    path, k = [], back[1]
+    while k > 0:
+        path.append(nodes[k])
+        k = back[k]
+    return np.array(path[::-1]).reshape(-1, 2)
+
+
+def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=None) -> Route:
+    """The approach from `start` to `end` past the keep-out `objects` (but those holding the start): at
+    the lowest cost (length) of the crossing altitudes (the end's, and each object's grown top) below
+    `ceiling`, over the objects in the way and around the others, inside `halfplanes` ((G, h):
+    G @ [e, n] <= h, the fence)."""
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    base = float(end[2])
+    inside = holding(objects, start)
+    objects = [o for o in objects if all(o is not i for i in inside)]
+    if not objects:
+        return Route(_vertices(start, end, base), base, inside=inside)
+    keep = np.min(keeps(objects, np.array([start, end])), axis=0)
+    tops = np.array([scene.vertical_range(o, max(k, 0.0))[1] for o, k in zip(objects, keep, strict=True)])
+    candidates = [base] + sorted(float(t) for t in set(tops.tolist()) if t > base)
+    straight = _margins(_vertices(start, end, base), objects, keep)
+    in_way = [j for j, m in enumerate(straight) if m < -CLEAR_M]
+    best = None
+    for cruise in (c for c in candidates if c <= ceiling + CLEAR_M):
+        corners = _around(start, end, objects, keep, cruise, halfplanes)
+        if corners is None:
+            continue
+        points = _vertices(start, end, cruise, corners)
+        if np.any(_margins(points, objects, keep) < -CLEAR_M):
+            continue  # the climb or the descent
+        cost = float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+        if best is None or cost < best[0]:
+            best = (cost, points, cruise)
+    if best is not None:
+        _, points, cruise = best
+        under = [j for j in in_way if tops[j] <= cruise + CLEAR_M]
+        return Route(points, cruise, None, tuple(objects[j] for j in under),
+                     tuple(objects[j] for j in in_way if j not in under), inside)
+    # None below the ceiling: say what the crossing over them would need.
+    for cruise in candidates:
+        points = _vertices(start, end, cruise)
+        margin = _margins(points, objects, keep)
+        if np.all(margin >= -CLEAR_M):
+            top = objects[int(np.argmin(np.abs(tops - cruise)))]
+            return Route(points, cruise, f"the approach must climb to {cruise:.1f} m to pass over {object_words(top)} "
+                                         f"(its top and clearance), above max_altitude {ceiling:g} m, and no way "
+                                         "around it stays inside the fence", tuple(objects[j] for j in in_way), (),
+                         inside)
+    j = int(np.argmin(margin))
+    return Route(points, candidates[-1], f"no altitude takes the approach clear of {object_words(objects[j])}: "
+                                         f"its climb or descent passes {-margin[j]:.1f} m inside its clearance",
+                 (objects[j],), (), inside)
+
+
+@dataclass(frozen=True)
+class Return:
+    """How an RTL from a set of points clears the keep-out objects."""
+
+    blocked: bool
+    index: int = -1  # the first point whose return is blocked
+    object: object = None  # what it would cross
+    needed: float = 0.0  # m above home: the return altitude (RTL_ALT) all the points' returns need
+    capped: bool = False  # the cone keeps some return lower than that, whatever RTL_ALT is
+
+
+def return_altitudes(points, home, rtl_alt: float, cone_slope: float = RTL_CONE_SLOPE) -> np.ndarray:
+    """(M,) the altitude above home an RTL from each point returns at (ArduCopter's rule)."""
+    p = np.asarray(points, float)
+    up = p[:, 2] - home[2]
+    target = np.maximum(rtl_alt, up)
+    if cone_slope >= RTL_MIN_CONE_SLOPE:
+        dist = np.hypot(p[:, 0] - home[0], p[:, 1] - home[1])
+        target = np.minimum(target, np.maximum(dist * cone_slope, up))
+    return np.maximum(target, up)
+
+
+def _crossing(points: np.ndarray, home: np.ndarray, objects: list, altitude: np.ndarray,
+              keep: np.ndarray) -> np.ndarray:
+    """(M, K) whether the straight return at `altitude` (above home) from each point comes within an
+    object's clearance (or closer than the point already is): the climb there, then the leg home."""
+    z = home[2] + altitude
+    top = np.column_stack([points[:, :2], z])
+    homes = np.column_stack([np.tile(home[:2], (len(points), 1)), z])
+    climb, _ = scene.segment_distance(points, top, objects, grown=False)
+    across, _ = scene.segment_distance(top, homes, objects, grown=False)
+    return np.minimum(climb, across) - keep < -CLEAR_M
+
+
+def rtl(points, home, objects: list, rtl_alt: float, cone_slope: float = RTL_CONE_SLOPE) -> Return:
+    """Whether an RTL from every point of `points` ((M, 3) ENU) to `home` ((3,) ENU) at `rtl_alt` (m
+    above home) clears `objects` (but those holding home), and if not the RTL_ALT that would."""
+    p = np.asarray(points, float)
+    home = np.asarray(home, float)
+    inside = holding(objects, home)
+    objects = [o for o in objects if all(o is not i for i in inside)]
+    if not objects or not len(p):
+        return Return(False)
+    alt = return_altitudes(p, home, rtl_alt, cone_slope)
+    keep = keeps(objects, p)
+    hit = _crossing(p, home, objects, alt, keep)
+    bad = np.any(hit, axis=1)
+    if not np.any(bad):
+        return Return(False)
+    first = int(np.argmax(bad))
+    tops = np.array([scene.vertical_range(o, o.clearance)[1] for o in objects]) - home[2]
+    # The lowest altitude above each blocked point's objects: raised past every object it then meets.
+    need = alt[bad].copy()
+    q = p[bad]
+    for _ in range(len(objects)):
+        meets = _crossing(q, home, objects, need, keep[bad])
+        if not np.any(meets):
+            break
+        need = np.maximum(need, np.max(np.where(meets, tops[None, :] + CLEAR_M, -np.inf), axis=1))
+    needed = float(np.max(need))
+    capped = bool(np.any(return_altitudes(q, home, needed, cone_slope) < need - CLEAR_M))
+    return Return(True, first, objects[int(np.argmax(hit[first]))], needed, capped)

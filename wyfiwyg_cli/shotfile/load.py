@@ -1,0 +1,261 @@
+"""Loading a shot file: YAML with file:line marks, the checks, then what the format fills in (look_at
+resolved into heading and pitch at its keyframe, headings unwrapped along the shot, missing keyframe
+times at cruise pace)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from wyfiwyg_cli.base.errors import InputError
+from wyfiwyg_cli.base.fileio import read_input
+from wyfiwyg_cli.base.geo import Origin
+from wyfiwyg_cli.base.textread import decode_utf8
+from wyfiwyg_cli.shotfile import vehicle as vehicle_mod
+from wyfiwyg_cli.shotfile.checks import (
+    COORD_LIMITS,
+    TOP_KEYS,
+    Checker,
+    Problems,
+    check_times,
+    found_text,
+    inside_envelope,
+    inside_object,
+    read_keyframe,
+    read_limits,
+    read_scene,
+    read_vehicle,
+    simplified_fence,
+)
+from wyfiwyg_cli.shotfile.types import (
+    DEFAULT_CLEARANCE,
+    DEFAULT_WEIGHTS,
+    MAX_WEIGHT,
+    NADIR_TOLERANCE,
+    VERSIONS,
+    Camera,
+    Keyframe,
+    Shot,
+    Timing,
+    Weights,
+)
+from wyfiwyg_cli.shotfile.yamlmarks import Marks, load_yaml
+
+
+def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str | None = None) -> Shot:
+    """Validate parsed YAML and build a Shot. Raises InputError with every problem found. `vehicle`
+    names a profile that replaces the file's own (which is still checked)."""
+    names = {}
+    if isinstance(data, dict) and isinstance(data.get("keyframes"), list):
+        for i, k in enumerate(data["keyframes"]):
+            if isinstance(k, dict) and isinstance(k.get("name"), (str, int)) and not isinstance(k.get("name"), bool):
+                names[i] = str(k["name"])
+    problems = Problems(marks, names)
+    for path, first_line, position in marks.duplicates:
+        problems.at(position, path, f"duplicate key (first at line {first_line})")
+    for path, chars in marks.oversized:
+        problems.add(path, f"expected a number of usual size, found an integer of {chars} digits")
+    if marks.oversized:  # read as 0: checking on would talk about a number the file does not have
+        problems.raise_if_any()
+    ch = Checker(problems)
+    if data is None:
+        problems.add((), "the file is empty: expected a shot mapping")
+        problems.raise_if_any()
+    top = ch.mapping((), data, set(TOP_KEYS), required=("version", "keyframes"))
+    if top is None:
+        problems.raise_if_any()
+    version = top.get("version", 1)
+    if version not in VERSIONS or isinstance(version, bool):
+        problems.add(("version",), f"expected the integer 1 or 2 (the versions this tool reads), found "
+                     f"{found_text(version)}")
+        version = max(VERSIONS)
+
+    file = marks.file
+    name = Path(file).stem if file not in ("-", "<string>") else "shot"
+    if "name" in top:
+        name = ch.text(("name",), top["name"]) or name
+
+    origin = None
+    if "origin" in top:
+        o = ch.mapping(("origin",), top["origin"], {"lat", "lon", "alt"}, required=("lat", "lon"))
+        if o is not None:
+            lat = ch.number(("origin", "lat"), o.get("lat"), lo=-90, hi=90) if "lat" in o else None
+            lon = ch.number(("origin", "lon"), o.get("lon"), lo=-180, hi=180) if "lon" in o else None
+            alt = ch.number(("origin", "alt"), o.get("alt", 0.0), **COORD_LIMITS)
+            if None not in (lat, lon, alt):
+                origin = Origin(lat, lon, alt)
+
+    veh = read_vehicle(ch, top.get("vehicle"))
+    if vehicle is not None:
+        veh = vehicle_mod.profile(vehicle)
+    limits = read_limits(ch, top.get("limits"), version)
+
+    timing = Timing()
+    if "timing" in top:
+        timing = None
+        t = ch.mapping(("timing",), top["timing"], {"dt", "start", "end"})
+        if t is not None:
+            dt = ch.number(("timing", "dt"), t.get("dt", 0.05), lo=0.005, hi=1.0)
+            start = ch.choice(("timing", "start"), t.get("start", "rest"), ("rest", "free"))
+            end = ch.choice(("timing", "end"), t.get("end", "rest"), ("rest", "free"))
+            if None not in (dt, start, end):
+                timing = Timing(dt=dt, start=start, end=end)
+
+    wvals = dict(DEFAULT_WEIGHTS)
+    if "weights" in top:
+        w = ch.mapping(("weights",), top["weights"], set(DEFAULT_WEIGHTS))
+        if w is not None:
+            for key in DEFAULT_WEIGHTS:
+                if key in w:
+                    # No smoothness at all would leave the QP without curvature between keyframes.
+                    lo = 1 / MAX_WEIGHT if key == "smoothness" else 0
+                    v = ch.number(("weights", key), w[key], lo=lo, lo_open=key == "time", mag=MAX_WEIGHT)
+                    if v is not None:
+                        wvals[key] = v
+    weights = Weights(**wvals)
+
+    camera = None
+    if veh is not None:
+        camera = Camera(hfov=veh.camera_hfov, aspect=veh.camera_aspect)
+    if "camera" in top:
+        c = ch.mapping(("camera",), top["camera"], {"hfov", "aspect"})
+        if c is not None:  # checked even when the vehicle, which gives the defaults, is not valid
+            hfov = ch.number(("camera", "hfov"), c["hfov"], lo=0, lo_open=True, hi=179) if "hfov" in c else None
+            aspect = ch.number(("camera", "aspect"), c["aspect"], lo=0, lo_open=True) if "aspect" in c else None
+            if camera is not None:  # (a value that failed is reported: this camera is never used then)
+                camera = Camera(math.radians(hfov) if hfov is not None else camera.hfov,
+                                aspect if aspect is not None else camera.aspect)
+
+    scene = read_scene(ch, top.get("scene"), version, limits.clearance if limits is not None else DEFAULT_CLEARANCE)
+
+    # One slot per keyframe in the file: None where it is not a mapping, NaN in what failed, so that the
+    # checks across keyframes run on what is there (a shot with any problem is never built).
+    slots: list[Keyframe | None] = []
+    raw_kfs = top.get("keyframes")
+    if "keyframes" in top:
+        if not isinstance(raw_kfs, list) or len(raw_kfs) < 2:
+            found = f"a list of {len(raw_kfs)}" if isinstance(raw_kfs, list) else found_text(raw_kfs)
+            problems.add(("keyframes",), f"expected a list of at least 2 keyframes, found {found}")
+        else:
+            slots = [read_keyframe(ch, i, raw) for i, raw in enumerate(raw_kfs)]
+    for k in slots:
+        if limits is not None and k is not None and np.all(np.isfinite(k.position)):
+            why = inside_envelope(limits, k.position)
+            if why:
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+        if k is not None and np.all(np.isfinite(k.position)):
+            why = inside_object(scene, k.position)
+            if why:
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+    if resolve_times and slots:
+        check_times(slots, timing.min_gap if timing is not None else None, problems)
+    problems.raise_if_any()
+    limits, warnings = simplified_fence(limits, slots)
+
+    shot = Shot(name=name, file=file, vehicle=veh, limits=limits, timing=timing, weights=weights,
+                camera=camera, keyframes=slots, origin=origin, scene=scene, version=version, raw=top, marks=marks,
+                warnings=warnings)
+    _resolve_angles(shot)
+    if resolve_times:
+        fill_times(shot)
+    return shot
+
+
+def look_at_angles(position: np.ndarray, target: np.ndarray) -> tuple[float | None, float]:
+    """Heading (None when the target is straight above or below) and pitch, radians."""
+    d = np.asarray(target, float) - np.asarray(position, float)
+    horiz = math.hypot(d[0], d[1])
+    if horiz == 0 and d[2] == 0:
+        return None, 0.0
+    pitch = math.atan2(d[2], horiz)
+    if abs(abs(pitch) - math.pi / 2) < NADIR_TOLERANCE:
+        return None, pitch
+    return math.atan2(d[0], d[1]), pitch
+
+
+def _resolve_angles(shot: Shot) -> None:
+    """look_at -> heading/pitch at that keyframe only, then unwrap headings along the shot."""
+    raw_headings: list[float | None] = []
+    for k in shot.keyframes:
+        if k.look_at is not None:
+            h, p = look_at_angles(k.position, k.look_at)
+            k.pitch_rad = p
+            raw_headings.append(h)
+        else:
+            raw_headings.append(k.heading_rad)
+    # Nadir look_at: heading from the previous keyframe, the next one for the first, 0 if none.
+    filled = list(raw_headings)
+    for i, h in enumerate(filled):
+        if h is None:
+            prev = next((filled[j] for j in range(i - 1, -1, -1) if filled[j] is not None), None)
+            nxt = next((raw_headings[j] for j in range(i + 1, len(filled)) if raw_headings[j] is not None), None)
+            filled[i] = prev if prev is not None else (nxt if nxt is not None else 0.0)
+    unwrapped = unwrap_headings(np.array(filled, dtype=float), [k.turn for k in shot.keyframes])
+    for k, h in zip(shot.keyframes, unwrapped, strict=True):
+        k.heading_rad = float(h)
+
+
+def unwrap_headings(headings: np.ndarray, turns: list[str | None]) -> np.ndarray:
+    """Consecutive headings joined the short way (an exact half turn goes clockwise), unless the later
+    keyframe's `turn` forces cw or ccw. The first heading is wrapped to [0, 2 pi)."""
+    two_pi = 2 * math.pi
+    out = np.empty(len(headings))
+    out[0] = headings[0] % two_pi
+    for i in range(1, len(headings)):
+        delta = (headings[i] - headings[i - 1]) % two_pi  # in [0, 2 pi)
+        if turns[i] == "cw":
+            pass
+        elif turns[i] == "ccw":
+            delta = delta - two_pi if delta > 0 else 0.0
+        elif delta > math.pi + 1e-12:
+            delta -= two_pi
+        out[i] = out[i - 1] + delta
+    return out
+
+
+def segment_nominal_durations(shot: Shot) -> np.ndarray:
+    """Cruise-pace duration of each segment, at least the minimum gap (the shot format's rule)."""
+    p = np.array([k.position for k in shot.keyframes])
+    h = np.array([k.heading_rad for k in shot.keyframes])
+    pit = np.array([k.pitch_rad for k in shot.keyframes])
+    v = shot.vehicle
+    d = np.linalg.norm(np.diff(p, axis=0), axis=1) / v.cruise_speed
+    dh = np.abs(np.diff(h)) / v.cruise_yaw_rate
+    dp = np.abs(np.diff(pit)) / v.cruise_yaw_rate
+    return np.maximum.reduce([d, dh, dp, np.full(len(d), shot.timing.min_gap)])
+
+
+def fill_times(shot: Shot) -> None:
+    """Fill missing keyframe times as the shot format says, between times that `check_times` passed;
+    explicit times are never moved."""
+    kfs = shot.keyframes
+    gap = shot.timing.min_gap
+    kfs[0].time = 0.0
+    nominal = segment_nominal_durations(shot)
+    anchors = [0] + [k.index for k in kfs[1:] if k.time_given]
+    for a, b in zip(anchors, anchors[1:], strict=False):
+        holds = sum(kfs[j].hold for j in range(a, b))
+        available = kfs[b].time - kfs[a].time - holds
+        share = nominal[a:b] * (available / nominal[a:b].sum())
+        if np.any(share < gap):
+            # Proportional sharing would squeeze a short segment below the minimum gap: give every
+            # segment the gap and share only the spare time in proportion.
+            share = gap + (available - gap * (b - a)) * nominal[a:b] / nominal[a:b].sum()
+        for j in range(a + 1, b):
+            kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + share[j - 1 - a]
+    for j in range(anchors[-1] + 1, len(kfs)):
+        kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + nominal[j - 1]
+
+
+def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None) -> Shot:
+    """Read, validate and resolve a shot file; `vehicle` names a profile to plan it for instead of the
+    file's own."""
+    file = str(path)
+    if text is None:
+        text = decode_utf8(read_input(path, "a shot file"), file)
+    if not text.strip():
+        raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
+    data, marks = load_yaml(text, file)
+    return parse_shot(data, marks, vehicle=vehicle)
