@@ -105,6 +105,9 @@ def test_the_exit_codes_are_the_documented_ones():
 def test_docs_are_linked_from_the_readme_and_the_code():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     assert "docs/shot-format.md" in readme and "docs/cli.md" in readme
+    unlinked = [p.name for p in sorted((ROOT / "docs").glob("*.md")) if f"](docs/{p.name})" not in readme]
+    assert not unlinked, "every page of docs/ is linked from the README"
+    assert "](CHANGELOG.md)" in readme
     assert "shared/spec" not in (ROOT / "wyfiwyg_cli" / "shot.py").read_text(encoding="utf-8")
 
 
