@@ -23,7 +23,7 @@ test: $(STAMP)
 
 # Hostile input with many more hypothesis examples than `make test` draws (minutes; nightly).
 adversarial: $(STAMP)
-	WYFIWYG_ADVERSARIAL_PROFILE=nightly $(BIN)/python -m pytest tests/test_adversarial.py -p no:randomly
+	WYFIWYG_ADVERSARIAL_PROFILE=nightly $(BIN)/python -m pytest tests/e2e/test_adversarial*.py -p no:randomly
 
 lint: $(STAMP)
 	$(BIN)/python -m ruff check wyfiwyg_cli tests bench

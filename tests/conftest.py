@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SHOTS_DIR = Path(__file__).resolve().parent.parent / "shots"
+TESTS = Path(__file__).resolve().parent
+ROOT = TESTS.parent
+SHOTS_DIR = ROOT / "shots"
 BUNDLED = sorted(SHOTS_DIR.glob("*.yaml"))
 BOUND_FRACTION = 1e-3  # of each bound's range (CLI contract)
 

@@ -3,7 +3,7 @@
     .venv/bin/python tests/data/sitl/trim.py [SOURCE_DIR]
 
 SOURCE_DIR defaults to /work/shared/data/ardupilot-sitl (its README says how they were flown). The
-tests read the trimmed copies (tests/test_real_logs.py) and never run this script. It keeps, byte
+tests read the trimmed copies (tests/e2e/test_real_logs.py) and never run this script. It keeps, byte
 for byte, only what the readers read:
 
 - DataFlash .BIN: the format and unit definitions (FMT, FMTU, UNIT, MULT), every parameter (PARM:

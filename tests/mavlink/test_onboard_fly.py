@@ -1,6 +1,6 @@
 """`fly --mode mission` on an ArduPilot that runs Lua scripts: the mission that plays the plan on board
 (export/ardupilot_script.py). What it sends is checked here against the simulated peer; ArduCopter SITL
-flies it (tests/sitl), and the script itself runs in Lua in tests/test_onboard_script.py."""
+flies it (tests/sitl), and the script itself runs in Lua in tests/mavlink/test_onboard_script.py."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import math
 import pytest
 
 from tests.mav_peer import Peer
-from tests.test_fly import run, shot_file  # noqa: F401 - the fixture
+from tests.mavlink.test_fly import run, shot_file  # noqa: F401 - the fixture
 from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, script_item, tag_words
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare

@@ -19,8 +19,8 @@ import pymap3d
 import pytest
 
 from tests.conftest import run_cli
+from tests.export.test_export_common import ORIGIN, arc_trajectory, build
 from tests.mav_peer import PX4, Faults, Peer
-from tests.test_export_common import ORIGIN, arc_trajectory, build
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin, geodetic_to_enu
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory

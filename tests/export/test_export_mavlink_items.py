@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from tests.test_export_common import ORIGIN, arc_trajectory
+from tests.export.test_export_common import ORIGIN, arc_trajectory
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import geodetic_to_enu
 from wyfiwyg_cli.export import mavlink_items as mi

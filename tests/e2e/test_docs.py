@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 
-from tests.conftest import planned
+from tests.conftest import ROOT, planned
 
-ROOT = Path(__file__).resolve().parent.parent
 SHOT_FORMAT = (ROOT / "docs" / "shot-format.md").read_text(encoding="utf-8")
 CLI = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
 

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import SHOTS_DIR
-from tests.test_watch import BROKEN
-from tests.test_watch_cli import WAIT_S, Watcher
+from tests.watch.test_watch import BROKEN
+from tests.watch.test_watch_cli import WAIT_S, Watcher
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")

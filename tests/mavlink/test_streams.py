@@ -12,9 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import SHOTS_DIR, run_cli
+from tests.conftest import ROOT, SHOTS_DIR, run_cli
 
-ROOT = Path(__file__).resolve().parent.parent
 REVEAL = SHOTS_DIR / "reveal.yaml"
 COAST = SHOTS_DIR / "uneven_coast.yaml"
 

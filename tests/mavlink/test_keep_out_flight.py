@@ -65,7 +65,7 @@ WALL = SceneObject("box", "wall", np.array([0.0, -50.0, 5.0]), np.array([40.0, 1
 
 
 def test_the_approach_climbs_over_the_wall_crosses_and_descends_within_the_limits():
-    from tests.test_fly import line
+    from tests.mavlink.test_fly import line
 
     traj = line(start=(0.0, -60.0, 3.0), vel=(1.0, 0.0, 0.0))
     r = route.route_to(np.zeros(3), traj.position[0], [WALL])

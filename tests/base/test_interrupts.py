@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 import yaml
 
+from tests.conftest import ROOT
 from tests.mav_peer import Peer
 
-ROOT = Path(__file__).resolve().parent.parent
 OLD = '{"old": true}'
 
 

@@ -6,18 +6,16 @@ import io
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from tests.test_preview_fixtures import CHURCH, make_result
+from tests.conftest import ROOT
+from tests.preview.test_preview_fixtures import CHURCH, make_result
 from wyfiwyg_cli.optimiser.metrics import force_use as summary_force_use
 from wyfiwyg_cli.preview import contact, plots, series
 from wyfiwyg_cli.preview.camera import TARGET
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
@@ -149,7 +147,7 @@ def test_progress_curves_run_from_zero_to_one(result):
 def test_sheets_never_touch_pyplot_state(tmp_path):
     code = (
         "import sys, pathlib\n"
-        "from tests.test_preview_fixtures import make_result\n"
+        "from tests.preview.test_preview_fixtures import make_result\n"
         "from wyfiwyg_cli.preview import contact, plots\n"
         f"r = make_result(pathlib.Path({str(tmp_path)!r}))\n"
         "plots.shot_sheet([r], dpi=20); contact.contact_sheet(r, width=32, dpi=20)\n"

@@ -18,10 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import SHOTS_DIR, run_cli
-from tests.test_watch import BROKEN
+from tests.conftest import ROOT, SHOTS_DIR, run_cli
+from tests.watch.test_watch import BROKEN
 
-ROOT = Path(__file__).resolve().parent.parent
 WAIT_S = 60  # for a hang only: the watcher answers a save in well under a second
 
 
@@ -117,7 +116,7 @@ def test_what_cannot_be_watched_is_exit_2(path):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_interrupt_while_a_long_shot_plans_ends_it_at_once(tmp_path, sig):
-    from tests.test_interrupts import long_shot
+    from tests.base.test_interrupts import long_shot
 
     long_shot(tmp_path / "long.yaml")
     w = Watcher(tmp_path, "long.yaml", "--port", 0, "--optimize-time")

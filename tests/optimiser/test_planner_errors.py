@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from typer.testing import CliRunner
 
+from tests.conftest import ROOT
 from wyfiwyg_cli.base.errors import InfeasibleError
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.optimiser import planner
 
-SHOT = Path(__file__).resolve().parents[1] / "shots" / "flythrough.yaml"
+SHOT = ROOT / "shots" / "flythrough.yaml"
 
 
 def test_solver_infeasibility_is_exit_2_naming_the_limits(monkeypatch, tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tests.test_preview_fixtures import make_result
+from tests.preview.test_preview_fixtures import make_result
 from wyfiwyg_cli.preview import video
 from wyfiwyg_cli.preview.camera import SceneRenderer, View
 

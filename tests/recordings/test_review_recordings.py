@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tests import recording_files as rf
+from tests.commands.test_compare import flown_line, line_plan
 from tests.conftest import run_cli
-from tests.test_compare import flown_line, line_plan
 from wyfiwyg_cli.base import geo
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings import load_recording
@@ -611,7 +611,7 @@ def test_compare_a_tlog_with_its_take_off_offset_fitted_or_given(tmp_path):
     from the recording, and --offset still counts from the log's first sample."""
     import json
 
-    from tests.test_compare import HEADING, P0, PITCH, T, V
+    from tests.commands.test_compare import HEADING, P0, PITCH, T, V
 
     plan, _ = line_plan(tmp_path)
     lead = 12.0
@@ -765,7 +765,7 @@ def test_banked_body_heading_is_its_yaw(tmp_path):
 def test_compare_does_not_measure_inside_gaps_of_the_log(tmp_path):
     import json
 
-    from tests.test_compare import HEADING, P0, PITCH, T, V
+    from tests.commands.test_compare import HEADING, P0, PITCH, T, V
 
     plan, _ = line_plan(tmp_path)
     t = np.arange(0.0, T + 0.05, 0.1)

@@ -11,7 +11,6 @@ import json
 import math
 import os
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,14 +18,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from lxml import etree
 
-from tests.test_export_common import ORIGIN, arc_trajectory
+from tests.conftest import TESTS
+from tests.export.test_export_common import ORIGIN, arc_trajectory
 from wyfiwyg_cli.base.geo import geodetic_to_enu
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
 from wyfiwyg_cli.export.wpl import wpl_text
 from wyfiwyg_cli.mission.items import MissionItem
 from wyfiwyg_cli.shotfile.types import Limits
 
-GOLDEN = Path(__file__).parent / "golden" / "export"
+GOLDEN = TESTS / "golden" / "export"
 FENCE = np.array([[-20.0, -20.0], [50.0, -20.0], [50.0, 50.0], [-20.0, 50.0]])
 LIMITS = Limits(min_altitude=5.0, max_altitude=60.0, fence=FENCE, max_distance=100.0)
 KML = "{http://www.opengis.net/kml/2.2}"

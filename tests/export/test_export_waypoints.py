@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.test_export_common import arc_trajectory, build
+from tests.export.test_export_common import arc_trajectory, build
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.export.waypoints import choose_waypoints, simulate
 

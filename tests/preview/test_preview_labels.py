@@ -5,15 +5,15 @@ from __future__ import annotations
 
 import re
 from itertools import combinations
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from tests.test_preview_fixtures import CHURCH, make_result
+from tests.conftest import ROOT
+from tests.preview.test_preview_fixtures import CHURCH, make_result
 from wyfiwyg_cli.preview import contact, plots, series
 
-SHOTS = Path(__file__).resolve().parents[1] / "shots"
+SHOTS = ROOT / "shots"
 DPI = 40
 
 # Keyframes named and placed to collide: two on one spot, one on a long-named wall, one at the map's

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from tests import recording_files as rf
-from tests.test_recordings import SUFFIX, WRITERS, wrapped_deg
+from tests.recordings.test_recordings import SUFFIX, WRITERS, wrapped_deg
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.recordings.to_shot import turns
 from wyfiwyg_cli.shotfile.load import load_shot, unwrap_headings

@@ -12,16 +12,17 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from tests.conftest import ROOT, TESTS
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.optimiser.planner import plan_shot
 from wyfiwyg_cli.recordings import load_recording, read_track
 from wyfiwyg_cli.recordings.deviation import deviation, summary
 from wyfiwyg_cli.shotfile.load import load_shot
 
-DATA = Path(__file__).parent / "data" / "sitl"
+DATA = TESTS / "data" / "sitl"
 ORBIT_LOG = DATA / "orbit-stream-gcs.trimmed.tlog"
 BIN_LOGS = [DATA / "stream-guided.trimmed.BIN", DATA / "mission-auto.trimmed.BIN"]
-ORBIT_SHOT = Path(__file__).parents[1] / "shots" / "orbit.yaml"
+ORBIT_SHOT = ROOT / "shots" / "orbit.yaml"
 ORBIT_RADIUS = 40.0  # m, of shots/orbit.yaml around the lighthouse at (0, 0)
 
 

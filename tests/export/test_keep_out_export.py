@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from tests.test_export_common import arc_trajectory
+from tests.export.test_export_common import arc_trajectory
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.export.ardupilot_mission import tune
 from wyfiwyg_cli.export.waypoints import choose_waypoints

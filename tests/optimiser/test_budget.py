@@ -14,10 +14,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.conftest import SHOTS_DIR, run_cli
+from tests.conftest import ROOT, SHOTS_DIR, run_cli
 from wyfiwyg_cli.optimiser import budget
 
-ROOT = Path(__file__).resolve().parent.parent
 REVEAL = SHOTS_DIR / "reveal.yaml"
 
 
