@@ -18,7 +18,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from _common import median_s, print_rows  # noqa: E402
 
-from tests.test_export_common import ORIGIN, build, smooth_step  # noqa: E402
+from tests.export.test_export_common import ORIGIN, build, smooth_step  # noqa: E402
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory  # noqa: E402
 from wyfiwyg_cli.export.waypoints import Waypoint, choose_waypoints, simulate  # noqa: E402
 

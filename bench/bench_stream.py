@@ -19,8 +19,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 from _common import print_rows  # noqa: E402
 
 from tests.mav_peer import Faults, Peer  # noqa: E402
-from tests.test_fly import line  # noqa: E402
-from tests.test_mavlink_mission import items  # noqa: E402
+from tests.mavlink.test_fly import line  # noqa: E402
+from tests.mavlink.test_mavlink_mission import items  # noqa: E402
 from wyfiwyg_cli.base.geo import Origin  # noqa: E402
 from wyfiwyg_cli.mavlink import mission  # noqa: E402
 from wyfiwyg_cli.mavlink.link import connect  # noqa: E402
