@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import importlib
 
-from wyfiwyg_cli.base import __version__
-
-# name -> the module that defines it
+# name -> the module that defines it. Nothing is imported here: `python -m wyfiwyg_cli` imports this
+# package before its signal handlers exist (wyfiwyg_cli/__main__.py), so this stays as short as it can.
 _ENTRY_POINTS = {
+    "__version__": "wyfiwyg_cli.base",
     "load_shot": "wyfiwyg_cli.shotfile.load",  # a shot file -> Shot
     "Shot": "wyfiwyg_cli.shotfile.types",
     "plan_shot": "wyfiwyg_cli.optimiser.planner",  # Shot -> PlanResult
@@ -30,7 +30,7 @@ _ENTRY_POINTS = {
     "WyfiwygError": "wyfiwyg_cli.base.errors",  # what every failure the CLI reports derives from
 }
 
-__all__ = ["__version__", *_ENTRY_POINTS]
+__all__ = list(_ENTRY_POINTS)
 
 
 def __getattr__(name: str):
