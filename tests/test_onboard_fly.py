@@ -11,7 +11,7 @@ import pytest
 
 from tests.mav_peer import Peer
 from tests.test_fly import run, shot_file  # noqa: F401 - the fixture
-from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, script_item, tag_words
+from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, check_s, script_item, tag_words
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
 from wyfiwyg_cli.mavlink.link import connect
@@ -39,7 +39,8 @@ def test_a_vehicle_that_runs_scripts_gets_the_plan_played_on_board(shot_file):  
     assert commands.count(NAV_SCRIPT_TIME) == 1 and commands.count(NAV_WAYPOINT) == 2
     script = p.items[commands.index(NAV_SCRIPT_TIME)]
     assert commands.index(NAV_SCRIPT_TIME) > max(i for i, c in enumerate(commands) if c == NAV_WAYPOINT)
-    assert script.params[1] == math.ceil(result.trajectory.duration + TIMEOUT_MARGIN_S)
+    assert script.params[1] == math.ceil(result.trajectory.duration + TIMEOUT_MARGIN_S
+                                         + check_s(len(p.onboard.setpoints.t)))
     # It carries the setpoint file's tag, which the script checks before it flies anything.
     assert (script.x, script.y) == tag_words(p.onboard.tag)
     assert p.onboard is not None and p.onboard.setpoints.duration == pytest.approx(result.trajectory.duration, abs=0.06)
@@ -121,9 +122,10 @@ def test_export_writes_the_sd_cards_files_and_the_mission(tmp_path):
         rows = z.read(f"APM/scripts/{DATA_NAME}").decode().splitlines()
         mission = [line.split("\t") for line in z.read("mission.waypoints").decode().splitlines()[1:]]
     duration = float(rows[0].split()[4])
-    assert rows[0].startswith("wyfiwyg-setpoints 1 ") and len(rows) == int(rows[0].split()[3]) + 1
+    assert rows[0].startswith("wyfiwyg-setpoints 2 ") and len(rows) == int(rows[0].split()[3]) + 1
     script = [m for m in mission if m[3] == str(NAV_SCRIPT_TIME)]
-    assert len(script) == 1 and float(script[0][5]) == math.ceil(duration + TIMEOUT_MARGIN_S)
+    # The item's timeout: the shot, the script's check of its rows as the item starts, and the margin.
+    assert len(script) == 1 and float(script[0][5]) == math.ceil(duration + TIMEOUT_MARGIN_S + check_s(len(rows) - 1))
     assert tuple(round(float(v)) for v in script[0][8:10]) == tag_words(rows[0].split()[2])
     # The same shot gives the same bytes (no time stamps in the zip).
     again = tmp_path / "again.zip"

@@ -17,7 +17,6 @@ a script that never runs costs the shot, not the vehicle: the item ends and the 
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from importlib import resources
 
@@ -28,9 +27,14 @@ from wyfiwyg_cli.mission import FRAME_MISSION, MissionItem
 
 SCRIPT_NAME = "wyfiwyg_shot.lua"
 DATA_NAME = "wyfiwyg_shot.txt"
-DATA_FORMAT = "wyfiwyg-setpoints 1"
+DATA_FORMAT = "wyfiwyg-setpoints 2"
+FNV_BASIS, FNV_PRIME = 0x811C9DC5, 16777619  # 32-bit FNV-1a, the setpoint file's checksum
 SCRIPT_COMMAND = 1  # NAV_SCRIPT_TIME's param1, which scripts use to tell items apart: ours is 1
 TIMEOUT_MARGIN_S = 10.0
+# The script checks a file 8 rows per 10 ms update (within ArduPilot's VM instruction budget per
+# update): at boot, before it says "ready", and again as the item starts, while AUTO holds. Half that
+# rate, for an autopilot busy with other scripts.
+CHECK_ROWS_PER_S = 400.0
 MAX_TIMEOUT_S = 255
 SCRIPTING_PARAM = "SCR_ENABLE"
 SCRIPT_WORDS = f"NAV_SCRIPT_TIME and {SCRIPT_NAME}"
@@ -47,12 +51,24 @@ def script_text() -> str:
     return (resources.files("wyfiwyg_cli.export") / "lua" / SCRIPT_NAME).read_text(encoding="utf-8")
 
 
+def checksum(data: bytes) -> str:
+    """The 32-bit FNV-1a of `data` as 8 hex digits: what the script recomputes on board, byte for byte,
+    in integer arithmetic alone (wyfiwyg_shot.lua's fnv_line)."""
+    h = FNV_BASIS
+    for b in data:
+        h = ((h ^ b) * FNV_PRIME) & 0xFFFFFFFF
+    return f"{h:08x}"
+
+
 def data_text(sp, origin) -> tuple[str, str]:
     """(the setpoint file, its tag): `sp` (legs.Setpoints of the shot alone, from t = 0, shot ENU about
     `origin`). Positions are WGS84 (1e-7 deg, cm above sea level, as a mission item's), so the file
     does not depend on where the vehicle's EKF origin is: the script places each row in the vehicle's
-    frame with ArduPilot's own Location math. The tag (the first 8 hex digits of the rows' SHA-256) is
-    what the script reports once it has read the file, so that `fly` knows the vehicle holds this shot."""
+    frame with ArduPilot's own Location math. The header holds the row count, the duration and the
+    rows' peak speed (up to the next 0.1 m/s), which bounds how far a row may lie from the one before.
+    The tag is the checksum of everything after it (the rest of the header and the rows): the mission
+    item carries it, the script recomputes it before it flies, and reports it once it has read the file,
+    so that `fly` knows the vehicle holds this shot."""
     from wyfiwyg_cli.geo import enu_to_geodetic, enu_to_ned, wrap_deg_180
 
     lat, lon, alt = enu_to_geodetic(sp.position, origin)
@@ -62,8 +78,10 @@ def data_text(sp, origin) -> tuple[str, str]:
                              np.degrees(sp.gimbal_pitch_rad), np.degrees(sp.gimbal_yaw_rad)])
     fmt = "%.3f %d %d %d " + " ".join(["%.3f"] * 6 + ["%.2f"] * 4) + "\n"
     rows = "".join(fmt % (r[0], *w, *r[1:]) for r, w in zip(table, where, strict=True))
-    tag = hashlib.sha256(rows.encode()).hexdigest()[:8]
-    return f"{DATA_FORMAT} {tag} {len(table)} {sp.duration:.3f}\n{rows}", tag
+    peak = float(np.max(np.linalg.norm(sp.velocity, axis=1))) if len(table) else 0.0
+    rest = f"{len(table)} {sp.duration:.3f} {max(np.ceil(peak * 10.0) / 10.0, 0.1):.1f}\n{rows}"
+    tag = checksum(rest.encode())
+    return f"{DATA_FORMAT} {tag} {rest}", tag
 
 
 def tag_words(tag: str) -> tuple[int, int]:
@@ -72,12 +90,18 @@ def tag_words(tag: str) -> tuple[int, int]:
     return tuple(((value >> shift & 0xFFFF) ^ 0x8000) - 0x8000 for shift in (16, 0))
 
 
-def script_item(duration_s: float, tag: str) -> MissionItem:
-    """NAV_SCRIPT_TIME for our script: the shot's whole duration and a margin to time out, and the
-    setpoint file's tag, which the script checks before it flies anything (a mission never flies
-    another shot's setpoints). AP_Mission stores the timeout in a byte: a longer shot gets none (0),
-    and only the script ends the item."""
-    timeout = int(np.ceil(duration_s + TIMEOUT_MARGIN_S))
+def check_s(rows: int) -> float:
+    """How long the script may take to check a file of `rows` setpoints (CHECK_ROWS_PER_S)."""
+    return rows / CHECK_ROWS_PER_S
+
+
+def script_item(duration_s: float, tag: str, rows: int = 0) -> MissionItem:
+    """NAV_SCRIPT_TIME for our script: the shot's whole duration, the time the script takes to check
+    its `rows` setpoints, and a margin to time out, and the setpoint file's tag, which the script
+    checks the file against before it flies anything (a mission never flies another shot's setpoints,
+    nor a damaged file). AP_Mission stores the timeout in a byte: a longer shot gets none (0), and only
+    the script ends the item."""
+    timeout = int(np.ceil(duration_s + TIMEOUT_MARGIN_S + check_s(rows)))
     timeout = timeout if timeout <= MAX_TIMEOUT_S else 0
     hi, lo = tag_words(tag)
     return MissionItem(NAV_SCRIPT_TIME, FRAME_MISSION, (float(SCRIPT_COMMAND), float(timeout), 0.0, 0.0), x=hi, y=lo)

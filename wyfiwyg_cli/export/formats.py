@@ -172,7 +172,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         params = opts.vehicle_params or {}
         onboard = ardupilot_script.onboard_shot(
             traj, origin, servo_without_roll=params.get("MNT1_TYPE") == SERVO_MOUNT and not has_roll_servo(params.get))
-        script = ardupilot_script.script_item(traj.duration, onboard.tag)
+        script = ardupilot_script.script_item(traj.duration, onboard.tag, len(onboard.setpoints.t))
     elif mavlink and opts.firmware == "ardupilot":
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 

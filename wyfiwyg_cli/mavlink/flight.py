@@ -130,7 +130,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             wp, prediction = start_plan(traj), onboard_prediction(traj)
             onboard = onboard_shot(traj, shot.origin, options.rate_hz,
                                    info is not None and info.servo_mount_without_roll, shot.vehicle.drag)
-            script = script_item(traj.duration, onboard.tag)
+            script = script_item(traj.duration, onboard.tag, len(onboard.setpoints.t))
             params = {**ARDUPILOT_MISSION_PARAMS, **drag_feedforward(shot.vehicle)}
         elif firmware == "ardupilot":
             from wyfiwyg_cli.export.ardupilot_mission import tune
@@ -186,11 +186,12 @@ def _flown_paths(prepared: Prepared, options: FlyOptions, shot, info, start) -> 
 
 def _load_onboard(link, prepared: Prepared) -> dict:
     """The script and the shot's setpoints onto the vehicle, running."""
-    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, script_text
+    from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, SCRIPT_NAME, check_s, script_text
     from wyfiwyg_cli.mavlink import onboard
 
     shot = prepared.onboard
-    return onboard.load(link, {DATA_NAME: shot.data, SCRIPT_NAME: script_text()}, shot.tag)
+    return onboard.load(link, {DATA_NAME: shot.data, SCRIPT_NAME: script_text()}, shot.tag,
+                        onboard.READY_TIMEOUT_S + check_s(len(shot.setpoints.t)))
 
 
 def _mission_path(prepared: Prepared, start) -> np.ndarray:

@@ -68,7 +68,8 @@ def _put(link, path: str, data: bytes) -> None:
 
 def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT_S) -> dict:
     """Write `files` (name -> text) to the vehicle's scripts folder, restart its scripts and wait for
-    ours to report `tag`. Raises LinkError naming what failed. Returns what was done."""
+    ours to report `tag` ready (the script says so only once the file checks out against its tag).
+    Raises LinkError naming what failed. Returns what was done."""
     started = time.monotonic()
     ftp = _ftp(link)
     folder = _scripts_dir(ftp)
@@ -79,16 +80,19 @@ def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT
         size += len(data)
     link.require(MAV_CMD_SCRIPTING, (SCRIPTING_CMD_STOP_AND_RESTART,), what="restarting the vehicle's scripts")
     said: list[str] = []
+    ready = f"shot {tag} ready"
 
     def ours(msg) -> bool:
         text = msg.text.rstrip("\x00")
         if text.startswith("wyfiwyg:"):
             said.append(text)
-            return tag in text or "no shot" in text
+            return ready in text or "no shot" in text
         return False
 
     msg = link.recv("STATUSTEXT", timeout_s, condition=ours)
-    if msg is None or tag not in msg.text:
+    if msg is not None and "no shot" in msg.text:
+        raise LinkError(f"the vehicle's script refuses the setpoints it was sent ({said[-1]}): not flying")
+    if msg is None or ready not in msg.text:
         heard = f" (it said: {said[-1]})" if said else ""
         raise LinkError(f"the vehicle's script did not report shot {tag} within {timeout_s:g} s of restarting "
                         f"its scripts{heard}: scripting may need SCR_ENABLE 1 and a reboot, or more memory "
