@@ -99,12 +99,12 @@ def run_jobs(jobs: list[PlanJob], workers: int, progress=None) -> list[dict]:
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from wyfiwyg_cli.interrupt import worker_process_init
+    from wyfiwyg_cli.interrupt import pool_job, worker_process_init
 
     results: list[dict | None] = [None] * len(jobs)
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=worker_process_init)
     try:
-        futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
+        futures = {pool.submit(pool_job, run_job, job): i for i, job in enumerate(jobs)}
         for fut in as_completed(futures):
             results[futures[fut]] = fut.result()
             if progress:

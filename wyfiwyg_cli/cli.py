@@ -148,16 +148,27 @@ def main() -> None:
     """The console script (see wyfiwyg_cli.__main__.run, which also covers the imports)."""
     import sys
 
-    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, stdout_closed
-    from wyfiwyg_cli.interrupt import leave
+    from wyfiwyg_cli.commands._common import STDOUT_CLOSED, report_error, stdout_closed
+    from wyfiwyg_cli.errors import OutputError
+    from wyfiwyg_cli.fileio import stdout_failure, to_stdout
+    from wyfiwyg_cli.interrupt import exit_code, leave, leaving
 
     code = 0
     try:
-        app()
-    except SystemExit as exc:
-        code = _typer_handled(exc, exc.code if isinstance(exc.code, int) else 1)
+        try:
+            app()
+        except SystemExit as exc:
+            code = _typer_handled(exc, exc.code if isinstance(exc.code, int) else 1)
+        except OSError as exc:  # help or a usage message that stdout could not take (click lets it by)
+            code = report_error(exc if isinstance(exc, BrokenPipeError) else stdout_failure(exc))
+    except KeyboardInterrupt as exc:  # a signal just as the command ended
+        code = exit_code(exc)
+    leaving(code)  # from here a signal ends the process at once, with this code
     try:
-        sys.stdout.flush()  # here, not in Python's finalisation, which reports a closed pipe as ignored
+        # Here, not in Python's finalisation, which reports a closed pipe as ignored.
+        to_stdout(lambda: sys.stdout.flush())
     except BrokenPipeError as exc:
         code = STDOUT_CLOSED if stdout_closed(exc) else code
+    except OutputError as exc:
+        code = code or report_error(exc)
     leave(code)

@@ -33,7 +33,12 @@ def output_target(path: str | os.PathLike) -> Path:
     if mode is not None and not stat.S_ISREG(mode):
         raise InputError(f"{path}: not a regular file (a device, FIFO or socket): give a file name, or - "
                          "for stdout")
-    return Path(os.path.realpath(path))
+    target = Path(os.path.realpath(path))
+    if mode is None and os.path.islink(path) and not target.parent.is_dir():
+        # A folder the user named is made; one that a dangling link points into is not theirs to make.
+        raise InputError(f"{path}: a symlink to {os.readlink(path)}, whose folder {target.parent} does not "
+                         "exist: make the folder, or give -o another name")
+    return target
 
 
 def check_outputs(outputs: list[tuple[str, str]], inputs=(), hint: str = "choose different names") -> None:
@@ -76,13 +81,50 @@ def _publish(tmp: str, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def silence_stdout() -> None:
+    """Point stdout's descriptor at /dev/null, so that nothing written or flushed later (Python's own
+    flush at exit) fails again once a failure has been reported."""
+    fd = sys.stdout.fileno()
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
+def stdout_failure(exc: OSError) -> OutputError:
+    """What a failed write to stdout is reported as (exit 1, one line), stdout silenced after it."""
+    import errno
+
+    with contextlib.suppress(AttributeError, OSError, ValueError):
+        silence_stdout()
+    why = "it is closed" if exc.errno == errno.EBADF else exc.strerror or exc
+    return OutputError(f"cannot write to stdout: {why}")
+
+
+def to_stdout(write) -> None:
+    """Run `write()`, which writes to stdout. A stdout that is closed (`>&-`) or cannot take it
+    (`> /dev/full`) is an OutputError (exit 1, one line); a pipe whose reader has gone stays a
+    BrokenPipeError (the quiet exit 141)."""
+    if sys.stdout is None:
+        raise OutputError("cannot write to stdout: it is closed")
+    try:
+        write()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise stdout_failure(exc) from exc
+
+
+def _write_stdout(payload: bytes) -> None:
+    sys.stdout.flush()
+    sys.stdout.buffer.write(payload)
+    sys.stdout.buffer.flush()
+
+
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
     """Write `data` to `path` (or stdout for `-`); returns `path` as given, for the message saying so."""
     payload = data.encode("utf-8") if isinstance(data, str) else data
     if str(path) == STDOUT:
-        sys.stdout.flush()
-        sys.stdout.buffer.write(payload)
-        sys.stdout.buffer.flush()
+        to_stdout(lambda: _write_stdout(payload))
         return Path(path)
     target = output_target(path)
     fd, tmp = _temp_beside(target)

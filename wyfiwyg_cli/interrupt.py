@@ -7,7 +7,9 @@ runs in a worker thread (`in_worker`) while the main thread holds the signals ba
 itself, at once, an "interrupted" status is raised as KeyboardInterrupt, and a solver's own prints are
 captured (`native_output`): never in stdout, which belongs to --json. SIGTERM is
 turned into `Terminated` (a KeyboardInterrupt) so that the same clean-up runs: temporary files removed,
-the vehicle told to hold.
+the vehicle told to hold. Only the first signal is raised: a second one (a double Ctrl-C, `timeout`
+signalling the process and its group) lets that clean-up finish and the first's exit code stand, and
+once the command is done it ends the process at once, quietly.
 """
 
 from __future__ import annotations
@@ -61,14 +63,55 @@ def exit_code(exc: BaseException) -> int:
     return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
 
 
-def _raise_terminated(signum, frame):
-    raise Terminated()
+_MAIN_PID: list[int] = []  # the process install() ran in (a batch's forked workers are others)
+_TAKEN: list[int] = []  # the signal the process is ending on, once raised: its clean-up is running
+_LEAVING: list[int] = []  # the exit code main() is leaving with, once the command is done
+_IN_JOB: list[bool] = []  # a batch worker running a job (pool_job)
+
+
+def taken(signum: int) -> None:
+    """`signum` is being acted on (raised as KeyboardInterrupt or Terminated): a later signal lets its
+    clean-up finish (temporary files removed, the vehicle told to hold) and its exit code stand."""
+    if not _TAKEN:
+        _TAKEN.append(signum)
+
+
+def leaving(code: int) -> None:
+    """The command is done and the process ends with `code`: a signal now ends it at once with that
+    code (or 128 + the signal's number after a success, whose output may be cut short), quietly."""
+    _LEAVING[:] = [code]
+
+
+def rearm() -> None:
+    """A new command in this process (the CLI's test runner runs many): signals raise again."""
+    _TAKEN.clear()
+    _LEAVING.clear()
+
+
+def _on_signal(signum, frame):
+    """SIGINT and SIGTERM: raise KeyboardInterrupt or Terminated where the program is, once. Never in
+    a batch worker outside a job (idle, or still starting): there it ends the process quietly."""
+    if _MAIN_PID and os.getpid() != _MAIN_PID[0] and not _IN_JOB:
+        os._exit(128 + signum)
+    if _LEAVING:
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(Exception):
+                stream.flush()
+        os._exit(_LEAVING[0] or 128 + signum)
+    if _TAKEN:
+        return
+    taken(signum)
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt
 
 
 def install() -> None:
-    """SIGTERM raises Terminated (in the main thread: where signal handlers run)."""
+    """SIGTERM raises Terminated and SIGINT KeyboardInterrupt, once (_on_signal), in the main thread:
+    where signal handlers run. A SIGINT the process was started ignoring (a background job) stays so."""
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _raise_terminated)
+        _MAIN_PID[:] = [os.getpid()]
+        signal.signal(signal.SIGTERM, _on_signal)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.signal(signal.SIGINT, _on_signal)
 
 
 _IN_POOL = []  # set in a batch's worker process
@@ -76,10 +119,25 @@ _IN_POOL = []  # set in a batch's worker process
 
 def worker_process_init() -> None:
     """A batch's worker process: Ctrl-C is for its parent to act on (it stops the pool and terminates
-    the workers), SIGTERM raises Terminated so that the worker cleans up."""
+    the workers), SIGTERM raises Terminated in a job so that the worker cleans up, and ends an idle
+    worker quietly."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    install()
+    signal.signal(signal.SIGTERM, _on_signal)
     _IN_POOL.append(True)
+
+
+def pool_job(fn, *args):
+    """fn(*args) as a batch worker's job: an interrupt in it ends the process once fn's clean-up has
+    run (the pool's loop would take it for the job's result and start the next job); before and after
+    it, the worker is idle and SIGTERM ends it quietly (no "Process ForkProcess-2: Traceback")."""
+    try:
+        try:
+            _IN_JOB.append(True)
+            return fn(*args)
+        finally:
+            _IN_JOB.clear()
+    except KeyboardInterrupt as exc:
+        os._exit(exit_code(exc))
 
 
 def end_worker_process(exc: KeyboardInterrupt) -> None:
@@ -127,10 +185,13 @@ def in_worker(fn, *args, **kwargs):
         while got is None:
             info = signal.sigtimedwait(watched | {signal.SIGUSR1}, WAIT_STEP_S)
             got = info.si_signo if info is not None else None
+            if got in (signal.SIGTERM, signal.SIGINT) and _TAKEN:
+                got = None  # the clean-up of the signal the process ends on is running: let it finish
         with lock:
             waiting[0] = False
         if got in (signal.SIGTERM, signal.SIGINT):
             abandon(worker)
+            taken(got)
             raise Terminated() if got == signal.SIGTERM else KeyboardInterrupt
     finally:
         with lock:

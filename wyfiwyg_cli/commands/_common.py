@@ -61,7 +61,12 @@ def wrote(path) -> None:
 
 def take_stdout(output, as_json: bool) -> None:
     """`-o -`: the file written is stdout, so the results (a table) go to stderr, and --json, which
-    would share stdout with the file, is a usage error."""
+    would share stdout with the file, is a usage error. Every command with -o comes here first: an
+    empty -o is exit 2 (no command takes it for its default name)."""
+    if output is not None and not str(output):
+        from wyfiwyg_cli.errors import InputError
+
+        raise InputError('-o "": an empty file name; give a file name, or - for stdout')
     if str(output) != "-":
         return
     if as_json:
@@ -72,8 +77,14 @@ def take_stdout(output, as_json: bool) -> None:
 
 
 def out(message: str = "") -> None:
-    """Results go to stdout (to stderr when the file written is stdout)."""
-    typer.echo(message, err=STATE["stdout_taken"])
+    """Results go to stdout (to stderr when the file written is stdout). A stdout that cannot take
+    them is exit 1 in one line (fileio.to_stdout)."""
+    if STATE["stdout_taken"]:
+        typer.echo(message, err=True)
+        return
+    from wyfiwyg_cli.fileio import to_stdout
+
+    to_stdout(lambda: typer.echo(message))
 
 
 def out_json(obj) -> None:
@@ -99,18 +110,16 @@ def stdout_closed(exc: BaseException) -> bool:
     later (Python's own flush at exit) fails again."""
     if not isinstance(exc, BrokenPipeError):
         return False
-    import os
     import select
 
+    from wyfiwyg_cli.fileio import silence_stdout
+
     try:
-        fd = sys.stdout.fileno()
         poller = select.poll()
-        poller.register(fd, select.POLLOUT)
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
         if not any(events & select.POLLERR for _, events in poller.poll(0)):  # a pipe without a reader
             return False
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, fd)
-        os.close(devnull)
+        silence_stdout()
     except (AttributeError, OSError, ValueError):  # no real descriptor (a test runner's stream)
         return False
     return True
@@ -145,7 +154,10 @@ def handles_errors(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from wyfiwyg_cli.interrupt import rearm
+
         STATE["stdout_taken"] = False
+        rearm()
         try:
             code = fn(*args, **kwargs)
         except typer.Exit:

@@ -34,7 +34,7 @@ def _default_output(source: Path, suffix: str, fmt: str) -> Path:
 def command(
     source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
     format_name: str = typer.Option(..., "--format", "-f", help=f"Output format: {_FORMATS_HELP}."),
-    output: Path | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
+    output: str | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
                                        "default: <stem> + the format's suffix)."),
     firmware: str = typer.Option("ardupilot", "--firmware", help="MAVLink formats: ardupilot or px4."),
     tolerance_m: float = typer.Option(1.0, "--tolerance-m", help="Largest distance, m, of the waypoint "

@@ -1,0 +1,232 @@
+"""Round two of the hostile user (issue 21): signals, pipes, files and what the terminal shows. Each
+test is one way a careless or hostile run broke the tool, kept from coming back. Signal tests run
+real processes, each bounded in time, and wait for what they need (a file written, a handler set)
+rather than for a guessed moment."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import SHOTS_DIR, run_cli
+from tests.test_interrupts import ROOT, long_shot, start
+
+LINUX = sys.platform.startswith("linux")
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+SETTLE_S = 60.0  # a bound on every wait for a process, for a loaded machine: never reached when all is well
+
+
+def wait_for(condition, what: str, timeout: float = SETTLE_S, proc: subprocess.Popen | None = None) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc is not None and proc.poll() is not None:
+            pytest.skip(f"the process ended before {what}")
+        if time.monotonic() > deadline:
+            raise AssertionError(f"no {what} within {timeout:g} s")
+        time.sleep(0.01)
+
+
+def finish(proc: subprocess.Popen) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=SETTLE_S)
+    return proc.returncode, out, err
+
+
+def no_traceback(err: str) -> None:
+    for words in ("Traceback", "Exception ignored", "Aborted", "internal error", "Process ForkProcess"):
+        assert words not in err, err
+
+
+# ---- 7: a batch's idle worker, terminated with the pool, says nothing
+
+
+@pytest.mark.skipif(not LINUX, reason="fork and /proc")
+def test_ctrl_c_on_a_batch_with_an_idle_worker_prints_no_traceback(tmp_path):
+    long = long_shot(tmp_path / "long.yaml", duration=400.0)
+    short = tmp_path / "short.yaml"
+    short.write_text((SHOTS_DIR / "orbit.yaml").read_text())
+    plans = tmp_path / "pl"
+    proc = start(["plan", long, short, "--out-dir", plans, "--jobs", "2"], tmp_path)
+    # The short shot's plan written: its worker is idle, waiting for a job that will not come.
+    wait_for(lambda: (plans / "short.plan.json").exists(), "short plan", proc=proc)
+    os.killpg(proc.pid, signal.SIGINT)
+    code, _, err = finish(proc)
+    if (plans / "long.plan.json").exists():
+        pytest.skip("the long shot was planned before the Ctrl-C on this machine")
+    assert code == 130, err
+    no_traceback(err)
+    assert "interrupted (Ctrl-C)" in err
+
+
+# ---- 8: a second signal while the first is handled changes nothing
+
+
+def signal_mask(pid: int, field: str) -> int:
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return 0
+    return next(int(line.split()[1], 16) for line in status.splitlines() if line.startswith(field + ":"))
+
+
+def solving(pid: int) -> bool:
+    """Whether the process is in a solve: its main thread holds SIGUSR1 back then (interrupt.in_worker)."""
+    return bool(signal_mask(pid, "SigBlk") >> (signal.SIGUSR1 - 1) & 1)
+
+
+# The CLI with a slow clean-up and a slow exit (a second each, said on stderr as they begin): room for a
+# second signal to come in the middle of either, as it may on a loaded machine.
+SLOW = """
+import runpy, sys, time
+import wyfiwyg_cli.commands._common as common
+import wyfiwyg_cli.interrupt as interrupt
+
+def slowly(fn, word):
+    def slow(*args, **kwargs):
+        value = fn(*args, **kwargs) if word == "reported" else None
+        sys.stderr.write(word + "\\n")
+        sys.stderr.flush()
+        time.sleep(1.0)
+        return value if word == "reported" else fn(*args, **kwargs)
+    return slow
+
+common.report_error = slowly(common.report_error, "reported")
+interrupt.leave = slowly(interrupt.leave, "leaving")
+sys.argv = ["wyfiwyg", *sys.argv[1:]]
+runpy.run_module("wyfiwyg_cli", run_name="__main__")
+"""
+
+
+def slow_cli(args, cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-c", SLOW, *map(str, args)], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, env=ENV)
+
+
+def read_until(proc: subprocess.Popen, word: str) -> list[str]:
+    lines = []
+    while True:
+        line = proc.stderr.readline()
+        if not line:
+            raise AssertionError(f"the process ended before saying {word!r}: {lines}")
+        lines.append(line)
+        if line.strip() == word:
+            return lines
+
+
+@pytest.fixture(scope="module")
+def long_plan_shot(tmp_path_factory):
+    return long_shot(tmp_path_factory.mktemp("signals") / "long.yaml", duration=400.0)
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.skipif(not LINUX, reason="/proc")
+@pytest.mark.parametrize(("first", "second", "during"), [
+    (signal.SIGTERM, signal.SIGTERM, "reported"), (signal.SIGINT, signal.SIGINT, "reported"),
+    (signal.SIGTERM, signal.SIGTERM, "leaving"), (signal.SIGINT, signal.SIGTERM, "leaving")])
+def test_a_second_signal_during_the_clean_up_or_the_exit_changes_nothing(tmp_path, long_plan_shot, first, second,
+                                                                          during):
+    proc = slow_cli(["plan", long_plan_shot, "-o", tmp_path / "long.plan.json"], tmp_path)
+    wait_for(lambda: solving(proc.pid), "solve", proc=proc)
+    os.killpg(proc.pid, first)
+    said = read_until(proc, during)
+    os.killpg(proc.pid, second)
+    sent = time.monotonic()
+    code, _, err = finish(proc)
+    err = "".join(said) + err
+    assert code == 128 + first, (code, err)  # the first signal's code, not 1
+    no_traceback(err)
+    assert err.count("terminated (SIGTERM)") + err.count("interrupted (Ctrl-C)") == 1, err
+    if during == "leaving":  # the command was done: the second signal ends the process at once
+        assert time.monotonic() - sent < 0.9, err
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.skipif(not LINUX, reason="/proc")
+def test_a_burst_of_sigterms_ends_the_command_as_the_first_does(tmp_path, long_plan_shot):
+    """`timeout` signalling the process and its group, a signal every 2 ms from within a solve: the
+    first one's exit code, no traceback from the clean-up or the shutdown that later ones interrupt."""
+    proc = start(["plan", long_plan_shot, "-o", tmp_path / "long.plan.json"], tmp_path)
+    wait_for(lambda: solving(proc.pid), "solve", proc=proc)
+    sent = 0
+    try:
+        while proc.poll() is None and sent < 500:
+            os.killpg(proc.pid, signal.SIGTERM)
+            sent += 1
+            time.sleep(0.002)
+    except ProcessLookupError:
+        pass
+    code, _, err = finish(proc)
+    # The signal itself (-15) only once the interpreter has put the default handler back, as it ends.
+    assert code in (143, -signal.SIGTERM), (code, err)
+    no_traceback(err)
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+# ---- 9: a stdout that is closed or full is an I/O error, in one line
+
+
+# The CLI started with its stdout closed, as `>&-` starts it.
+CLOSED_STDOUT = ("import os, runpy, sys; os.close(1); sys.argv = ['wyfiwyg', *sys.argv[1:]]; "
+                 "runpy.run_module('wyfiwyg_cli', run_name='__main__')")
+
+
+def run_cmd(args, stdout, cwd):
+    return subprocess.run([sys.executable, "-m", "wyfiwyg_cli", *map(str, args)], cwd=cwd, stdout=stdout,
+                          stderr=subprocess.PIPE, text=True, timeout=SETTLE_S, env=ENV)
+
+
+def closed_stdout(args, cwd):
+    return subprocess.run([sys.executable, "-c", CLOSED_STDOUT, *map(str, args)], cwd=cwd, stderr=subprocess.PIPE,
+                          text=True, timeout=SETTLE_S, env=ENV)
+
+
+@pytest.mark.parametrize("args", [["profiles"], ["--help"], ["plan", SHOTS_DIR / "orbit.yaml", "-o", "o.plan.json"]])
+def test_a_closed_stdout_is_an_io_error_in_one_line(tmp_path, args):
+    r = closed_stdout(args, tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.strip().splitlines()[-1] == "error: cannot write to stdout: it is closed", r.stderr
+    no_traceback(r.stderr)
+    if args[0] == "plan":  # what was written stays: the file came before the table
+        assert (tmp_path / "o.plan.json").exists()
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+@pytest.mark.parametrize("args", [["profiles"], ["--help"], ["schema"], ["plan", SHOTS_DIR / "orbit.yaml", "-o", "-"]])
+def test_a_full_stdout_is_an_io_error_in_one_line(tmp_path, args):
+    with open("/dev/full", "w") as full:
+        r = run_cmd(args, full, tmp_path)
+    assert r.returncode == 1, r.stderr
+    assert r.stderr.strip().splitlines()[-1] == "error: cannot write to stdout: No space left on device", r.stderr
+    no_traceback(r.stderr)
+
+
+# ---- 11: -o through a dangling link, and an empty -o
+
+
+@pytest.mark.parametrize("command", ["plan", "optimize-time", "export"])
+def test_o_through_a_dangling_link_into_a_missing_folder_is_refused(tmp_path, command):
+    link = tmp_path / "x.json"
+    missing = tmp_path / "nonexistent" / "x.json"
+    link.symlink_to(missing)
+    extra = ["-f", "csv"] if command == "export" else []
+    r = run_cli(command, SHOTS_DIR / "orbit.yaml", *extra, "-o", link)
+    assert r.exit_code == 2, r.stderr
+    assert str(link) in r.stderr and str(missing.parent) in r.stderr
+    assert not missing.parent.exists()
+
+
+@pytest.mark.parametrize("command", ["plan", "optimize-time", "export", "import-flight"])
+def test_an_empty_o_is_exit_2_for_every_command(tmp_path, monkeypatch, command):
+    monkeypatch.chdir(tmp_path)
+    source = SHOTS_DIR / "orbit.yaml" if command != "import-flight" else tmp_path / "flight.csv"
+    extra = ["-f", "csv"] if command == "export" else []
+    r = run_cli(command, source, *extra, "-o", "")
+    assert r.exit_code == 2, r.stderr
+    assert 'error: -o "": an empty file name' in r.stderr
+    assert list(tmp_path.iterdir()) == []
