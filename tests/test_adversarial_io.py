@@ -230,3 +230,93 @@ def test_an_empty_o_is_exit_2_for_every_command(tmp_path, monkeypatch, command):
     assert r.exit_code == 2, r.stderr
     assert 'error: -o "": an empty file name' in r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+# ---- 10: optimize-time writes its shot and its plan together, or neither
+
+
+OLD_SHOT, OLD_PLAN = "old: shot\n", '{"old": "plan"}\n'
+
+
+def retimed(tmp_path, monkeypatch, existing: bool):
+    """optimize-time of a copy of orbit in tmp_path, with (or without) the pair of a run before."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "r.yaml").write_text((SHOTS_DIR / "orbit.yaml").read_text())
+    shot, plan = tmp_path / "r.retimed.yaml", tmp_path / "r.retimed.plan.json"
+    if existing:
+        shot.write_text(OLD_SHOT)
+        plan.write_text(OLD_PLAN)
+    return shot, plan, lambda: run_cli("optimize-time", "r.yaml", "--max-iter", "1")
+
+
+def neither_or_old(shot: Path, plan: Path, existing: bool, tmp_path: Path) -> None:
+    if existing:
+        assert (shot.read_text(), plan.read_text()) == (OLD_SHOT, OLD_PLAN)
+    else:
+        assert not shot.exists() and not plan.exists()
+    assert not list(tmp_path.glob(".*.tmp*")), list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_a_full_disk_for_the_plan_leaves_neither_new_file(tmp_path, monkeypatch, existing):
+    import errno
+    import tempfile
+
+    from wyfiwyg_cli import fileio
+
+    shot, plan, run = retimed(tmp_path, monkeypatch, existing)
+    real = tempfile.mkstemp
+
+    def full_for_the_plan(*args, prefix="", **kwargs):
+        if ".plan.json" in prefix:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(*args, prefix=prefix, **kwargs)
+
+    monkeypatch.setattr(fileio.tempfile, "mkstemp", full_for_the_plan)
+    r = run()
+    assert r.exit_code == 1 and "r.retimed.plan.json: cannot write: No space left on device" in r.stderr, r.stderr
+    assert "wrote" not in r.stderr
+    neither_or_old(shot, plan, existing, tmp_path)
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_a_rename_that_fails_puts_the_first_file_back(tmp_path, monkeypatch, existing):
+    import errno
+
+    from wyfiwyg_cli import fileio
+
+    shot, plan, run = retimed(tmp_path, monkeypatch, existing)
+    real, calls = os.replace, []
+
+    def second_fails(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:
+            raise OSError(errno.EIO, "Input/output error")
+        return real(src, dst)
+
+    monkeypatch.setattr(fileio.os, "replace", second_fails)
+    r = run()
+    assert r.exit_code == 1 and "cannot write: Input/output error" in r.stderr, r.stderr
+    neither_or_old(shot, plan, existing, tmp_path)
+
+
+@pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="no signal masks")
+def test_ctrl_c_between_the_two_renames_leaves_both_new_files(tmp_path, monkeypatch):
+    """A real SIGINT sent to this process as the first file is put in place: it is held back until
+    the second is too, then ends the command as an interrupt (130)."""
+    from wyfiwyg_cli import fileio
+
+    shot, plan, run = retimed(tmp_path, monkeypatch, True)
+    real = os.replace
+
+    def interrupted_after(src, dst):
+        real(src, dst)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # where the handler would run, were the signal not held back
+
+    monkeypatch.setattr(fileio.os, "replace", interrupted_after)
+    r = run()
+    assert r.exit_code == 130 and "interrupted (Ctrl-C)" in r.stderr, r.stderr
+    assert shot.read_text() != OLD_SHOT and plan.read_text() != OLD_PLAN
+    assert '"format": "wyfiwyg-plan"' in plan.read_text() or plan.read_text().startswith('{"format"')
+    assert not list(tmp_path.glob(".*.tmp*"))

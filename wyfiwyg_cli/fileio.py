@@ -122,25 +122,85 @@ def _write_stdout(payload: bytes) -> None:
 
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
     """Write `data` to `path` (or stdout for `-`); returns `path` as given, for the message saying so."""
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    if str(path) == STDOUT:
-        to_stdout(lambda: _write_stdout(payload))
-        return Path(path)
-    target = output_target(path)
+    return write_all_atomic([(path, data)])[0]
+
+
+def write_all_atomic(files: list[tuple[str | os.PathLike, bytes | str]]) -> list[Path]:
+    """Write each (path, data), or none of them (a re-timed shot and its plan): every file goes to a
+    temporary file beside its target first, what goes to stdout (`-`) once they all are, then all are
+    renamed into place with Ctrl-C and SIGTERM held back for the moment that takes. Of several, each
+    target's old file is kept aside until all are in place, and put back if a rename fails. Returns the
+    paths as given."""
+    from wyfiwyg_cli.interrupt import held
+
+    staged: list[tuple[str | os.PathLike, Path | None, bytes | str]] = []  # (path, target, temp or payload)
+    try:
+        for path, data in files:
+            payload = data.encode("utf-8") if isinstance(data, str) else data
+            if str(path) == STDOUT:
+                staged.append((path, None, payload))
+            else:
+                target = output_target(path)
+                staged.append((path, target, _staged(path, target, payload)))
+        for _, target, payload in staged:
+            if target is None:
+                to_stdout(lambda payload=payload: _write_stdout(payload))
+        with held():
+            _publish_all([(path, target, tmp) for path, target, tmp in staged if target is not None])
+    except BaseException:
+        for _, target, tmp in staged:
+            if target is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+        raise
+    return [Path(path) for path, _ in files]
+
+
+def _staged(path, target: Path, payload: bytes) -> str:
+    """`payload` written and synced to a temporary file beside `target`: its name."""
     fd, tmp = _temp_beside(target)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()
             os.fsync(fh.fileno())
-        _publish(tmp, target)
     except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         if isinstance(exc, OSError):
             raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
         raise
-    return Path(path)
+    return tmp
+
+
+def _publish_all(staged: list[tuple[str | os.PathLike, Path, str]]) -> None:
+    """Rename each temporary file onto its target; of several, a failure puts the old files back."""
+    kept: list[tuple[Path, str | None, bool]] = []  # (target, its old file kept aside, whether it existed)
+    path = None
+    try:
+        for entry in staged:
+            path, target, tmp = entry
+            existed, backup = target.exists(), None
+            if existed and len(staged) > 1:
+                with contextlib.suppress(OSError):  # no hard links here: that file cannot be put back
+                    os.link(target, tmp + ".old")
+                    backup = tmp + ".old"
+            kept.append((target, backup, existed))
+            _publish(tmp, target)
+    except OSError as exc:
+        if len(staged) > 1:
+            for target, backup, existed in reversed(kept):
+                with contextlib.suppress(OSError):
+                    if backup is not None:
+                        os.replace(backup, target)
+                    elif not existed:
+                        os.unlink(target)
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
+    finally:
+        for _, backup, _ in kept:
+            if backup is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(backup)
 
 
 @contextlib.contextmanager

@@ -205,6 +205,29 @@ def in_worker(fn, *args, **kwargs):
 
 
 @contextlib.contextmanager
+def held():
+    """SIGINT and SIGTERM held back while the block runs (the renames that put several files in place
+    together): one that comes meanwhile is raised as the block ends. (Their Python handlers are swapped,
+    not the signals masked: any thread may take a signal into Python's handler, and a BLAS pool's
+    threads do not share the main thread's mask.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if callable(signal.getsignal(sig)):
+            previous[sig] = signal.signal(sig, lambda signum, frame: pending.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if pending:
+            previous[pending[0]](pending[0], None)
+
+
+@contextlib.contextmanager
 def native_output():
     """What C code prints with printf (OSQP's and PIQP's messages) while the block runs is kept out of
     stdout, which carries only our own output (a table, or JSON), and handed over as text in the list

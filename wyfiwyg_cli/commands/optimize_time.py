@@ -68,7 +68,7 @@ def command(
     from pathlib import Path
 
     from wyfiwyg_cli.errors import InputError
-    from wyfiwyg_cli.fileio import check_outputs, file_stem, read_input, write_atomic, write_json_atomic
+    from wyfiwyg_cli.fileio import check_outputs, dumps_strict_json, file_stem, read_input, write_all_atomic
     from wyfiwyg_cli.planfile import checked_plan_dict
     from wyfiwyg_cli.retime_yaml import with_times
     from wyfiwyg_cli.shot import load_shot
@@ -104,8 +104,10 @@ def command(
     result.after.summary["file"] = shot_out
     plan = checked_plan_dict(result.after)
     # Unchanged, the file is written as it was: its filled-in times stay implicit, as the user left them.
-    wrote(write_atomic(shot_out, with_times(text, result.shot.times, file=shot) if result.changed else text))
-    wrote(write_json_atomic(plan_out, plan))
+    # The shot and its plan are written together, or neither is.
+    for path in write_all_atomic([(shot_out, with_times(text, result.shot.times, file=shot) if result.changed
+                                   else text), (plan_out, dumps_strict_json(plan) + "\n")]):
+        wrote(path)
     for w in result.after.warnings:
         warn(shot_out, w)
     if as_json:
