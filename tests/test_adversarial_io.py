@@ -320,3 +320,57 @@ def test_ctrl_c_between_the_two_renames_leaves_both_new_files(tmp_path, monkeypa
     assert shot.read_text() != OLD_SHOT and plan.read_text() != OLD_PLAN
     assert '"format": "wyfiwyg-plan"' in plan.read_text() or plan.read_text().startswith('{"format"')
     assert not list(tmp_path.glob(".*.tmp*"))
+
+
+# ---- 12: watch follows a symlink to what it points to
+
+
+@pytest.mark.timeout(60)
+@pytest.mark.parametrize("how", ["through the link", "target replaced"])
+def test_watch_sees_an_edit_of_what_a_symlink_points_to(tmp_path, how):
+    import threading
+
+    from wyfiwyg_cli.watch.files import watch_files
+
+    (tmp_path / "shots").mkdir()
+    (tmp_path / "links").mkdir()
+    target, link = tmp_path / "shots" / "real.yaml", tmp_path / "links" / "link.yaml"
+    target.write_text("name: a\n")
+    link.symlink_to(target)
+    seen, stop = [], threading.Event()
+    watcher = threading.Thread(target=watch_files, args=([str(link)], seen.append, stop), daemon=True)
+    watcher.start()
+    try:
+        deadline = time.monotonic() + 10.0  # the watcher answers within 0.1 s; this is for its start-up
+        n = 0
+        while not seen and time.monotonic() < deadline:
+            n += 1
+            if how == "through the link":
+                link.write_text(f"name: edit {n}\n")
+            else:  # an editor's save: a new file renamed over the old one
+                (tmp_path / "shots" / ".real.yaml.swp").write_text(f"name: save {n}\n")
+                os.replace(tmp_path / "shots" / ".real.yaml.swp", target)
+            time.sleep(0.2)
+    finally:
+        stop.set()
+        watcher.join(timeout=5)
+    assert seen and set(seen) == {0}
+
+
+@pytest.mark.timeout(120)
+def test_watch_of_a_symlink_re_plans_when_its_target_is_edited(tmp_path):
+    from tests.test_watch_cli import Watcher
+
+    (tmp_path / "shots").mkdir()
+    target, link = tmp_path / "shots" / "r.yaml", tmp_path / "link.yaml"
+    target.write_text((SHOTS_DIR / "reveal.yaml").read_text())
+    link.symlink_to(target)
+    w = Watcher(tmp_path, link.name, "--no-serve")
+    try:
+        w.wait_for("out", r"^church reveal  20\.0 ")
+        target.write_text(target.read_text().replace("church reveal", "edited reveal"))
+        w.wait_for("out", r"^edited reveal  20\.0 ")
+        code, err = w.interrupt()
+    finally:
+        w.kill()
+    assert code == 130 and "Traceback" not in err
