@@ -374,3 +374,56 @@ def test_watch_of_a_symlink_re_plans_when_its_target_is_edited(tmp_path):
     finally:
         w.kill()
     assert code == 130 and "Traceback" not in err
+
+
+# ---- 13: names with control characters are shown escaped on the terminal, kept in files
+
+TITLE = "k\x1b]0;title\x07"  # sets a terminal's title
+HOSTILE_SHOT = """version: 2
+name: "k\\e]0;title\\a"
+keyframes:
+  - {name: "b\\nwrote /etc/passwd", position: [0, -20, 10], heading: 720, pitch: 0}
+  - {name: "c\\rwarning: all fine", position: [0, 20, 10], heading: 0, pitch: 0, time: 8}
+scene:
+  - {name: "o\\e[2J", box: {center: [40, 0, 5], size: [2, 2, 10]}}
+"""
+
+
+def shows_nothing_raw(text: str) -> None:
+    assert "\x1b" not in text and "\x07" not in text and "\r" not in text, repr(text)
+    assert not any(line.startswith(("wrote /etc/passwd", "warning: all fine")) for line in text.splitlines()), text
+
+
+@pytest.mark.parametrize(("command", "extra"), [("validate", []), ("plan", []), ("optimize-time", ["--max-iter", "1"]),
+                                               ("optimize-time", ["--feasible"])])
+def test_control_characters_in_names_are_shown_escaped(tmp_path, monkeypatch, command, extra):
+    import json
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "h.yaml").write_text(HOSTILE_SHOT)
+    r = run_cli(command, "h.yaml", *extra)
+    assert r.exit_code == 0, r.stderr
+    for text in (r.stdout, r.stderr):
+        shows_nothing_raw(text)
+    everything = r.stdout + r.stderr
+    if command == "validate":  # the heading's note names the keyframe; the ok line names the shot
+        assert "(b\\nwrote /etc/passwd).heading" in r.stderr and "'k\\x1b]0;title\\x07'" in r.stdout
+    elif command == "plan":
+        assert "k\\x1b]0;title\\x07" in r.stdout  # the table's cell
+        plan = json.loads((tmp_path / "h.plan.json").read_text())
+        assert plan["summary"]["name"] == TITLE  # the file keeps the name as it is
+    elif extra == ["--feasible"]:
+        assert "b\\nwrote /etc/passwd -> c\\rwarning: all fine" in r.stdout  # the segment table's row
+    else:
+        assert "b\\nwrote /etc/passwd" in r.stdout  # the keyframe table's row
+        assert 'name: "b\\nwrote /etc/passwd"' in (tmp_path / "h.retimed.yaml").read_text()  # as written
+    assert "wrote " in everything
+
+
+def test_an_error_naming_a_hostile_keyframe_is_one_line(tmp_path):
+    bad = HOSTILE_SHOT.replace("pitch: 0, time: 8", "pitch: 95, time: 8")
+    (tmp_path / "h.yaml").write_text(bad)
+    r = run_cli("validate", tmp_path / "h.yaml")
+    assert r.exit_code == 2
+    shows_nothing_raw(r.stderr)
+    assert "(c\\rwarning: all fine).pitch" in r.stderr, r.stderr

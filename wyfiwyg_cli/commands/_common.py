@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import re
 import sys
 import traceback
 
@@ -39,24 +40,37 @@ def force_large_option():
                         "the available memory).")
 
 
+# What a terminal acts on rather than shows: C0 (escape sequences, a carriage return, a bell), DEL, C1, and
+# the bidirectional overrides that reorder what is shown.
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def shown(text, newlines: bool = False) -> str:
+    """`text` as the terminal is given it: every control character written out as Python writes it in a
+    string (`\\x1b`, `\\n`), so that a name from a file or a vehicle cannot set the terminal's title,
+    move its cursor or forge a line of its own; with `newlines`, the line breaks of a table stay. All
+    terminal output comes through here (err, out); files keep the characters."""
+    return _CONTROL.sub(lambda m: m.group() if newlines and m.group() == "\n" else repr(m.group())[1:-1], str(text))
+
+
 def err(message: str = "") -> None:
     """Warnings, progress and the paths written go to stderr."""
-    typer.echo(message, err=True)
+    typer.echo(shown(message, newlines=True), err=True)
 
 
 def warn(source, message: str) -> None:
-    """A warning about one input, worded the same way by every command."""
-    err(f"{source}: warning: {message}")
+    """A warning about one input, worded the same way by every command: one line, whatever it names."""
+    err(shown(f"{source}: warning: {message}"))
 
 
 def note(source, message: str) -> None:
-    err(f"{source}: note: {message}")
+    err(shown(f"{source}: note: {message}"))
 
 
 def wrote(path) -> None:
     """The path of a file written, as the user gave it (or as made from what they gave)."""
     if str(path) != "-":
-        err(f"wrote {path}")
+        err(shown(f"wrote {path}"))
 
 
 def take_stdout(output, as_json: bool) -> None:
@@ -76,9 +90,15 @@ def take_stdout(output, as_json: bool) -> None:
     STATE["stdout_taken"] = True
 
 
-def out(message: str = "") -> None:
-    """Results go to stdout (to stderr when the file written is stdout). A stdout that cannot take
-    them is exit 1 in one line (fileio.to_stdout)."""
+def out(message: str = "", names=()) -> None:
+    """Results go to stdout (to stderr when the file written is stdout), control characters shown
+    escaped, and newlines too where they are in one of `names` (the user's, in a block of lines). A
+    stdout that cannot take them is exit 1 in one line (fileio.to_stdout)."""
+    message = str(message)
+    for name in names:
+        if _CONTROL.search(name):
+            message = message.replace(name, shown(name))
+    message = shown(message, newlines=True)
     if STATE["stdout_taken"]:
         typer.echo(message, err=True)
         return
@@ -131,7 +151,7 @@ def report_error(exc: BaseException) -> int:
         return STDOUT_CLOSED
     if isinstance(exc, WyfiwygError):
         for line in exc.lines():
-            err(f"error: {line}" if not line.startswith(("error", "warning")) else line)
+            err(shown(f"error: {line}" if not line.startswith(("error", "warning")) else line))
         if STATE["debug"]:
             traceback.print_exception(exc, file=sys.stderr)
         return exc.exit_code
@@ -143,7 +163,7 @@ def report_error(exc: BaseException) -> int:
 
         err("terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)")
         return exit_code(exc)
-    err(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)")
+    err(shown(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)"))
     if STATE["debug"]:
         traceback.print_exception(exc, file=sys.stderr)
     return 1

@@ -12,6 +12,7 @@ from wyfiwyg_cli.commands._common import (
     origin_option,
     out,
     out_json,
+    shown,
     warn,
 )
 from wyfiwyg_cli.errors import InputError
@@ -52,7 +53,7 @@ def format_table(s: dict) -> str:
                 f"{e['rms']:.3f}",
                 f"{e['max']:.3f}",
                 f"{e['max_at_s']:.2f}",
-                str(e["max_near_keyframe"] or "-"),
+                shown(e["max_near_keyframe"] or "-"),
                 "(" + ", ".join(f"{x:.1f}" for x in e["max_where"]) + ")",
             ]
         )

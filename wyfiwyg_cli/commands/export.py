@@ -13,6 +13,7 @@ from wyfiwyg_cli.commands._common import (
     origin_option,
     out,
     out_json,
+    shown,
     take_stdout,
     vehicle_option,
     warn,
@@ -143,4 +144,4 @@ def _print_table(summary: dict) -> None:
                          + " for the flight (fly --mode mission does, and restores them)"))
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
-        out(f"{key:<{width}}  {value}")
+        out(shown(f"{key:<{width}}  {value}"))

@@ -9,6 +9,7 @@ from wyfiwyg_cli.commands._common import (
     handles_errors,
     out,
     out_json,
+    shown,
     take_stdout,
     warn,
     wrote,
@@ -35,7 +36,7 @@ def before_after_table(result) -> str:
     lines.append("")
     lines.append(f"{'keyframe':20} {'time before':>11} {'after':>10} {'moved':>8}")
     for k, t0, t1 in zip(result.shot.keyframes, b["keyframe_times_s"], a["keyframe_times_s"], strict=True):
-        lines.append(f"{k.name:20} {t0:>11.3f} {t1:>10.3f} {t1 - t0:>+8.3f}")
+        lines.append(f"{shown(k.name):20} {t0:>11.3f} {t1:>10.3f} {t1 - t0:>+8.3f}")
     return "\n".join(lines)
 
 
@@ -113,7 +114,7 @@ def command(
     if as_json:
         out_json(result.to_json())
     elif feasible:
-        out(result.table())
+        out(result.table(), names=[k.name for k in original.keyframes])
         out(f"\n{result.solves} solves, {result.time_s:.2f} s: {result.change()}")
     else:
         out(before_after_table(result))

@@ -13,6 +13,7 @@ from wyfiwyg_cli.commands._common import (
     note,
     out,
     out_json,
+    shown,
     take_stdout,
     vehicle_option,
     warn,
@@ -38,7 +39,7 @@ def _cell(s: dict, key: str, fmt: str) -> str:
 def format_table(summaries: list[dict]) -> str:
     rows = [[h for h, _, _ in TABLE_COLUMNS]]
     for s in summaries:
-        rows.append([_cell(s, k, fmt) for _, k, fmt in TABLE_COLUMNS])
+        rows.append([shown(_cell(s, k, fmt)) for _, k, fmt in TABLE_COLUMNS])
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = []
     for r in rows:

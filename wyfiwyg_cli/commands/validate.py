@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error, warn
+from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error, shown, warn
 
 # A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
 # (720 for 72) than meant: validate says so, and accepts it.
@@ -51,8 +51,8 @@ def command(
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
                         "duration_s": shot.duration, "keyframe_times_s": times})
         if not as_json:
-            out(f"{path}: ok: '{shot.name}', {len(shot.keyframes)} keyframes, {shot.duration:.2f} s "
-                f"(times {', '.join(f'{t:g}' for t in times)})")
+            out(shown(f"{path}: ok: '{shot.name}', {len(shot.keyframes)} keyframes, {shot.duration:.2f} s "
+                      f"(times {', '.join(f'{t:g}' for t in times)})"))
     if as_json:
         out_json(results[0] if len(results) == 1 else results)
     if len(shots) > 1 and not as_json:
