@@ -427,3 +427,131 @@ def test_an_error_naming_a_hostile_keyframe_is_one_line(tmp_path):
     assert r.exit_code == 2
     shows_nothing_raw(r.stderr)
     assert "(c\\rwarning: all fine).pitch" in r.stderr, r.stderr
+
+
+# ---- 14: the smaller ones
+
+
+def test_a_pitch_beyond_90_in_a_flight_csv_is_said(tmp_path):
+    log = tmp_path / "flight.csv"
+    rows = [f"{0.5 * i:.1f},{2.0 * i:.1f},0,20,0,{500 if i == 6 else -10}" for i in range(21)]
+    log.write_text("t,east,north,up,heading,pitch\n" + "\n".join(rows) + "\n")
+    r = run_cli("import-flight", log, "-o", tmp_path / "shot.yaml")
+    assert r.exit_code == 0, r.stderr
+    assert "camera pitch reaches 500 deg (at 3.0 s), beyond -90..90" in r.stderr and "pitch 90" in r.stderr
+
+
+@pytest.mark.timeout(120)
+def test_a_hundred_event_streams_connecting_at_once_all_get_their_first_event_soon(tmp_path):
+    import socket
+    import threading
+
+    from wyfiwyg_cli.watch.replan import Hub
+    from wyfiwyg_cli.watch.server import WatchServer
+
+    shot = tmp_path / "r.yaml"
+    shot.write_text((SHOTS_DIR / "reveal.yaml").read_text())
+    server = WatchServer(Hub([str(shot)]), 0)  # unplanned: the first event is the section's small state
+    server.start()
+    clients, waited, go = 100, [], threading.Barrier(100)
+
+    def page():
+        go.wait()
+        began = time.monotonic()
+        with socket.create_connection(("127.0.0.1", server.port), timeout=20) as s:
+            s.sendall(f"GET /events HTTP/1.1\r\nHost: 127.0.0.1:{server.port}\r\n\r\n".encode())
+            got = b""
+            while b"data: " not in got:
+                chunk = s.recv(4096)
+                if not chunk:
+                    break
+                got += chunk
+        waited.append(time.monotonic() - began if b"data: " in got else float("inf"))
+
+    try:
+        threads = [threading.Thread(target=page, daemon=True) for _ in range(clients)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(timeout=SETTLE_S)
+    finally:
+        server.stop()
+    # With the standard library's backlog of 5 the last ones waited for SYN retries, 20-30 s.
+    assert len(waited) == clients and max(waited) < 5.0, sorted(waited)[-5:]
+
+
+@pytest.fixture(scope="module")
+def reveal_plan(tmp_path_factory) -> dict:
+    import json
+
+    path = tmp_path_factory.mktemp("plans") / "reveal.plan.json"
+    r = run_cli("plan", SHOTS_DIR / "reveal.yaml", "-o", path)
+    assert r.exit_code == 0, r.stderr
+    return json.loads(path.read_text())
+
+
+@pytest.mark.parametrize(("key", "edit"), [("min_clearance_m", lambda v: v + 5.0), ("min_clearance_m", lambda v: 0.5),
+                                           ("clearance_object", lambda v: "ground")])
+def test_an_edited_clearance_in_a_plans_summary_fails_verification(tmp_path, reveal_plan, key, edit):
+    import copy
+    import json
+
+    plan = copy.deepcopy(reveal_plan)
+    assert plan["summary"]["min_clearance_m"] is not None
+    plan["summary"][key] = edit(plan["summary"][key])
+    path = tmp_path / "edited.plan.json"
+    path.write_text(json.dumps(plan))
+    r = run_cli("export", path, "-f", "csv", "-o", tmp_path / "out.csv")
+    assert r.exit_code == 2 and f"summary.{key}" in r.stderr, r.stderr
+    assert not (tmp_path / "out.csv").exists()
+
+
+def test_the_plans_own_clearance_passes_verification(tmp_path, reveal_plan):
+    import json
+
+    path = tmp_path / "reveal.plan.json"
+    path.write_text(json.dumps(reveal_plan))
+    r = run_cli("export", path, "-f", "csv", "-o", tmp_path / "out.csv")
+    assert r.exit_code == 0, r.stderr
+
+
+HOME_IN_SHED = """version: 2
+name: home in the shed
+origin: {lat: 47.3977, lon: 8.5456, alt: 488.0}
+keyframes:
+  - {name: a, position: [30, 0, 20], heading: 0, pitch: 0}
+  - {name: b, position: [30, 30, 20], heading: 0, pitch: 0, time: 10}
+scene:
+  - {name: shed, box: {center: [0, 0, 5], size: [6, 6, 10]}}
+"""
+
+
+def test_a_vehicle_under_a_ground_standing_object_is_refused_saying_so(tmp_path):
+    from tests.mav_peer import Peer
+    from tests.test_fly import run
+
+    shot = tmp_path / "shed.yaml"
+    shot.write_text(HOME_IN_SHED)
+    # The vehicle's ground 0.5 m below the shot's (its home AMSL lower than the origin): inside the shed.
+    with Peer(ekf_origin=(47.3977, 8.5456, 488.0), home_local=(0.0, 0.0, 0.5), position=(0.0, 0.0, 0.5)) as peer:
+        r = run(shot, "--connect", peer.url)
+        assert peer.missions == [] or peer.missions[0] == []
+    assert r.exit_code == 3, r.stderr
+    assert ("keep-out: the vehicle is 0.5 m below scene box 'shed', inside its footprint: its climb would pass "
+            "through it, so the flight is refused") in r.stderr
+    assert "nothing was sent" in r.stderr
+
+
+def test_an_object_over_the_start_blocks_the_route_by_name():
+    import numpy as np
+
+    from wyfiwyg_cli import route
+    from wyfiwyg_cli.scene import SceneObject
+
+    shed = SceneObject("box", "shed", np.array([0.0, 0.0, 5.0]), np.array([6.0, 6.0, 10.0]), clearance=2.0,
+                       keep_out=True)
+    under = route.route_to(np.array([0.0, 0.0, -0.5]), np.array([30.0, 0.0, 20.0]), [shed], ceiling=120)
+    assert under.blocked.startswith("the vehicle is 0.5 m below scene box 'shed'") and under.over == (shed,)
+    # Drawn where the vehicle is: left out, as before.
+    on = route.route_to(np.zeros(3), np.array([30.0, 0.0, 20.0]), [shed], ceiling=120)
+    assert on.blocked is None and on.inside == (shed,)

@@ -18,7 +18,8 @@ index and time) and column it finds wrong, all vectorised:
 6. limits: every constraint row of the shot's QP (vehicle speeds, forces, torque, rates and gimbal
    ranges; altitude band, fence, max distance; rest and holds) within planner.BOUND_TOLERANCE of its
    range, as the planner checks its own solutions;
-7. the summary: warnings a list of text, the figures consumers show recomputed from the samples;
+7. the summary: warnings a list of text, the figures consumers show recomputed from the samples
+   (the clearance from the keep-out objects, and which one, too);
 8. re-planning the embedded shot gives the same samples within REPLAN_TOLERANCE_M / _DEG, or samples
    that cost no more than the re-plan by the shot's own objective (solver tolerances), when this
    version of the planner made it and the solve is short (at most REPLAN_MAX_STAGES stages, about a
@@ -342,7 +343,7 @@ def _is_number(v) -> bool:
 
 def check_summary(summary: dict, traj, shot) -> None:
     """Check 7."""
-    from wyfiwyg_cli import metrics
+    from wyfiwyg_cli import keepout, metrics
 
     warnings = summary.get("warnings", [])
     if not isinstance(warnings, list) or not all(isinstance(w, str) for w in warnings):
@@ -350,8 +351,17 @@ def check_summary(summary: dict, traj, shot) -> None:
     for key in ("file", "name"):
         if key in summary and not isinstance(summary[key], str):
             raise PlanDamage(f"summary.{key}: expected text, found {summary[key]!r:.60}")
+    clearance = keepout.summary_figures(traj, shot)  # what a reader of the summary trusts most
+    if "clearance_object" in summary and summary["clearance_object"] != clearance["clearance_object"]:
+        raise PlanDamage(f"summary.clearance_object: {summary['clearance_object']!r:.60}, but the samples pass "
+                         f"closest to {clearance['clearance_object']!r}")
+    if summary.get("min_clearance_m") is not None and clearance["min_clearance_m"] is None:
+        raise PlanDamage(f"summary.min_clearance_m: {summary['min_clearance_m']!r:.60}, but the plan's shot has "
+                         "no keep-out object")
     figures = {"duration_s": traj.duration, "dt_s": traj.dt, "stages": traj.stages,
-               **metrics.summary_figures(traj, shot)}
+               **metrics.summary_figures(traj, shot),
+               **({"min_clearance_m": clearance["min_clearance_m"]} if clearance["min_clearance_m"] is not None
+                  else {})}
     # The vehicle's limits the summary quotes are figures too, one level down.
     flat = {}
     for key, value in figures.items():

@@ -69,6 +69,20 @@ def holding(objects: list, point) -> tuple:
     return tuple(o for o, dist in zip(objects, d, strict=True) if dist <= CLEAR_M)  # on the ground: its bottom
 
 
+def over_start(objects: list, point) -> tuple:
+    """The objects (not grown) right above `point` ((3,)): their footprint over it, their bottom above
+    it. A vehicle there cannot climb, and unlike an object holding it, one over it is no wrong drawing
+    to leave out: a roof, or a building standing on a ground the drawing puts higher than the vehicle's."""
+    p = np.asarray(point, float)
+    out = []
+    for o in objects:
+        bottom = scene.vertical_range(o)[0]
+        if bottom > p[2] + CLEAR_M and scene.signed_distance(np.array([[p[0], p[1], bottom + 1e-3]]), [o],
+                                                             grown=False)[0, 0] <= CLEAR_M:
+            out.append(o)
+    return tuple(out)
+
+
 def keeps(objects: list, at) -> np.ndarray:
     """(..., K) the distance a path must keep from each object: its clearance, or less where the point
     of `at` ((..., 3), where the vehicle is anyway) is already closer."""
@@ -154,6 +168,14 @@ def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=No
         return Route(points, cruise, None, tuple(objects[j] for j in under),
                      tuple(objects[j] for j in in_way if j not in under), inside)
     # None below the ceiling: say what the crossing over them would need.
+    above = over_start(objects, start)
+    if above:
+        gap = scene.vertical_range(above[0])[0] - float(start[2])
+        return Route(_vertices(start, end, base), base,
+                     f"the vehicle is {gap:.1f} m below {object_words(above[0])}, inside its footprint: its climb "
+                     "would pass through it, so the flight is refused (of an object standing on the ground, the "
+                     "vehicle is inside: its ground is lower than the shot's there); move the vehicle, or the "
+                     "object", above, (), inside)
     for cruise in candidates:
         points = _vertices(start, end, cruise)
         margin = _margins(points, objects, keep)

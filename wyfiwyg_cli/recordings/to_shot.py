@@ -225,6 +225,14 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
 
     h_written = np.round(np.degrees(heading) % 360.0, 2) % 360.0
     pitch_deg = np.clip(np.degrees(pitch), -90.0, 90.0)
+    recorded = np.degrees(np.asarray(rec.pitch_rad, float))
+    if np.any(np.abs(recorded) > 90.0 + 1e-6):
+        k = int(np.argmax(np.abs(recorded)))
+        when = f"at {rec.t[k]:.1f} s" if rec.timed else f"in sample {k + 1}"
+        warnings.append(
+            f"the recording's camera pitch reaches {recorded[k]:g} deg ({when}), beyond -90..90 (degrees to the "
+            f"horizon, + up): the keyframes there have pitch {np.sign(recorded[k]) * 90:g}; check the log's pitch"
+        )
     # Waypoints keep the mission's own headings, turning the short way as the mission does.
     turn = turns(h_written, np.degrees(np.diff(heading))) if rec.timed else [None] * len(pos)
 

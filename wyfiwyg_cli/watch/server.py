@@ -28,6 +28,12 @@ class BadRequest(Exception):
     pass
 
 
+class _Server(ThreadingHTTPServer):
+    # The listen backlog: the standard library's 5 kept a hundred pages connecting at once (a browser's
+    # reconnects, a wall of screens) waiting 20-30 s for their SYNs to be retried.
+    request_queue_size = 128
+
+
 def _static() -> dict[str, tuple[bytes, str]]:
     folder = resources.files("wyfiwyg_cli.watch") / "static"
     return {route: ((folder / name).read_bytes(), kind) for route, (name, kind) in STATIC.items()}
@@ -41,7 +47,7 @@ class WatchServer:
         self.static = _static()
         handler = type("Handler", (_Handler,), {"app": self})
         try:
-            self.httpd = ThreadingHTTPServer((HOST, port), handler)
+            self.httpd = _Server((HOST, port), handler)
         except OSError as exc:
             raise OutputError(f"--port {port}: cannot serve on {HOST}:{port}: {exc.strerror} (another program "
                               "uses it? give another --port, or 0 for any free one)") from None
