@@ -33,7 +33,12 @@ def output_target(path: str | os.PathLike) -> Path:
     if mode is not None and not stat.S_ISREG(mode):
         raise InputError(f"{path}: not a regular file (a device, FIFO or socket): give a file name, or - "
                          "for stdout")
-    return Path(os.path.realpath(path))
+    target = Path(os.path.realpath(path))
+    if mode is None and os.path.islink(path) and not target.parent.is_dir():
+        # A folder the user named is made; one that a dangling link points into is not theirs to make.
+        raise InputError(f"{path}: a symlink to {os.readlink(path)}, whose folder {target.parent} does not "
+                         "exist: make the folder, or give -o another name")
+    return target
 
 
 def check_outputs(outputs: list[tuple[str, str]], inputs=(), hint: str = "choose different names") -> None:
@@ -76,29 +81,126 @@ def _publish(tmp: str, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def silence_stdout() -> None:
+    """Point stdout's descriptor at /dev/null, so that nothing written or flushed later (Python's own
+    flush at exit) fails again once a failure has been reported."""
+    fd = sys.stdout.fileno()
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, fd)
+    os.close(devnull)
+
+
+def stdout_failure(exc: OSError) -> OutputError:
+    """What a failed write to stdout is reported as (exit 1, one line), stdout silenced after it."""
+    import errno
+
+    with contextlib.suppress(AttributeError, OSError, ValueError):
+        silence_stdout()
+    why = "it is closed" if exc.errno == errno.EBADF else exc.strerror or exc
+    return OutputError(f"cannot write to stdout: {why}")
+
+
+def to_stdout(write) -> None:
+    """Run `write()`, which writes to stdout. A stdout that is closed (`>&-`) or cannot take it
+    (`> /dev/full`) is an OutputError (exit 1, one line); a pipe whose reader has gone stays a
+    BrokenPipeError (the quiet exit 141)."""
+    if sys.stdout is None:
+        raise OutputError("cannot write to stdout: it is closed")
+    try:
+        write()
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise stdout_failure(exc) from exc
+
+
+def _write_stdout(payload: bytes) -> None:
+    sys.stdout.flush()
+    sys.stdout.buffer.write(payload)
+    sys.stdout.buffer.flush()
+
+
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> Path:
     """Write `data` to `path` (or stdout for `-`); returns `path` as given, for the message saying so."""
-    payload = data.encode("utf-8") if isinstance(data, str) else data
-    if str(path) == STDOUT:
-        sys.stdout.flush()
-        sys.stdout.buffer.write(payload)
-        sys.stdout.buffer.flush()
-        return Path(path)
-    target = output_target(path)
+    return write_all_atomic([(path, data)])[0]
+
+
+def write_all_atomic(files: list[tuple[str | os.PathLike, bytes | str]]) -> list[Path]:
+    """Write each (path, data), or none of them (a re-timed shot and its plan): every file goes to a
+    temporary file beside its target first, what goes to stdout (`-`) once they all are, then all are
+    renamed into place with Ctrl-C and SIGTERM held back for the moment that takes. Of several, each
+    target's old file is kept aside until all are in place, and put back if a rename fails. Returns the
+    paths as given."""
+    from wyfiwyg_cli.base.interrupt import held
+
+    staged: list[tuple[str | os.PathLike, Path | None, bytes | str]] = []  # (path, target, temp or payload)
+    try:
+        for path, data in files:
+            payload = data.encode("utf-8") if isinstance(data, str) else data
+            if str(path) == STDOUT:
+                staged.append((path, None, payload))
+            else:
+                target = output_target(path)
+                staged.append((path, target, _staged(path, target, payload)))
+        for _, target, payload in staged:
+            if target is None:
+                to_stdout(lambda payload=payload: _write_stdout(payload))
+        with held():
+            _publish_all([(path, target, tmp) for path, target, tmp in staged if target is not None])
+    except BaseException:
+        for _, target, tmp in staged:
+            if target is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(tmp)
+        raise
+    return [Path(path) for path, _ in files]
+
+
+def _staged(path, target: Path, payload: bytes) -> str:
+    """`payload` written and synced to a temporary file beside `target`: its name."""
     fd, tmp = _temp_beside(target)
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(payload)
             fh.flush()
             os.fsync(fh.fileno())
-        _publish(tmp, target)
     except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         if isinstance(exc, OSError):
             raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
         raise
-    return Path(path)
+    return tmp
+
+
+def _publish_all(staged: list[tuple[str | os.PathLike, Path, str]]) -> None:
+    """Rename each temporary file onto its target; of several, a failure puts the old files back."""
+    kept: list[tuple[Path, str | None, bool]] = []  # (target, its old file kept aside, whether it existed)
+    path = None
+    try:
+        for entry in staged:
+            path, target, tmp = entry
+            existed, backup = target.exists(), None
+            if existed and len(staged) > 1:
+                with contextlib.suppress(OSError):  # no hard links here: that file cannot be put back
+                    os.link(target, tmp + ".old")
+                    backup = tmp + ".old"
+            kept.append((target, backup, existed))
+            _publish(tmp, target)
+    except OSError as exc:
+        if len(staged) > 1:
+            for target, backup, existed in reversed(kept):
+                with contextlib.suppress(OSError):
+                    if backup is not None:
+                        os.replace(backup, target)
+                    elif not existed:
+                        os.unlink(target)
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from exc
+    finally:
+        for _, backup, _ in kept:
+            if backup is not None:
+                with contextlib.suppress(OSError):
+                    os.unlink(backup)
 
 
 @contextlib.contextmanager

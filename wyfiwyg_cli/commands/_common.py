@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import re
 import sys
 import traceback
 
@@ -40,9 +41,22 @@ def force_large_option():
                         "the available memory).")
 
 
+# What a terminal acts on rather than shows: C0 (escape sequences, a carriage return, a bell), DEL, C1, and
+# the bidirectional overrides that reorder what is shown.
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def shown(text, newlines: bool = False) -> str:
+    """`text` as the terminal is given it: every control character written out as Python writes it in a
+    string (`\\x1b`, `\\n`), so that a name from a file or a vehicle cannot set the terminal's title,
+    move its cursor or forge a line of its own; with `newlines`, the line breaks of a table stay. All
+    terminal output comes through here (err, out); files keep the characters."""
+    return _CONTROL.sub(lambda m: m.group() if newlines and m.group() == "\n" else repr(m.group())[1:-1], str(text))
+
+
 def err(message: str = "") -> None:
     """Warnings, progress and the paths written go to stderr."""
-    typer.echo(message, err=True)
+    typer.echo(shown(message, newlines=True), err=True)
 
 
 class _DebugLog(logging.Handler):
@@ -61,23 +75,28 @@ def show_debug_log(debug: bool) -> None:
 
 
 def warn(source, message: str) -> None:
-    """A warning about one input, worded the same way by every command."""
-    err(f"{source}: warning: {message}")
+    """A warning about one input, worded the same way by every command: one line, whatever it names."""
+    err(shown(f"{source}: warning: {message}"))
 
 
 def note(source, message: str) -> None:
-    err(f"{source}: note: {message}")
+    err(shown(f"{source}: note: {message}"))
 
 
 def wrote(path) -> None:
     """The path of a file written, as the user gave it (or as made from what they gave)."""
     if str(path) != "-":
-        err(f"wrote {path}")
+        err(shown(f"wrote {path}"))
 
 
 def take_stdout(output, as_json: bool) -> None:
     """`-o -`: the file written is stdout, so the results (a table) go to stderr, and --json, which
-    would share stdout with the file, is a usage error."""
+    would share stdout with the file, is a usage error. Every command with -o comes here first: an
+    empty -o is exit 2 (no command takes it for its default name)."""
+    if output is not None and not str(output):
+        from wyfiwyg_cli.base.errors import InputError
+
+        raise InputError('-o "": an empty file name; give a file name, or - for stdout')
     if str(output) != "-":
         return
     if as_json:
@@ -87,9 +106,21 @@ def take_stdout(output, as_json: bool) -> None:
     STATE["stdout_taken"] = True
 
 
-def out(message: str = "") -> None:
-    """Results go to stdout (to stderr when the file written is stdout)."""
-    typer.echo(message, err=STATE["stdout_taken"])
+def out(message: str = "", names=()) -> None:
+    """Results go to stdout (to stderr when the file written is stdout), control characters shown
+    escaped, and newlines too where they are in one of `names` (the user's, in a block of lines). A
+    stdout that cannot take them is exit 1 in one line (fileio.to_stdout)."""
+    message = str(message)
+    for name in names:
+        if _CONTROL.search(name):
+            message = message.replace(name, shown(name))
+    message = shown(message, newlines=True)
+    if STATE["stdout_taken"]:
+        typer.echo(message, err=True)
+        return
+    from wyfiwyg_cli.base.fileio import to_stdout
+
+    to_stdout(lambda: typer.echo(message))
 
 
 def out_json(obj) -> None:
@@ -115,18 +146,16 @@ def stdout_closed(exc: BaseException) -> bool:
     later (Python's own flush at exit) fails again."""
     if not isinstance(exc, BrokenPipeError):
         return False
-    import os
     import select
 
+    from wyfiwyg_cli.base.fileio import silence_stdout
+
     try:
-        fd = sys.stdout.fileno()
         poller = select.poll()
-        poller.register(fd, select.POLLOUT)
+        poller.register(sys.stdout.fileno(), select.POLLOUT)
         if not any(events & select.POLLERR for _, events in poller.poll(0)):  # a pipe without a reader
             return False
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, fd)
-        os.close(devnull)
+        silence_stdout()
     except (AttributeError, OSError, ValueError):  # no real descriptor (a test runner's stream)
         return False
     return True
@@ -138,7 +167,7 @@ def report_error(exc: BaseException) -> int:
         return STDOUT_CLOSED
     if isinstance(exc, WyfiwygError):
         for line in exc.lines():
-            err(f"error: {line}" if not line.startswith(("error", "warning")) else line)
+            err(shown(f"error: {line}" if not line.startswith(("error", "warning")) else line))
         if STATE["debug"]:
             traceback.print_exception(exc, file=sys.stderr)
         return exc.exit_code
@@ -150,7 +179,7 @@ def report_error(exc: BaseException) -> int:
 
         err("terminated (SIGTERM)" if isinstance(exc, Terminated) else "interrupted (Ctrl-C)")
         return exit_code(exc)
-    err(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)")
+    err(shown(f"internal error: {type(exc).__name__}: {exc} (run with --debug for the traceback)"))
     if STATE["debug"]:
         traceback.print_exception(exc, file=sys.stderr)
     return 1
@@ -161,7 +190,10 @@ def handles_errors(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        from wyfiwyg_cli.base.interrupt import rearm
+
         STATE["stdout_taken"] = False
+        rearm()
         try:
             code = fn(*args, **kwargs)
         except typer.Exit:

@@ -13,6 +13,7 @@ from wyfiwyg_cli.commands._common import (
     origin_option,
     out,
     out_json,
+    shown,
     take_stdout,
     vehicle_option,
     warn,
@@ -34,7 +35,7 @@ def _default_output(source: Path, suffix: str, fmt: str) -> Path:
 def command(
     source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
     format_name: str = typer.Option(..., "--format", "-f", help=f"Output format: {_FORMATS_HELP}."),
-    output: Path | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
+    output: str | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
                                        "default: <stem> + the format's suffix)."),
     firmware: str = typer.Option("ardupilot", "--firmware", help="MAVLink formats: ardupilot or px4."),
     tolerance_m: float = typer.Option(1.0, "--tolerance-m", help="Largest distance, m, of the waypoint "
@@ -143,4 +144,4 @@ def _print_table(summary: dict) -> None:
                          + " for the flight (fly --mode mission does, and restores them)"))
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
-        out(f"{key:<{width}}  {value}")
+        out(shown(f"{key:<{width}}  {value}"))

@@ -4,7 +4,16 @@ import math
 
 import typer
 
-from wyfiwyg_cli.commands._common import force_large_option, handles_errors, out, out_json, take_stdout, warn, wrote
+from wyfiwyg_cli.commands._common import (
+    force_large_option,
+    handles_errors,
+    out,
+    out_json,
+    shown,
+    take_stdout,
+    warn,
+    wrote,
+)
 
 # label, summary key, unit, format, whether a relative change means something
 COMPARE = [
@@ -27,7 +36,7 @@ def before_after_table(result) -> str:
     lines.append("")
     lines.append(f"{'keyframe':20} {'time before':>11} {'after':>10} {'moved':>8}")
     for k, t0, t1 in zip(result.shot.keyframes, b["keyframe_times_s"], a["keyframe_times_s"], strict=True):
-        lines.append(f"{k.name:20} {t0:>11.3f} {t1:>10.3f} {t1 - t0:>+8.3f}")
+        lines.append(f"{shown(k.name):20} {t0:>11.3f} {t1:>10.3f} {t1 - t0:>+8.3f}")
     return "\n".join(lines)
 
 
@@ -60,7 +69,7 @@ def command(
     from pathlib import Path
 
     from wyfiwyg_cli.base.errors import InputError
-    from wyfiwyg_cli.base.fileio import check_outputs, file_stem, read_input, write_atomic, write_json_atomic
+    from wyfiwyg_cli.base.fileio import check_outputs, dumps_strict_json, file_stem, read_input, write_all_atomic
     from wyfiwyg_cli.optimiser.planfile import checked_plan_dict
     from wyfiwyg_cli.optimiser.timing import CAMERA_WEIGHT, RTOL, optimize_times
     from wyfiwyg_cli.shotfile.load import load_shot
@@ -96,14 +105,16 @@ def command(
     result.after.summary["file"] = shot_out
     plan = checked_plan_dict(result.after)
     # Unchanged, the file is written as it was: its filled-in times stay implicit, as the user left them.
-    wrote(write_atomic(shot_out, with_times(text, result.shot.times, file=shot) if result.changed else text))
-    wrote(write_json_atomic(plan_out, plan))
+    # The shot and its plan are written together, or neither is.
+    for path in write_all_atomic([(shot_out, with_times(text, result.shot.times, file=shot) if result.changed
+                                   else text), (plan_out, dumps_strict_json(plan) + "\n")]):
+        wrote(path)
     for w in result.after.warnings:
         warn(shot_out, w)
     if as_json:
         out_json(result.to_json())
     elif feasible:
-        out(result.table())
+        out(result.table(), names=[k.name for k in original.keyframes])
         out(f"\n{result.solves} solves, {result.time_s:.2f} s: {result.change()}")
     else:
         out(before_after_table(result))
