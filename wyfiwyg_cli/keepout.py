@@ -121,9 +121,12 @@ def _directions(objects, run: np.ndarray, shot: Shot) -> np.ndarray:
     lo = min(scene.vertical_range(o, o.clearance)[0] for o in objects)
     hi = max(scene.vertical_range(o, o.clearance)[1] for o in objects)
     out = []
-    if hi <= shot.limits.max_altitude:
+    # Over or under only with room for the rows' MARGIN inside the altitude band: a plane that asks
+    # for more than the band allows leaves no plan (the ground under an object whose grown bottom
+    # touches min_altitude, a ceiling within a centimetre of a wall's grown top).
+    if hi + MARGIN <= shot.limits.max_altitude:
         out.append([0.0, 0.0, 1.0])
-    if lo >= shot.limits.min_altitude:
+    if lo - MARGIN >= shot.limits.min_altitude:
         out.append([0.0, 0.0, -1.0])
     chord = run[-1, :2] - run[0, :2]
     length = np.linalg.norm(chord)
