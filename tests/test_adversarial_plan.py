@@ -54,3 +54,36 @@ def test_the_issue_shot_plans_from_the_command_line(cwd):
     result = run_cli("plan", "o.yaml")
     assert result.exit_code == 0, result.stderr
     assert "the only route passes through it" not in result.stderr
+
+
+# -- item 3: a ceiling just above (or below) a wall's grown top ------------------------------------
+
+ACROSS = [{"position": [0, -30, 10], "heading": 0}, {"position": [0, 30, 10], "heading": 0}]
+WALL = [{"name": "wall", "box": {"center": [0, 0, 5], "size": [1000, 2, 10]}}]  # grown top 12 m
+
+
+@pytest.mark.parametrize("ceiling", [11.99, 12, 12.001, 12.005, 12.0099, 12.01, 12.02])
+def test_a_higher_ceiling_never_makes_a_wall_unplannable(ceiling):
+    result = _plan(_text(ACROSS, WALL, limits={"max_altitude": ceiling}))
+    assert _closest(result) >= -MEASURE
+    assert result.trajectory.position[:, 2].max() <= ceiling + 1e-3
+    over = np.abs(result.trajectory.position[:, 0]).max() < 1.0
+    missed = [w for w in result.warnings if " missed by " in w]
+    if over:
+        assert ceiling >= 12.0 and not missed
+    else:
+        # Round the 1 km wall: the keyframes are missed, and the warning says it is for the wall.
+        assert missed and all("held back by the keep-out 'wall' limit" in w for w in missed), missed
+        assert all("passing over scene box 'wall' needs limits.max_altitude 12.01 m" in w for w in missed), missed
+
+
+def test_a_fenced_wall_under_a_ceiling_too_low_is_exit_2_naming_the_ceiling_it_needs(cwd):
+    fence = [[-100, -40], [100, -40], [100, 40], [-100, 40]]  # no way round
+    for ceiling, code in ((11.99, 2), (12.005, 2), (12.01, 0)):
+        (cwd / "wall.yaml").write_text(_text(ACROSS, WALL, limits={"max_altitude": ceiling, "fence": fence}))
+        result = run_cli("plan", "wall.yaml")
+        assert result.exit_code == code, result.stderr
+        if code:
+            assert "scene[0] (wall): no trajectory within the limits keeps the 2 m clearance" in result.stderr
+            assert (f"passing over scene box 'wall' needs limits.max_altitude 12.01 m, 1 cm above its top and its "
+                    f"2 m clearance, not {ceiling:g} m") in result.stderr

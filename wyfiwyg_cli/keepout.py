@@ -27,6 +27,7 @@ The check is the continuous trajectory at SAMPLES times the stage rate.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -149,7 +150,10 @@ def _stretches(seen: _Sampled, objects, clear: np.ndarray, every: bool = False):
     the back), or inside two clearances whose planes push opposite ways. Yields each one's samples
     and its objects' indices."""
     m = seen.margin
-    inside = m < 0
+    # With `every`, also the samples short of the rows' MARGIN: a plan squeezed between an object's
+    # grown top and a ceiling less than MARGIN above it leaves by another plane (_directions), as a
+    # whole, not by rows over the top that the ceiling leaves no room for.
+    inside = m < (MARGIN if every else 0.0)
     edges = np.flatnonzero(np.diff(np.r_[0, inside.any(axis=1).astype(int), 0]))
     if every and len(edges) > 2:
         # Stretches less than a second apart leave by one plane together: planes of neighbouring
@@ -318,12 +322,29 @@ def _blocked(shot: Shot, objects, seen: _Sampled) -> InputError:
     o = objects[j]
     d = o.clearance + m[i, j]
     where = f"{-d:.2f} m inside it" if d < 0 else f"{d:.2f} m from it"
+    over = over_needs(shot, o)
     # (plan_shot adds the file and the limits in force)
     return InfeasibleError(
         f"scene[{shot.scene.index(o)}] ({o.name}): no trajectory within the limits keeps the {o.clearance:g} m "
-        f"clearance of scene {o.kind} '{o.name}' (the nearest plan found passes {where} at t = {t[i]:.2f} s): "
-        "the only route passes through it; move the keyframes, lower its clearance, widen the limits, or give "
-        "it keep_out: false")
+        f"clearance of scene {o.kind} '{o.name}' (the nearest plan found passes {where} at t = {t[i]:.2f} s"
+        f"{'; ' + over if over else ''}): the only route passes through it; move the keyframes, lower its "
+        "clearance, widen the limits, or give it keep_out: false")
+
+
+def over_needs(shot: Shot, obj: SceneObject) -> str:
+    """Why no plan passes over `obj` (its grown top and the rows' MARGIN above limits.max_altitude),
+    and the ceiling that would let it; "" when one may."""
+    top = scene.vertical_range(obj, obj.clearance)[1] + MARGIN
+    if top <= shot.limits.max_altitude:
+        return ""
+    needed = math.ceil(top * 100 - 1e-6) / 100  # to the centimetre, up
+    return (f"passing over scene {obj.kind} '{obj.name}' needs limits.max_altitude {needed:g} m, {MARGIN * 100:g} cm "
+            f"above its top and its {obj.clearance:g} m clearance, not {shot.limits.max_altitude:g} m")
+
+
+def group_object(shot: Shot, group: str) -> SceneObject | None:
+    """The keep-out object whose rows form the QP's row group `group` (with_rows), or None."""
+    return next((o for o in scene.keep_out(shot.scene) if group == f"keep-out '{o.name}'"), None)
 
 
 # --------------------------------------------------------------------------------------------------

@@ -103,6 +103,8 @@ def binding_limits(qp: QP, sol: Solution, over: np.ndarray, lo: float, hi: float
 
 def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, tol_m, tol_deg,
                     over: np.ndarray) -> list[str]:
+    from wyfiwyg_cli import keepout
+
     warnings = []
     touching = (over > -BOUND_TOLERANCE) & (qp.u > qp.l)
     times = shot.times
@@ -120,7 +122,12 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
         binding = binding_limits(qp, sol, over, lo, hi + k.hold,
                                  ("gimbal pitch range", "gimbal pitch rate") if pitch_only else None)
         if binding:
-            why = f"held back by the {binding[0]} limit"
+            # An object kept out holds the path off where it is, and the vehicle's limits bind on the
+            # way round it: the object is the cause (a wall the ceiling leaves no way over).
+            binding.sort(key=lambda name: keepout.group_object(shot, name) is None)
+            blocker = keepout.group_object(shot, binding[0])
+            note = keepout.over_needs(shot, blocker) if blocker is not None else ""
+            why = f"held back by the {binding[0]} limit" + (f": {note}" if note else "")
         else:
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         warnings.append(
