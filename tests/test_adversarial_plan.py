@@ -87,3 +87,40 @@ def test_a_fenced_wall_under_a_ceiling_too_low_is_exit_2_naming_the_ceiling_it_n
             assert "scene[0] (wall): no trajectory within the limits keeps the 2 m clearance" in result.stderr
             assert (f"passing over scene box 'wall' needs limits.max_altitude 12.01 m, 1 cm above its top and its "
                     f"2 m clearance, not {ceiling:g} m") in result.stderr
+
+
+# -- item 4: fine time steps and their own verification --------------------------------------------
+
+
+def _hop(dt: float, east: float) -> str:
+    """A 2 s move east, level, the camera's angles constant."""
+    return _text([{"position": [0, 0, 10], "heading": 0}, {"position": [east, 0, 10], "heading": 0, "time": 2}],
+                 timing={"dt": dt})
+
+
+@pytest.mark.parametrize("dt, east", [(0.005, 8), (0.0075, 5), (0.0075, 8), (0.01, 5)])
+def test_a_fine_time_step_passes_its_own_verification(dt, east):
+    from wyfiwyg_cli.planfile import checked_plan_dict
+
+    checked_plan_dict(_plan(_hop(dt, east)))  # (a planner fault, exit 1, before)
+
+
+@pytest.mark.parametrize("dt, off", [(0.005, 0.3), (0.05, 0.001)])
+def test_a_summary_jerk_off_by_more_than_the_rounding_explains_is_still_refused(tmp_path, dt, off):
+    import json
+
+    from wyfiwyg_cli.plan_check import PlanDamage
+    from wyfiwyg_cli.planfile import load_plan, plan_to_dict
+
+    data = plan_to_dict(_plan(_hop(dt, 8)))
+    for figure in (None, "mean_angular_jerk_dps3", "mean_jerk_mps3"):
+        path = tmp_path / f"{figure}.plan.json"
+        edited = {**data, "summary": {**data["summary"]}}
+        if figure is None:  # as written: it verifies
+            path.write_text(json.dumps(edited))
+            load_plan(path)
+            continue
+        edited["summary"][figure] += off
+        path.write_text(json.dumps(edited))
+        with pytest.raises(PlanDamage, match=rf"summary\.{figure}: .*, but the samples give"):
+            load_plan(path)

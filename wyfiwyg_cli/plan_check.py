@@ -43,8 +43,7 @@ REPLAN_TOLERANCE_M = 0.01
 REPLAN_TOLERANCE_DEG = 0.1
 OBJECTIVE_TOLERANCE = 1e-4  # relative: samples that cost no more than the re-plan are a plan of the shot
 SUMMARY_TOLERANCE = 1e-6  # relative, and absolute in the figure's unit
-# Jerks are third differences of the file's 9-decimal samples: 1e-9 / dt^3, some 1e-5 at dt 0.05.
-JERK_TOLERANCE = 1e-3
+ROUNDING = 0.5e-9  # the file's 9 decimals: how far each sample may be from the planner's value
 
 # Columns of a version 1 plan (Trajectory.to_samples) and their units in the file.
 UNITS = {
@@ -362,8 +361,8 @@ def check_summary(summary: dict, traj, shot) -> None:
             found = found.get(part) if isinstance(found, dict) else None
         if found is None:  # a plan of an older version may lack a figure; nothing reads it from the file
             continue
-        tolerance = max(SUMMARY_TOLERANCE, JERK_TOLERANCE if "jerk" in name else 0.0)
-        if not _is_number(found) or not abs(found - computed) <= tolerance * (1 + abs(computed)):
+        tolerance = SUMMARY_TOLERANCE * (1 + abs(computed)) + _rounding_bound(name, traj.dt, shot.vehicle.mass)
+        if not _is_number(found) or not abs(found - computed) <= tolerance:
             raise PlanDamage(f"summary.{name}: {found!r:.60}, but the samples give {computed:.6g}")
     times = summary.get("keyframe_times_s")
     if not (isinstance(times, list) and len(times) == len(shot.keyframes)
@@ -371,6 +370,19 @@ def check_summary(summary: dict, traj, shot) -> None:
             and np.allclose(times, shot.times, rtol=0, atol=DYNAMICS_TOLERANCE)):
         raise PlanDamage(f"summary.keyframe_times_s: {times!r:.80}, but the plan's shot has "
                          f"{[round(float(t), 3) for t in shot.times]}")
+
+
+def _rounding_bound(figure: str, dt: float, mass: float) -> float:
+    """How far the file's rounding of the samples can move a summary figure that differences them,
+    twice over (the floating point around it): a mean of |jerk| moves by at most the largest change
+    of one stage's jerk. The position's jerk is a first difference of the forces over the mass and
+    dt; the camera's, a third difference of the heading (body heading + gimbal yaw, two rounded
+    columns) and the pitch (one) over dt^3, in degrees: 0.14 deg/s^3 at dt 0.005, 1.4e-4 at 0.05."""
+    if figure == "mean_jerk_mps3":
+        return 2 * math.sqrt(3) * 2 * ROUNDING / (mass * dt)
+    if figure == "mean_angular_jerk_dps3":
+        return 2 * 8 * math.hypot(2, 1) * ROUNDING / dt**3
+    return 0.0
 
 
 def compare_replanned(s: _Samples, replanned, traj) -> None:
