@@ -124,3 +124,65 @@ def test_a_summary_jerk_off_by_more_than_the_rounding_explains_is_still_refused(
         path.write_text(json.dumps(edited))
         with pytest.raises(PlanDamage, match=rf"summary\.{figure}: .*, but the samples give"):
             load_plan(path)
+
+
+# -- item 5: searches for a timing that none gives -------------------------------------------------
+
+BESIDE = _text([{"position": [-10, 0, 10], "heading": 0}, {"position": [0, 0, 10], "heading": 0, "time": 4},
+                {"position": [10, 0, 10], "heading": 0, "time": 8}],
+               [{"name": "o", "box": {"center": [1.5, 0, 10], "size": [1, 1, 1]}}])  # 1 m from the middle one
+FAR = _text([{"position": [0, 0, 20], "heading": 0}, {"position": [100, 0, 20], "heading": 0, "time": 2}])
+
+
+@pytest.mark.parametrize("command", [["optimize-time", "--feasible"], ["plan", "--fit-timing"]])
+def test_a_keyframe_no_timing_takes_out_of_a_clearance_is_exit_2_before_any_search(cwd, command):
+    (cwd / "beside.yaml").write_text(BESIDE)
+    result = run_cli(command[0], "beside.yaml", *command[1:])
+    assert result.exit_code == 2, result.stderr
+    assert ("beside.yaml: no timing reaches every keyframe: keyframes[1] (k2): 1.00 m from scene box 'o' "
+            "(scene[0]), 1.00 m inside its 2 m clearance, which every plan keeps: more than the 0.5 m tolerance"
+            ) in result.stderr
+    assert sorted(p.name for p in cwd.iterdir() if p.suffix) == ["beside.yaml"]  # nothing written
+
+
+def test_plan_does_not_suggest_fit_timing_for_a_keyframe_no_timing_reaches(cwd):
+    (cwd / "beside.yaml").write_text(BESIDE)
+    result = run_cli("plan", "beside.yaml")
+    assert result.exit_code == 0, result.stderr
+    (missed,) = [line for line in result.stderr.splitlines() if " missed by " in line]
+    assert "held back by the keep-out 'o' limit" in missed and "--fit-timing" not in missed
+
+
+@pytest.fixture
+def slow_clock(monkeypatch):
+    """Each look at the search's clock is 100 s later: the sixth plan of a search passes 10 min."""
+    from wyfiwyg_cli import budget
+
+    ticks = iter(range(0, 10**6, 100))
+    monkeypatch.setattr(budget, "_clock", lambda: float(next(ticks)))
+
+
+@pytest.mark.parametrize("command, what", [(["optimize-time", "--feasible"], "fitting the timing of"),
+                                           (["plan", "--fit-timing"], "fitting the timing of"),
+                                           (["optimize-time"], "re-timing")])
+def test_a_search_past_plans_time_budget_is_exit_2_saying_how_far_it_got(cwd, slow_clock, command, what):
+    (cwd / "far.yaml").write_text(FAR if "re-timing" not in what else FAR.replace("time: 2", "time: 12"))
+    result = run_cli(command[0], "far.yaml", *command[1:])
+    assert result.exit_code == 2, result.stderr
+    assert f"error: {what} far.yaml: 5 plans in 10 min; the next, planning far.yaml (" in result.stderr
+    assert "would take it to more than 10 min" in result.stderr and "--force-large" in result.stderr
+    assert sorted(p.name for p in cwd.iterdir() if p.suffix) == ["far.yaml"]  # nothing written
+
+
+def test_a_search_whose_next_plan_passes_the_memory_budget_is_exit_2(cwd, monkeypatch):
+    from wyfiwyg_cli import budget
+
+    # The 2 s shot's own plan (40 stages) fits; its segment grown to the 12 s it needs (240) does not.
+    monkeypatch.setattr(budget, "REFUSE_BYTES", budget.plan_estimate("x", 100, 2).bytes)
+    (cwd / "far.yaml").write_text(FAR)
+    result = run_cli("optimize-time", "far.yaml", "--feasible")
+    assert result.exit_code == 2, result.stderr
+    assert "fitting the timing of far.yaml: 0 plans in 0 s; the next, planning far.yaml (" in result.stderr
+    assert "more than 0.1 GB of memory" in result.stderr
+    result = run_cli("optimize-time", "far.yaml", "--feasible", "--force-large")
+    assert result.exit_code == 0, result.stderr

@@ -14,6 +14,7 @@ costs about 75 ns a pixel to render and encode, and 3 bytes per 1 000 pixels of 
 from __future__ import annotations
 
 import os
+import time
 from dataclasses import dataclass
 
 from wyfiwyg_cli.errors import InputError
@@ -60,11 +61,12 @@ def plan_estimate(name: str, stages: int, keyframes: int, sides: int = 0) -> Est
                     + (", or give a fence of fewer sides" if sides else ""))
 
 
-def shot_estimate(shot) -> Estimate:
+def shot_estimate(shot, stages: int | None = None) -> Estimate:
+    """A plan of `shot`, on its own stages or on `stages` (a search's grid)."""
     from wyfiwyg_cli.plannable import stage_count
 
-    return plan_estimate(shot.file, stage_count(shot.duration, shot.timing.dt), len(shot.keyframes),
-                         len(shot.limits.halfplanes()[1]))
+    stages = stage_count(shot.duration, shot.timing.dt) if stages is None else stages
+    return plan_estimate(shot.file, stages, len(shot.keyframes), len(shot.limits.halfplanes()[1]))
 
 
 def render_estimate(name: str, frames: int, width: int, height: int, gif: bool = False) -> Estimate:
@@ -95,14 +97,20 @@ def refuse_bytes() -> float:
     return min(REFUSE_BYTES, available_bytes() / 2)
 
 
+def _over(seconds: float, nbytes: float) -> list[str]:
+    """What of the higher thresholds `seconds` and `nbytes` pass."""
+    over = []
+    if seconds > REFUSE_S:
+        over.append(f"more than {duration(REFUSE_S)}")
+    if nbytes > refuse_bytes():
+        over.append(f"more than {gigabytes(refuse_bytes())} of memory")
+    return over
+
+
 def check(estimate: Estimate) -> None:
     """Warn above the lower thresholds; exit 2 above the higher ones unless --force-large."""
     size = f"an expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}"
-    over = []
-    if estimate.seconds > REFUSE_S:
-        over.append(f"more than {duration(REFUSE_S)}")
-    if estimate.bytes > refuse_bytes():
-        over.append(f"more than {gigabytes(refuse_bytes())} of memory")
+    over = _over(estimate.seconds, estimate.bytes)
     if over and not _STATE["force"]:
         raise InputError(f"{estimate.what}: {size}, {' and '.join(over)}: {estimate.remedy}, or pass "
                          "--force-large to run it anyway")
@@ -110,6 +118,30 @@ def check(estimate: Estimate) -> None:
         if _STATE["warned"] != estimate:  # time optimisation checks its shot, then plans it: one warning
             _STATE["notify"](f"warning: {estimate.what}: {size}")
         _STATE["warned"] = estimate
+
+
+_clock = time.monotonic  # (what a search's time is measured by)
+
+
+class Search:
+    """The budget of a search of many plans (time optimisation, the nearest feasible timing): `plan`'s,
+    for the whole search. Before each plan, its memory as `plan` checks its own, and the search's time
+    so far with the plan's: above the higher thresholds the search ends with exit 2, saying how far it
+    got, unless --force-large. (Its plans warn nothing: the shot's own plan warned.)"""
+
+    def __init__(self, what: str):
+        self.what = what  # "fitting the timing of reveal.yaml"
+        self.start = _clock()
+        self.plans = 0
+
+    def charge(self, estimate: Estimate) -> None:
+        spent = _clock() - self.start
+        over = _over(spent + estimate.seconds, estimate.bytes)
+        if over and not _STATE["force"]:
+            raise InputError(f"{self.what}: {self.plans} plans in {duration(spent)}; the next, {estimate.what}, an "
+                             f"expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}, would take it "
+                             f"to {' and '.join(over)}: {estimate.remedy}, or pass --force-large to search on")
+        self.plans += 1
 
 
 def parallel_jobs(estimates: list[Estimate], wanted: int) -> tuple[int, str | None]:

@@ -13,8 +13,9 @@ The nearer of the two is returned, so the answer is never farther from the asked
 uniform stretch of the whole shot. More time is assumed never to lose a keyframe once reached (the
 limits are on speeds, forces and rates); the final plan checks the answer.
 
-A keyframe that no time can reach is exit 2 before any search: a pitch beyond the gimbal's range (a
-keyframe outside the fence, the altitude band or the distance limit is refused when the file is read).
+A keyframe that no time can reach is exit 2 before any search: a pitch beyond the gimbal's range, a
+position deeper inside an object's clearance than the tolerance (a keyframe outside the fence, the
+altitude band or the distance limit is refused when the file is read).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wyfiwyg_cli import metrics
+from wyfiwyg_cli import budget, metrics
 from wyfiwyg_cli.errors import InfeasibleError, InputError, ResultError, SolverError
 from wyfiwyg_cli.plannable import precheck
 from wyfiwyg_cli.planner import (
@@ -99,12 +100,18 @@ class FitResult:
         return "\n".join(lines)
 
 
-def unreachable(shot: Shot, tolerance_deg: float) -> None:
-    """InputError naming each keyframe that no timing can reach, and the limit."""
+def unreachable(shot: Shot, tolerance_m: float, tolerance_deg: float) -> None:
+    """InputError naming each keyframe that no timing can reach, and the limit or the object."""
+    from wyfiwyg_cli import keepout
+
     lo, hi = shot.vehicle.gimbal_pitch_range
     bad = [f"{k.label}: pitch {math.degrees(k.pitch_rad):g} deg is beyond the gimbal's range "
            f"(vehicle.gimbal_pitch_range {math.degrees(lo):g}..{math.degrees(hi):g} deg)"
            for k in shot.keyframes if beyond_gimbal(shot, k, tolerance_deg)]
+    bad += [f"{k.label}: {d:.2f} m from scene {o.kind} '{o.name}' (scene[{shot.scene.index(o)}]), "
+            f"{o.clearance - d:.2f} m inside its {o.clearance:g} m clearance, which every plan keeps: more than "
+            f"the {tolerance_m:g} m tolerance (move the keyframe or lower the clearance)"
+            for k, o, d in keepout.unreachable_keyframes(shot, tolerance_m)]
     if bad:
         raise InputError(f"{shot.file}: no timing reaches every keyframe: {'; '.join(bad)}")
 
@@ -112,8 +119,9 @@ def unreachable(shot: Shot, tolerance_deg: float) -> None:
 class _Probe:
     """Whether a timing reaches every keyframe, one checked solve per new timing (warm-started)."""
 
-    def __init__(self, shot: Shot, tolerance_m: float, tolerance_deg: float, backend: str):
+    def __init__(self, shot: Shot, tolerance_m: float, tolerance_deg: float, backend: str, search: budget.Search):
         self.shot, self.tol_m, self.tol_deg, self.backend = shot, tolerance_m, tolerance_deg, backend
+        self.search = search
         self.last: Solved | None = None
         self.seen: dict[bytes, np.ndarray] = {}
         self.solves = 0
@@ -124,6 +132,7 @@ class _Probe:
         if key not in self.seen:
             self.solves += 1
             retimed = self.shot.with_times(times_for(self.shot, durations))
+            self.search.charge(budget.shot_estimate(retimed))
             try:
                 self.last = solve_checked(retimed, backend=self.backend, previous=self.last)
                 self.piqp_solves += self.last.solver.name == "piqp"
@@ -212,15 +221,16 @@ class _NoTiming(Exception):
 def fit_timing(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, backend: str = "auto") -> FitResult:
     """The timing nearest the shot's own at which every keyframe is reached within the tolerance."""
     t_start = time.perf_counter()
+    search = budget.Search(f"fitting the timing of {shot.file}")
     precheck(shot)
-    unreachable(shot, tolerance_deg)
+    unreachable(shot, tolerance_m, tolerance_deg)
     before = plan_shot(shot, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg, backend=backend)
     d0 = np.diff(shot.times) - shot.holds[:-1]
     missed = missed_mask(metrics.keyframe_errors(before.trajectory, shot), tolerance_m, tolerance_deg)
     if not missed.any():
         return FitResult(shot, before, before, _segments(shot, d0, d0, before), "unchanged", 0.0, 0.0, 1,
                          piqp_plans(before), time.perf_counter() - t_start)
-    probe = _Probe(shot, tolerance_m, tolerance_deg, backend)
+    probe = _Probe(shot, tolerance_m, tolerance_deg, backend, search)
     probe.seen[d0.tobytes()] = missed
     bounds = np.array([b for b, _ in segment_bounds(shot)])
     try:
@@ -241,6 +251,7 @@ def fit_timing(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0,
         if uniform_distance < distance:
             d, distance, method = uniform, uniform_distance, "uniform stretch"
     retimed = shot.with_times(times_for(shot, d))
+    search.charge(budget.shot_estimate(retimed))
     after = plan_shot(retimed, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg, backend=backend)
     return FitResult(retimed, before, after, _segments(shot, d0, d, after), method, distance, uniform_distance,
                      probe.solves + 2, probe.piqp_solves + piqp_plans(before, after), time.perf_counter() - t_start)

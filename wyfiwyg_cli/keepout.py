@@ -368,8 +368,9 @@ def summary_figures(traj, shot: Shot) -> dict:
     return {"min_clearance_m": found[0].distance, "clearance_object": found[0].object.name}
 
 
-def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
-    """Keyframes inside an object's clearance, which the plan keeps out of (so it misses them)."""
+def _inside_clearances(shot: Shot, deeper: float = 1e-9) -> list[tuple]:
+    """(keyframe, object, its distance from the object) for each keyframe more than `deeper` m inside
+    an object's clearance (the object whose clearance it is deepest inside)."""
     objects = scene.keep_out(shot.scene)
     if not objects:
         return []
@@ -377,12 +378,23 @@ def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
     out = []
     for k in shot.keyframes:
         j = int(np.argmin(d[k.index] - scene.clearances(objects)))
-        o = objects[j]
-        if d[k.index, j] < o.clearance - 1e-9:
-            out.append(f"{k.label} is {d[k.index, j]:.2f} m from scene {o.kind} '{o.name}', inside its "
-                       f"{o.clearance:g} m clearance: the plan keeps the clearance and passes "
-                       f"{errors['position_m'][k.index]:.2f} m from the keyframe")
+        if d[k.index, j] < objects[j].clearance - deeper:
+            out.append((k, objects[j], float(d[k.index, j])))
     return out
+
+
+def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
+    """Keyframes inside an object's clearance, which the plan keeps out of (so it misses them)."""
+    return [f"{k.label} is {d:.2f} m from scene {o.kind} '{o.name}', inside its {o.clearance:g} m clearance: the "
+            f"plan keeps the clearance and passes {errors['position_m'][k.index]:.2f} m from the keyframe"
+            for k, o, d in _inside_clearances(shot)]
+
+
+def unreachable_keyframes(shot: Shot, tolerance_m: float) -> list[tuple]:
+    """The keyframes that no timing reaches within `tolerance_m`: deeper inside an object's clearance
+    than that and the keep-out measure (scene.CLEARANCE_TOLERANCE_M) together, since every plan keeps
+    the clearance. (keyframe, object, distance) as _inside_clearances."""
+    return _inside_clearances(shot, tolerance_m + scene.CLEARANCE_TOLERANCE_M)
 
 
 def crossing_warnings(traj, shot: Shot) -> list[str]:

@@ -110,6 +110,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
     times = shot.times
     missed = missed_mask(errs, tol_m, tol_deg)
     bounds = segment_bounds(shot) if missed.any() else []
+    held = {k.index for k, _, _ in keepout.unreachable_keyframes(shot, tol_m)} if missed.any() else set()
     for k in shot.keyframes:
         if not missed[k.index]:
             continue
@@ -130,9 +131,10 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             why = f"held back by the {binding[0]} limit" + (f": {note}" if note else "")
         else:
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
+        hint = "" if k.index in held else _time_hint(shot, k, bounds, tol_deg)  # (no timing reaches it)
         warnings.append(
             f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
-            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{_time_hint(shot, k, bounds, tol_deg)}"
+            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
         )
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:

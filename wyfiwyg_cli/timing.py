@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wyfiwyg_cli import model
+from wyfiwyg_cli import budget, model
 from wyfiwyg_cli.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.plannable import precheck, stage_count
 from wyfiwyg_cli.planner import PlanResult, Solved, plan_shot, solve_checked, trajectory_from_solution
@@ -274,8 +274,9 @@ class _Objective:
     """F(z) and its gradient, caching the last solve for warm starts."""
 
     def __init__(self, shot: Shot, param: _Param, weight: float, gradient: str, backend: str,
-                 camera_weight: float | None = None):
+                 camera_weight: float | None = None, search: budget.Search | None = None):
         self.shot = shot
+        self.search = budget.Search(f"re-timing {shot.file}") if search is None else search
         # None: the plan's own sum; otherwise normalised at the first solve (the start times).
         self.camera_weight = camera_weight
         self.blend = Blend()
@@ -292,6 +293,7 @@ class _Objective:
         self.history: list[float] = []
 
     def solve(self, times) -> Solved:
+        self.search.charge(budget.shot_estimate(self.shot, self.stages))
         self.evaluations += 1
         solved = solve_checked(self.shot, times, self.stages, backend=self.backend, previous=self.last)
         self.piqp_solves += solved.solver.name == "piqp"
@@ -380,6 +382,7 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
     from scipy.optimize import minimize
 
     t_start = time.perf_counter()
+    search = budget.Search(f"re-timing {shot.file}")
     weight = shot.weights.time if time_weight is None else float(time_weight)
     if camera_weight is not None and not (math.isfinite(camera_weight) and camera_weight >= 0):
         raise InputError(f"--camera-weight: expected a number >= 0, found {camera_weight:g}")
@@ -406,7 +409,7 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
     if search_dt is not None and search_dt > shot.timing.dt:
         search_shot = dataclasses.replace(shot, timing=dataclasses.replace(shot.timing, dt=search_dt))
     obj = _Objective(search_shot, param, 0.0 if param.trailing is None else weight, gradient, backend,
-                     camera_weight)
+                     camera_weight, search)
     try:
         res = minimize(obj, param.z0(), jac=True, method="L-BFGS-B", bounds=param.bounds(),
                        options={"maxiter": max_iter, "ftol": rtol, "gtol": 1e-8, "maxls": 10})
@@ -422,6 +425,7 @@ def optimize_times(shot: Shot, *, keep_duration: bool = False, time_weight: floa
         reason += f"; {obj.failed} trial points could not be solved and were treated as bad steps"
     times = _rounded_times(param.times(res.x), shot, anchored)
     retimed = shot.with_times(times)
+    search.charge(budget.shot_estimate(retimed))
     try:
         after = plan_shot(retimed, tolerance_m=tolerance_m, tolerance_deg=tolerance_deg)
     except (SolverError, InfeasibleError) as exc:
