@@ -5,6 +5,8 @@ none can give running for ever, and far objects costing what near ones do."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import yaml
@@ -186,3 +188,63 @@ def test_a_search_whose_next_plan_passes_the_memory_budget_is_exit_2(cwd, monkey
     assert "more than 0.1 GB of memory" in result.stderr
     result = run_cli("optimize-time", "far.yaml", "--feasible", "--force-large")
     assert result.exit_code == 0, result.stderr
+
+
+# -- item 6: far objects, and the memory estimate --------------------------------------------------
+
+PATH = [{"position": [0, 0, 20], "heading": 0}, {"position": [150, 50, 25], "heading": 90, "time": 30},
+        {"position": [300, 0, 20], "heading": 180, "time": 60}]
+
+
+def _boxes(n: int, low: float, high: float, seed: int = 1) -> list[dict]:
+    """n boxes 4 m wide, 20 m tall, between `low` and `high` m from the middle keyframe's east and north."""
+    rng = np.random.default_rng(seed)
+    where = zip(rng.uniform(0, 2 * np.pi, n).tolist(), rng.uniform(low, high, n).tolist(), strict=True)
+    return [{"name": f"b{i}", "box": {"center": [round(150 + r * math.cos(a), 2), round(25 + r * math.sin(a), 2), 10],
+                                      "size": [4, 4, 20]}} for i, (a, r) in enumerate(where)]
+
+
+def test_objects_far_from_the_path_cost_nothing(monkeypatch):
+    objects = _boxes(3000, 700, 2000)  # 500 m or more from the path
+    free = _plan(_text(PATH))
+    shot = load_shot("far.yaml", _text(PATH, objects))
+    evaluated = []
+    for kind, nearest in list(scene._NEAREST.items()):
+        monkeypatch.setitem(scene._NEAREST, kind, lambda p, o, f=nearest: evaluated.append(p[..., 0].size) or f(p, o))
+    result = plan_shot(shot)
+    samples = 10 * result.trajectory.stages + 1
+    assert sum(evaluated) < 0.01 * samples * len(objects)  # (all of them, at every sample, before)
+    assert np.array_equal(result.trajectory.position, free.trajectory.position)
+    monkeypatch.undo()
+    # The summary's closest approach is still that of every object.
+    d = scene.signed_distance(result.trajectory.position, shot.scene, grown=False) - 2.0
+    assert result.summary["clearance_object"] == shot.scene[int(np.argmin(d.min(axis=0)))].name
+    assert result.summary["min_clearance_m"] == pytest.approx(d.min() + 2.0, abs=0.5)
+
+
+def test_a_plan_that_strays_towards_objects_left_out_is_planned_again_with_them():
+    # Round the 1 km wall (a ceiling too low to pass over): 500 m from the keyframes, past a post
+    # beside either end, which a plan between the keyframes could never reach.
+    posts = [{"name": f"post{s}", "cylinder": {"center": [s * 502, -4, 10], "radius": 1, "height": 20}}
+             for s in (1, -1)]
+    result = _plan(_text(ACROSS, WALL + posts, limits={"max_altitude": 11.99}))
+    assert np.abs(result.trajectory.position[:, 0]).max() > 450
+    assert _closest(result) >= -MEASURE
+
+
+def test_the_estimate_counts_the_objects_a_plan_can_reach(cwd, monkeypatch):
+    from wyfiwyg_cli import budget
+
+    near = _boxes(200, 30, 90, seed=2)  # about the path: every stage near some
+    alone = budget.shot_estimate(load_shot("alone.yaml", _text(PATH)))
+    far = budget.shot_estimate(load_shot("far.yaml", _text(PATH, _boxes(3000, 700, 2000))))
+    crowded = budget.shot_estimate(load_shot("near.yaml", _text(PATH, near)))
+    assert far.bytes == alone.bytes and far.seconds == alone.seconds
+    assert crowded.bytes > alone.bytes + 100e6 and crowded.seconds > alone.seconds + 1
+    monkeypatch.setattr(budget, "REFUSE_BYTES", (alone.bytes + crowded.bytes) / 2)
+    (cwd / "near.yaml").write_text(_text(PATH, near))
+    result = run_cli("plan", "near.yaml")
+    assert result.exit_code == 2, result.stderr
+    assert "planning near.yaml (1200 stages, 3 keyframes, " in result.stderr
+    assert "keep-out objects within reach): an expected" in result.stderr
+    assert "fewer keep-out objects near the path" in result.stderr and not (cwd / "near.plan.json").exists()

@@ -9,6 +9,12 @@ and 1.7x the memory a stage (10 000 keyframes over 90 000 stages: 324 s, 3.7 GB)
 max_distance side is a row at every stage, and rows of many sides cost more each (the factorisation
 fills in): 16 sides add 0.16 GB and 3.7 s at 30 000 stages, 1 000 sides 1.2 GB and 20 s at 1 200. A video frame
 costs about 75 ns a pixel to render and encode, and 3 bytes per 1 000 pixels of MP4.
+
+Keep-out objects a plan can reach (keepout.reachable; farther ones cost nothing) are sampled at every
+stage: 264 of them 100 to 300 m from a 60 s shot's path added 63 MB and 1.3 s, some 200 bytes and 4 us
+a stage each. Where the path runs near one (its rows, the rounds) a stage costs 5 to 12 kB and 70 to
+270 us more: 60, 200 and 500 boxes 3 to 40 m from that path added 56 MB and 0.9 s, 138 MB and 3 s,
+520 MB and 11 s.
 """
 
 from __future__ import annotations
@@ -27,6 +33,8 @@ _OSQP_STAGE_S = 1.0e-4  # and the factorisation outgrows the cache: x (1 + stage
 _FALLBACK_STAGE_S = 3e-3
 _HALFPLANE_BYTES, _HALFPLANE_S = 330.0, 8e-6  # per side and stage, x (1 + sides / 500) and (1 + sides / 1 000)
 _FALLBACK_DENSITY = 0.02  # keyframes per stage beyond which OSQP fails and PIQP solves
+_OBJECT_STAGE_BYTES, _OBJECT_STAGE_S = 200.0, 4e-6  # per keep-out object within reach and stage
+_NEAR_STAGE_BYTES, _NEAR_STAGE_S = 10e3, 2e-4  # per stage near an object, and the object
 _FALLBACK_MEMORY = 1.7
 _PIXEL_S = 75e-9
 _MP4_PIXEL_BYTES = 3e-3
@@ -47,18 +55,25 @@ def configure(force: bool = False, notify=None) -> None:
     _STATE.update(force=force, notify=notify, warned=None)
 
 
-def plan_estimate(name: str, stages: int, keyframes: int, sides: int = 0) -> Estimate:
-    """One QP over `stages` stages with `keyframes` cost points and a horizontal envelope (the fence
-    and the max_distance polygon) of `sides` half-planes."""
+def plan_estimate(name: str, stages: int, keyframes: int, sides: int = 0, objects: int = 0,
+                  near: int = 0) -> Estimate:
+    """One QP over `stages` stages with `keyframes` cost points, a horizontal envelope (the fence and
+    the max_distance polygon) of `sides` half-planes, `objects` keep-out objects within reach and
+    `near` stages near one (counted once per object: keepout.load)."""
     fallback = keyframes > _FALLBACK_DENSITY * stages
     per_stage = _FALLBACK_STAGE_S if fallback else _OSQP_STAGE_S * (1 + stages / 40_000)
     memory = _BASE_BYTES + stages * _STAGE_BYTES * (_FALLBACK_MEMORY if fallback else 1.0)
     rows = stages * sides
     what = f"{stages} stages, {keyframes} keyframes" + (f", {sides} fence and max_distance sides" if sides else "")
-    return Estimate(f"planning {name} ({what})", stages * per_stage + rows * _HALFPLANE_S * (1 + sides / 1000),
-                    memory + rows * _HALFPLANE_BYTES * (1 + sides / 500),
+    what += f", {objects} keep-out object{'s' * (objects > 1)} within reach" if objects else ""
+    scene_s = stages * objects * _OBJECT_STAGE_S + near * _NEAR_STAGE_S
+    scene_bytes = stages * objects * _OBJECT_STAGE_BYTES + near * _NEAR_STAGE_BYTES
+    return Estimate(f"planning {name} ({what})",
+                    stages * per_stage + rows * _HALFPLANE_S * (1 + sides / 1000) + scene_s,
+                    memory + rows * _HALFPLANE_BYTES * (1 + sides / 500) + scene_bytes,
                     "shorten or split the shot, raise timing.dt or space the keyframes"
-                    + (", or give a fence of fewer sides" if sides else ""))
+                    + (", or give a fence of fewer sides" if sides else "")
+                    + (", or fewer keep-out objects near the path (keep_out: false)" if objects else ""))
 
 
 def shot_estimate(shot, stages: int | None = None) -> Estimate:
@@ -66,7 +81,12 @@ def shot_estimate(shot, stages: int | None = None) -> Estimate:
     from wyfiwyg_cli.plannable import stage_count
 
     stages = stage_count(shot.duration, shot.timing.dt) if stages is None else stages
-    return plan_estimate(shot.file, stages, len(shot.keyframes), len(shot.limits.halfplanes()[1]))
+    objects = near = 0
+    if any(o.keep_out for o in shot.scene):
+        from wyfiwyg_cli.keepout import load
+
+        objects, near = load(shot, stages)
+    return plan_estimate(shot.file, stages, len(shot.keyframes), len(shot.limits.halfplanes()[1]), objects, near)
 
 
 def render_estimate(name: str, frames: int, width: int, height: int, gif: bool = False) -> Estimate:

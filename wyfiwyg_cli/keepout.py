@@ -46,6 +46,8 @@ MAX_ROUNDS = 8
 SETTLED = 0.02  # of the cost: a plan that planes taken again would improve by less is the last
 PARTIAL = 0.3  # of the way a round asks for again when the full rows leave no plan
 FACING = 0.5  # a box side whose normal is within 60 deg of a stretch's direction of travel faces it
+STRAY = 10.0  # m a plan is taken to pass from its keyframes, in judging which objects it can reach
+CHUNK = 50  # stages per box around the path, in judging which objects it comes near
 
 
 @dataclass
@@ -73,6 +75,7 @@ class Clear:
     slots: Slots
     time: float  # s spent in rounds before the last solve (their builds and solves)
     planes: tuple = ()  # (normals, offsets) of its rows
+    objects: tuple = ()  # the objects its slots' indices refer to (those near enough to the plan)
 
 
 def sample_times(traj) -> np.ndarray:
@@ -263,7 +266,7 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
         last = previous
     else:
         last = solve(base, previous if same_grid else None, None)
-        last.keep_out = Clear(0, Slots.of(()), 0.0)
+        last.keep_out = Clear(0, Slots.of(()), 0.0, objects=tuple(objects))
     seen = _Sampled.of(last.trajectory, objects)
     if not reuse and seen.margin.min() >= 0:
         return last
@@ -297,13 +300,86 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
                     slots = _slots_near(seen, objects, dt, n, earlier)
         if solved is None:
             raise _blocked(shot, objects, seen)
-        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset))
+        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset), tuple(objects))
         seen, earlier, last = _Sampled.of(solved.trajectory, objects), slots, solved
         if seen.margin.min() >= -TOLERANCE and _settled(seen, objects, slots, shot, solved):
             break
     if seen.margin.min() < -TOLERANCE:
         raise _blocked(shot, objects, seen)
     return last
+
+
+def _speed(vehicle) -> float:
+    """The fastest the vehicle flies within its limits, m/s (the horizontal 16-gon's corners at its limit)."""
+    return math.hypot(vehicle.max_horizontal_speed, max(vehicle.max_ascent_speed, vehicle.max_descent_speed))
+
+
+def _reach(objects) -> np.ndarray:
+    """(K, 2, 3) the boxes within which a plan is near each object (grown by its clearance and BAND)."""
+    grow = scene.clearances(objects) + BAND
+    return scene.bounds(objects) + np.array([-1.0, 1.0])[None, :, None] * grow[:, None, None]
+
+
+def reachable(shot: Shot, objects: list[SceneObject], times=None, previous=None) -> list[SceneObject]:
+    """The objects a plan of the shot (at keyframe times `times`) can come near, in their order; after
+    those of `previous` (a search's earlier solve, whose rows refer to them). Between keyframes t
+    apart a vehicle no faster than its limits stays within the ellipsoid of foci those keyframes (give
+    or take STRAY) and string its speed times t: an object whose box is farther from the two than that
+    costs nothing, no sample and no row. A plan that strays farther, missing its keyframes, is
+    checked after its solve (near_path)."""
+    earlier = list(previous.keep_out.objects) if previous is not None and previous.keep_out is not None else []
+    seen = {id(e) for e in earlier}
+    rest = [o for o in objects if id(o) not in seen]
+    if not rest:
+        return earlier
+    times = shot.times if times is None else np.asarray(times, float)
+    points = np.array([k.position for k in shot.keyframes], dtype=float)
+    # (The start and the end, rest to rest: the first keyframe at 0, the last held to the end.)
+    ends = np.concatenate([[0.0], times, [max(shot.duration, times[-1] + shot.keyframes[-1].hold)]])
+    points = np.vstack([points[:1], points, points[-1:]])
+    gap = scene.box_gaps(points, points, _reach(rest))  # (anchors, K)
+    string = _speed(shot.vehicle) * np.diff(ends) + 2 * STRAY
+    near = np.any(gap[:-1] + gap[1:] <= string[:, None], axis=0)
+    return earlier + [o for o, n in zip(rest, near, strict=True) if n]
+
+
+def load(shot: Shot, stages: int) -> tuple[int, int]:
+    """What the scene adds to a plan on `stages` stages, before it is made: the objects it can reach
+    (each sampled at every stage), and the stages near one, object by object (where rows go), taken
+    along the straight legs between the keyframes (give or take STRAY)."""
+    objects = reachable(shot, scene.keep_out(shot.scene))
+    if not objects:
+        return 0, 0
+    t = np.linspace(0.0, shot.duration, stages + 1)
+    points = np.array([k.position for k in shot.keyframes], dtype=float)
+    at = np.column_stack([np.interp(t, shot.times, points[:, i]) for i in range(3)])
+    starts = np.arange(0, stages, CHUNK)
+    lo, hi = np.minimum.reduceat(at, starts, axis=0) - STRAY, np.maximum.reduceat(at, starts, axis=0) + STRAY
+    near = scene.box_gaps(lo, hi, _reach(objects)) <= 0.0  # (chunks, K)
+    return len(objects), int(np.diff(np.r_[starts, stages]) @ near.sum(axis=1))
+
+
+def near_path(traj, objects: list[SceneObject]) -> list[SceneObject]:
+    """Those of `objects` that the trajectory may come near (within BAND of the clearance): boxes round
+    every CHUNK stages of its positions, grown by the way it goes within a stage (no faster than its
+    fastest sample, the velocity being linear in each), against each object's."""
+    if not objects:
+        return []
+    lo, hi = _chunks(traj)
+    near = np.any(scene.box_gaps(lo, hi, _reach(objects)) <= 0.0, axis=0)
+    return [o for o, n in zip(objects, near, strict=True) if n]
+
+
+def _chunks(traj) -> tuple[np.ndarray, np.ndarray]:
+    """(C, 3) lowest and highest corners of boxes holding the trajectory, CHUNK stages each."""
+    p = traj.position
+    starts = np.arange(0, max(len(p) - 1, 1), CHUNK)
+    lo = np.minimum.reduceat(p, starts, axis=0)
+    hi = np.maximum.reduceat(p, starts, axis=0)
+    # each box also holds the stage that leaves it (to the next box's first position)
+    after = p[np.minimum(starts + CHUNK, len(p) - 1)]
+    step = float(np.linalg.norm(traj.velocity, axis=1).max()) * traj.dt
+    return np.minimum(lo, after) - step, np.maximum(hi, after) + step
 
 
 def _settled(seen: _Sampled, objects, slots: Slots, shot: Shot, solved) -> bool:
@@ -352,9 +428,17 @@ def group_object(shot: Shot, group: str) -> SceneObject | None:
 
 
 def closest(traj, objects: list[SceneObject]) -> tuple[scene.Approach, float] | None:
-    """The closest approach of the trajectory sampled finely, and its time; None without objects."""
+    """The closest approach of the trajectory sampled finely, and its time; None without objects.
+    Measured on the objects that may be it: those whose box comes no farther from the boxes round the
+    path (_chunks) than some object is from one of its positions."""
     if not objects:
         return None
+    lo, hi = _chunks(traj)
+    clear = scene.clearances(objects)
+    gap = scene.box_gaps(lo, hi, scene.bounds(objects))
+    least = np.where(gap > 0, gap - clear, -np.inf).min(axis=0)  # (a path inside an object: any depth)
+    most = (scene.signed_distance(traj.position[::CHUNK], objects, grown=False) - clear).min(axis=0)
+    objects = [o for o, m in zip(objects, least <= most.min(), strict=True) if m]
     t = sample_times(traj)
     near = scene.closest_approach(traj.at_time(t).position, objects, legs=False)
     return near, float(t[near.index])

@@ -227,10 +227,13 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
-    objects = scene.keep_out(shot.scene)
-    if not objects:
+    every = scene.keep_out(shot.scene)
+    if not every:
         return solve_qp(qp, shot, times, backend, previous, build_time=build_time)
     from wyfiwyg_cli import keepout
+
+    same_grid = previous is not None and previous.qp.layout.stages == qp.layout.stages
+    objects = keepout.reachable(shot, every, times, previous if same_grid else None)
 
     # Keep-out rows that hold the plan off an object take OSQP hundreds or thousands of iterations,
     # warm-started or not, and leave its polish failing (as a fence the plan leans on does); PIQP
@@ -242,7 +245,17 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
             return solve_qp(q, shot, times, backend, last, warm, build_time)
         return solve_qp(q, shot, times, rounds_backend, last, warm)
 
-    return keepout.solve_clear(shot, objects, qp, solve, previous)
+    while True:
+        if objects:
+            solved = keepout.solve_clear(shot, objects, qp, solve, previous)
+        else:  # every object too far to reach
+            solved = solve_qp(qp, shot, times, backend, previous, build_time=build_time)
+        # A plan that strayed from its keyframes towards objects left out: again, with them.
+        kept = {id(o) for o in objects}
+        strayed = keepout.near_path(solved.trajectory, [o for o in every if id(o) not in kept])
+        if not strayed:
+            return solved
+        objects = objects + strayed
 
 
 def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved | None = None,

@@ -126,9 +126,28 @@ def support(obj: SceneObject, direction) -> float:
 
 def signed_distance(points, objects: list[SceneObject], grown: bool = True) -> np.ndarray:
     """(..., K) signed distance from (..., 3) points to each object, grown by its clearance unless
-    `grown` is false (negative inside)."""
-    d = nearest(points, objects).distance
+    `grown` is false (negative inside). (nearest's distances without its (..., K, 3) points and normals:
+    a finely sampled plan and many objects.)"""
+    p = np.asarray(points, dtype=float)
+    d = np.stack([_NEAREST[o.kind](p, o)[0] for o in objects], axis=-1) if objects else np.zeros(p.shape[:-1] + (0,))
     return d - clearances(objects) if grown else d
+
+
+def bounds(objects: list[SceneObject]) -> np.ndarray:
+    """(K, 2, 3) each object's axis-aligned bounding box: its lowest and highest east, north and up."""
+    half = np.array([np.abs(_axes(o)).T @ (o.size[:2] / 2) if o.kind == "box" else np.full(2, o.radius)
+                     for o in objects]).reshape(-1, 2)
+    half = np.column_stack([half, [o.size[2] / 2 for o in objects]])
+    center = np.array([o.center for o in objects], dtype=float).reshape(-1, 3)
+    return np.stack([center - half, center + half], axis=1)
+
+
+def box_gaps(lo: np.ndarray, hi: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """(C, K) the distance between each of C boxes (corners lo and hi, (C, 3) each) and each of K boxes
+    ((K, 2, 3), as bounds gives them): 0 where they meet. A lower bound of the distance between any
+    two things they hold."""
+    gap = np.maximum(np.maximum(boxes[None, :, 0] - hi[:, None], lo[:, None] - boxes[None, :, 1]), 0.0)
+    return np.linalg.norm(gap, axis=-1)
 
 
 def segment_distance(a, b, objects: list[SceneObject], grown: bool = True) -> tuple[np.ndarray, np.ndarray]:
