@@ -15,7 +15,8 @@ same (rows keep their place and sparsity; only their numbers change).
 Where the plan runs through an object the nearest faces can flip from sample to sample (in at the
 front, out at the back), and between two objects their planes can push opposite ways: such a
 stretch leaves all its objects by one plane (over, under, beside, or along a box's side), the one
-that moves it least within the altitude limits. The first round linearises at the plan without
+that moves it least within the altitude limits (over or under only with room for MARGIN inside
+them). The first round linearises at the plan without
 keep-out (the answer when it keeps every clearance) or, in time optimisation, starts from the
 previous solve's rows. Rounds end when the plan keeps every clearance and planes taken again would
 gain little (SETTLED). A round whose rows no plan can meet is retried asking part of the way, then
@@ -23,6 +24,10 @@ with one plane per stretch; a plan that still cannot keep an object's clearance 
 naming it (exit 2).
 
 The check is the continuous trajectory at SAMPLES times the stage rate.
+
+Only the objects a plan can reach take part (reachable: farther from two keyframes than the vehicle
+flies between them), and a plan that strays to another, missing its keyframes, is made again with it
+(near_path): a scene of thousands of objects far from the path costs nothing.
 """
 
 from __future__ import annotations
