@@ -15,7 +15,8 @@ same (rows keep their place and sparsity; only their numbers change).
 Where the plan runs through an object the nearest faces can flip from sample to sample (in at the
 front, out at the back), and between two objects their planes can push opposite ways: such a
 stretch leaves all its objects by one plane (over, under, beside, or along a box's side), the one
-that moves it least within the altitude limits. The first round linearises at the plan without
+that moves it least within the altitude limits (over or under only with room for MARGIN inside
+them). The first round linearises at the plan without
 keep-out (the answer when it keeps every clearance) or, in time optimisation, starts from the
 previous solve's rows. Rounds end when the plan keeps every clearance and planes taken again would
 gain little (SETTLED). A round whose rows no plan can meet is retried asking part of the way, then
@@ -23,10 +24,15 @@ with one plane per stretch; a plan that still cannot keep an object's clearance 
 naming it (exit 2).
 
 The check is the continuous trajectory at SAMPLES times the stage rate.
+
+Only the objects a plan can reach take part (reachable: farther from two keyframes than the vehicle
+flies between them), and a plan that strays to another, missing its keyframes, is made again with it
+(near_path): a scene of thousands of objects far from the path costs nothing.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 
@@ -46,6 +52,8 @@ MAX_ROUNDS = 8
 SETTLED = 0.02  # of the cost: a plan that planes taken again would improve by less is the last
 PARTIAL = 0.3  # of the way a round asks for again when the full rows leave no plan
 FACING = 0.5  # a box side whose normal is within 60 deg of a stretch's direction of travel faces it
+STRAY = 10.0  # m a plan is taken to pass from its keyframes, in judging which objects it can reach
+CHUNK = 50  # stages per box around the path, in judging which objects it comes near
 
 
 @dataclass
@@ -73,6 +81,7 @@ class Clear:
     slots: Slots
     time: float  # s spent in rounds before the last solve (their builds and solves)
     planes: tuple = ()  # (normals, offsets) of its rows
+    objects: tuple = ()  # the objects its slots' indices refer to (those near enough to the plan)
 
 
 def sample_times(traj) -> np.ndarray:
@@ -122,9 +131,12 @@ def _directions(objects, run: np.ndarray, shot: Shot) -> np.ndarray:
     lo = min(scene.vertical_range(o, o.clearance)[0] for o in objects)
     hi = max(scene.vertical_range(o, o.clearance)[1] for o in objects)
     out = []
-    if hi <= shot.limits.max_altitude:
+    # Over or under only with room for the rows' MARGIN inside the altitude band: a plane that asks
+    # for more than the band allows leaves no plan (the ground under an object whose grown bottom
+    # touches min_altitude, a ceiling within a centimetre of a wall's grown top).
+    if hi + MARGIN <= shot.limits.max_altitude:
         out.append([0.0, 0.0, 1.0])
-    if lo >= shot.limits.min_altitude:
+    if lo - MARGIN >= shot.limits.min_altitude:
         out.append([0.0, 0.0, -1.0])
     chord = run[-1, :2] - run[0, :2]
     length = np.linalg.norm(chord)
@@ -147,7 +159,10 @@ def _stretches(seen: _Sampled, objects, clear: np.ndarray, every: bool = False):
     the back), or inside two clearances whose planes push opposite ways. Yields each one's samples
     and its objects' indices."""
     m = seen.margin
-    inside = m < 0
+    # With `every`, also the samples short of the rows' MARGIN: a plan squeezed between an object's
+    # grown top and a ceiling less than MARGIN above it leaves by another plane (_directions), as a
+    # whole, not by rows over the top that the ceiling leaves no room for.
+    inside = m < (MARGIN if every else 0.0)
     edges = np.flatnonzero(np.diff(np.r_[0, inside.any(axis=1).astype(int), 0]))
     if every and len(edges) > 2:
         # Stretches less than a second apart leave by one plane together: planes of neighbouring
@@ -257,7 +272,7 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
         last = previous
     else:
         last = solve(base, previous if same_grid else None, None)
-        last.keep_out = Clear(0, Slots.of(()), 0.0)
+        last.keep_out = Clear(0, Slots.of(()), 0.0, objects=tuple(objects))
     seen = _Sampled.of(last.trajectory, objects)
     if not reuse and seen.margin.min() >= 0:
         return last
@@ -291,13 +306,86 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
                     slots = _slots_near(seen, objects, dt, n, earlier)
         if solved is None:
             raise _blocked(shot, objects, seen)
-        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset))
+        solved.keep_out = Clear(rounds, slots, round_start - t0, (normal, offset), tuple(objects))
         seen, earlier, last = _Sampled.of(solved.trajectory, objects), slots, solved
         if seen.margin.min() >= -TOLERANCE and _settled(seen, objects, slots, shot, solved):
             break
     if seen.margin.min() < -TOLERANCE:
         raise _blocked(shot, objects, seen)
     return last
+
+
+def _speed(vehicle) -> float:
+    """The fastest the vehicle flies within its limits, m/s (the horizontal 16-gon's corners at its limit)."""
+    return math.hypot(vehicle.max_horizontal_speed, max(vehicle.max_ascent_speed, vehicle.max_descent_speed))
+
+
+def _reach(objects) -> np.ndarray:
+    """(K, 2, 3) the boxes within which a plan is near each object (grown by its clearance and BAND)."""
+    grow = scene.clearances(objects) + BAND
+    return scene.bounds(objects) + np.array([-1.0, 1.0])[None, :, None] * grow[:, None, None]
+
+
+def reachable(shot: Shot, objects: list[SceneObject], times=None, previous=None) -> list[SceneObject]:
+    """The objects a plan of the shot (at keyframe times `times`) can come near, in their order; after
+    those of `previous` (a search's earlier solve, whose rows refer to them). Between keyframes t
+    apart a vehicle no faster than its limits stays within the ellipsoid of foci those keyframes (give
+    or take STRAY) and string its speed times t: an object whose box is farther from the two than that
+    costs nothing, no sample and no row. A plan that strays farther, missing its keyframes, is
+    checked after its solve (near_path)."""
+    earlier = list(previous.keep_out.objects) if previous is not None and previous.keep_out is not None else []
+    seen = {id(e) for e in earlier}
+    rest = [o for o in objects if id(o) not in seen]
+    if not rest:
+        return earlier
+    times = shot.times if times is None else np.asarray(times, float)
+    points = np.array([k.position for k in shot.keyframes], dtype=float)
+    # (The start and the end, rest to rest: the first keyframe at 0, the last held to the end.)
+    ends = np.concatenate([[0.0], times, [max(shot.duration, times[-1] + shot.keyframes[-1].hold)]])
+    points = np.vstack([points[:1], points, points[-1:]])
+    gap = scene.box_gaps(points, points, _reach(rest))  # (anchors, K)
+    string = _speed(shot.vehicle) * np.diff(ends) + 2 * STRAY
+    near = np.any(gap[:-1] + gap[1:] <= string[:, None], axis=0)
+    return earlier + [o for o, n in zip(rest, near, strict=True) if n]
+
+
+def load(shot: Shot, stages: int) -> tuple[int, int]:
+    """What the scene adds to a plan on `stages` stages, before it is made: the objects it can reach
+    (each sampled at every stage), and the stages near one, object by object (where rows go), taken
+    along the straight legs between the keyframes (give or take STRAY)."""
+    objects = reachable(shot, scene.keep_out(shot.scene))
+    if not objects:
+        return 0, 0
+    t = np.linspace(0.0, shot.duration, stages + 1)
+    points = np.array([k.position for k in shot.keyframes], dtype=float)
+    at = np.column_stack([np.interp(t, shot.times, points[:, i]) for i in range(3)])
+    starts = np.arange(0, stages, CHUNK)
+    lo, hi = np.minimum.reduceat(at, starts, axis=0) - STRAY, np.maximum.reduceat(at, starts, axis=0) + STRAY
+    near = scene.box_gaps(lo, hi, _reach(objects)) <= 0.0  # (chunks, K)
+    return len(objects), int(np.diff(np.r_[starts, stages]) @ near.sum(axis=1))
+
+
+def near_path(traj, objects: list[SceneObject]) -> list[SceneObject]:
+    """Those of `objects` that the trajectory may come near (within BAND of the clearance): boxes round
+    every CHUNK stages of its positions, grown by the way it goes within a stage (no faster than its
+    fastest sample, the velocity being linear in each), against each object's."""
+    if not objects:
+        return []
+    lo, hi = _chunks(traj)
+    near = np.any(scene.box_gaps(lo, hi, _reach(objects)) <= 0.0, axis=0)
+    return [o for o, n in zip(objects, near, strict=True) if n]
+
+
+def _chunks(traj) -> tuple[np.ndarray, np.ndarray]:
+    """(C, 3) lowest and highest corners of boxes holding the trajectory, CHUNK stages each."""
+    p = traj.position
+    starts = np.arange(0, max(len(p) - 1, 1), CHUNK)
+    lo = np.minimum.reduceat(p, starts, axis=0)
+    hi = np.maximum.reduceat(p, starts, axis=0)
+    # each box also holds the stage that leaves it (to the next box's first position)
+    after = p[np.minimum(starts + CHUNK, len(p) - 1)]
+    step = float(np.linalg.norm(traj.velocity, axis=1).max()) * traj.dt
+    return np.minimum(lo, after) - step, np.maximum(hi, after) + step
 
 
 def _settled(seen: _Sampled, objects, slots: Slots, shot: Shot, solved) -> bool:
@@ -316,12 +404,29 @@ def _blocked(shot: Shot, objects, seen: _Sampled) -> InputError:
     o = objects[j]
     d = o.clearance + m[i, j]
     where = f"{-d:.2f} m inside it" if d < 0 else f"{d:.2f} m from it"
+    over = over_needs(shot, o)
     # (plan_shot adds the file and the limits in force)
     return InfeasibleError(
         f"scene[{shot.scene.index(o)}] ({o.name}): no trajectory within the limits keeps the {o.clearance:g} m "
-        f"clearance of scene {o.kind} '{o.name}' (the nearest plan found passes {where} at t = {t[i]:.2f} s): "
-        "the only route passes through it; move the keyframes, lower its clearance, widen the limits, or give "
-        "it keep_out: false")
+        f"clearance of scene {o.kind} '{o.name}' (the nearest plan found passes {where} at t = {t[i]:.2f} s"
+        f"{'; ' + over if over else ''}): the only route passes through it; move the keyframes, lower its "
+        "clearance, widen the limits, or give it keep_out: false")
+
+
+def over_needs(shot: Shot, obj: SceneObject) -> str:
+    """Why no plan passes over `obj` (its grown top and the rows' MARGIN above limits.max_altitude),
+    and the ceiling that would let it; "" when one may."""
+    top = scene.vertical_range(obj, obj.clearance)[1] + MARGIN
+    if top <= shot.limits.max_altitude:
+        return ""
+    needed = math.ceil(top * 100 - 1e-6) / 100  # to the centimetre, up
+    return (f"passing over scene {obj.kind} '{obj.name}' needs limits.max_altitude {needed:g} m, {MARGIN * 100:g} cm "
+            f"above its top and its {obj.clearance:g} m clearance, not {shot.limits.max_altitude:g} m")
+
+
+def group_object(shot: Shot, group: str) -> SceneObject | None:
+    """The keep-out object whose rows form the QP's row group `group` (with_rows), or None."""
+    return next((o for o in scene.keep_out(shot.scene) if group == f"keep-out '{o.name}'"), None)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -329,9 +434,17 @@ def _blocked(shot: Shot, objects, seen: _Sampled) -> InputError:
 
 
 def closest(traj, objects: list[SceneObject]) -> tuple[scene.Approach, float] | None:
-    """The closest approach of the trajectory sampled finely, and its time; None without objects."""
+    """The closest approach of the trajectory sampled finely, and its time; None without objects.
+    Measured on the objects that may be it: those whose box comes no farther from the boxes round the
+    path (_chunks) than some object is from one of its positions."""
     if not objects:
         return None
+    lo, hi = _chunks(traj)
+    clear = scene.clearances(objects)
+    gap = scene.box_gaps(lo, hi, scene.bounds(objects))
+    least = np.where(gap > 0, gap - clear, -np.inf).min(axis=0)  # (a path inside an object: any depth)
+    most = (scene.signed_distance(traj.position[::CHUNK], objects, grown=False) - clear).min(axis=0)
+    objects = [o for o, m in zip(objects, least <= most.min(), strict=True) if m]
     t = sample_times(traj)
     near = scene.closest_approach(traj.at_time(t).position, objects, legs=False)
     return near, float(t[near.index])
@@ -345,8 +458,9 @@ def summary_figures(traj, shot: Shot) -> dict:
     return {"min_clearance_m": found[0].distance, "clearance_object": found[0].object.name}
 
 
-def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
-    """Keyframes inside an object's clearance, which the plan keeps out of (so it misses them)."""
+def _inside_clearances(shot: Shot, deeper: float = 1e-9) -> list[tuple]:
+    """(keyframe, object, its distance from the object) for each keyframe more than `deeper` m inside
+    an object's clearance (the object whose clearance it is deepest inside)."""
     objects = scene.keep_out(shot.scene)
     if not objects:
         return []
@@ -354,12 +468,23 @@ def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
     out = []
     for k in shot.keyframes:
         j = int(np.argmin(d[k.index] - scene.clearances(objects)))
-        o = objects[j]
-        if d[k.index, j] < o.clearance - 1e-9:
-            out.append(f"{k.label} is {d[k.index, j]:.2f} m from scene {o.kind} '{o.name}', inside its "
-                       f"{o.clearance:g} m clearance: the plan keeps the clearance and passes "
-                       f"{errors['position_m'][k.index]:.2f} m from the keyframe")
+        if d[k.index, j] < objects[j].clearance - deeper:
+            out.append((k, objects[j], float(d[k.index, j])))
     return out
+
+
+def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
+    """Keyframes inside an object's clearance, which the plan keeps out of (so it misses them)."""
+    return [f"{k.label} is {d:.2f} m from scene {o.kind} '{o.name}', inside its {o.clearance:g} m clearance: the "
+            f"plan keeps the clearance and passes {errors['position_m'][k.index]:.2f} m from the keyframe"
+            for k, o, d in _inside_clearances(shot)]
+
+
+def unreachable_keyframes(shot: Shot, tolerance_m: float) -> list[tuple]:
+    """The keyframes that no timing reaches within `tolerance_m`: deeper inside an object's clearance
+    than that and the keep-out measure (scene.CLEARANCE_TOLERANCE_M) together, since every plan keeps
+    the clearance. (keyframe, object, distance) as _inside_clearances."""
+    return _inside_clearances(shot, tolerance_m + scene.CLEARANCE_TOLERANCE_M)
 
 
 def crossing_warnings(traj, shot: Shot) -> list[str]:

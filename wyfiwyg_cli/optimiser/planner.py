@@ -103,11 +103,14 @@ def binding_limits(qp: QP, sol: Solution, over: np.ndarray, lo: float, hi: float
 
 def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, tol_m, tol_deg,
                     over: np.ndarray) -> list[str]:
+    from wyfiwyg_cli.optimiser import keepout
+
     warnings = []
     touching = (over > -BOUND_TOLERANCE) & (qp.u > qp.l)
     times = shot.times
     missed = missed_mask(errs, tol_m, tol_deg)
     bounds = segment_bounds(shot) if missed.any() else []
+    held = {k.index for k, _, _ in keepout.unreachable_keyframes(shot, tol_m)} if missed.any() else set()
     for k in shot.keyframes:
         if not missed[k.index]:
             continue
@@ -120,12 +123,18 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
         binding = binding_limits(qp, sol, over, lo, hi + k.hold,
                                  ("gimbal pitch range", "gimbal pitch rate") if pitch_only else None)
         if binding:
-            why = f"held back by the {binding[0]} limit"
+            # An object kept out holds the path off where it is, and the vehicle's limits bind on the
+            # way round it: the object is the cause (a wall the ceiling leaves no way over).
+            binding.sort(key=lambda name: keepout.group_object(shot, name) is None)
+            blocker = keepout.group_object(shot, binding[0])
+            note = keepout.over_needs(shot, blocker) if blocker is not None else ""
+            why = f"held back by the {binding[0]} limit" + (f": {note}" if note else "")
         else:
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
+        hint = "" if k.index in held else _time_hint(shot, k, bounds, tol_deg)  # (no timing reaches it)
         warnings.append(
             f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
-            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{_time_hint(shot, k, bounds, tol_deg)}"
+            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
         )
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:
@@ -218,10 +227,13 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
-    objects = scene.keep_out(shot.scene)
-    if not objects:
+    every = scene.keep_out(shot.scene)
+    if not every:
         return solve_qp(qp, shot, times, backend, previous, build_time=build_time)
     from wyfiwyg_cli.optimiser import keepout
+
+    same_grid = previous is not None and previous.qp.layout.stages == qp.layout.stages
+    objects = keepout.reachable(shot, every, times, previous if same_grid else None)
 
     # Keep-out rows that hold the plan off an object take OSQP hundreds or thousands of iterations,
     # warm-started or not, and leave its polish failing (as a fence the plan leans on does); PIQP
@@ -233,7 +245,17 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
             return solve_qp(q, shot, times, backend, last, warm, build_time)
         return solve_qp(q, shot, times, rounds_backend, last, warm)
 
-    return keepout.solve_clear(shot, objects, qp, solve, previous)
+    while True:
+        if objects:
+            solved = keepout.solve_clear(shot, objects, qp, solve, previous)
+        else:  # every object too far to reach
+            solved = solve_qp(qp, shot, times, backend, previous, build_time=build_time)
+        # A plan that strayed from its keyframes towards objects left out: again, with them.
+        kept = {id(o) for o in objects}
+        strayed = keepout.near_path(solved.trajectory, [o for o in every if id(o) not in kept])
+        if not strayed:
+            return solved
+        objects = objects + strayed
 
 
 def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved | None = None,
