@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import SHOTS_DIR, run_cli
-from tests.test_interrupts import ROOT, long_shot, start
+from tests.base.test_interrupts import long_shot, start
+from tests.conftest import ROOT, SHOTS_DIR, run_cli
 
 LINUX = sys.platform.startswith("linux")
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -359,7 +359,7 @@ def test_watch_sees_an_edit_of_what_a_symlink_points_to(tmp_path, how):
 
 @pytest.mark.timeout(120)
 def test_watch_of_a_symlink_re_plans_when_its_target_is_edited(tmp_path):
-    from tests.test_watch_cli import Watcher
+    from tests.watch.test_watch_cli import Watcher
 
     (tmp_path / "shots").mkdir()
     target, link = tmp_path / "shots" / "r.yaml", tmp_path / "link.yaml"
@@ -528,7 +528,7 @@ scene:
 
 def test_a_vehicle_under_a_ground_standing_object_is_refused_saying_so(tmp_path):
     from tests.mav_peer import Peer
-    from tests.test_fly import run
+    from tests.mavlink.test_fly import run
 
     shot = tmp_path / "shed.yaml"
     shot.write_text(HOME_IN_SHED)
