@@ -10,7 +10,7 @@ import math
 import pytest
 
 from tests.mav_peer import Peer
-from tests.test_fly import run, shot_file  # noqa: F401 - the fixture
+from tests.mavlink.test_fly import run, shot_file  # noqa: F401 - the fixture
 from wyfiwyg_cli.export.ardupilot_script import TIMEOUT_MARGIN_S, check_s, script_item, tag_words
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
