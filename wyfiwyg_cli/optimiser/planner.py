@@ -220,13 +220,24 @@ class Solved:
 
 def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: str = "auto",
                   previous: Solved | None = None) -> Solved:
-    """Assemble, solve and verify; with keep-out objects in the scene, in rounds (wyfiwyg_cli.optimiser.keepout)."""
-    from wyfiwyg_cli.shotfile import scene
-
+    """Assemble, solve and verify; with keep-out objects in the scene, in rounds (wyfiwyg_cli.optimiser.keepout),
+    and with a terrain model, in rounds that keep the ground clearance (wyfiwyg_cli.optimiser.ground)."""
     t0 = time.perf_counter()
     qp = build_qp(shot, times, stages)
     build_time = time.perf_counter() - t0
     times = shot.times if times is None else times
+    if shot.terrain is None:
+        return _solve_scene(shot, qp, times, backend, previous, build_time)
+    from wyfiwyg_cli.optimiser import ground
+
+    return ground.solve_above(shot, qp, lambda q, last: _solve_scene(shot, q, times, backend, last or previous,
+                                                                      build_time))
+
+
+def _solve_scene(shot: Shot, qp: QP, times, backend: str, previous: Solved | None, build_time: float) -> Solved:
+    """One solve of `qp`, in rounds that keep the scene's objects out where it has any."""
+    from wyfiwyg_cli.shotfile import scene
+
     every = scene.keep_out(shot.scene)
     if not every:
         return solve_qp(qp, shot, times, backend, previous, build_time=build_time)
@@ -306,7 +317,7 @@ def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved 
 
 
 def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, backend: str = "auto") -> PlanResult:
-    from wyfiwyg_cli.optimiser import keepout
+    from wyfiwyg_cli.optimiser import ground, keepout
 
     precheck(shot)
     try:
@@ -330,6 +341,7 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
         "keyframe_times_s": [float(t) for t in shot.times],
         **metrics.summary_figures(traj, shot),
         **keepout.summary_figures(traj, shot),
+        **ground.summary_figures(traj, shot),
         "solve_time_s": solved.elapsed,
         "solver": {"name": solved.solver.name, "status": sol.status, "iterations": sol.iterations},
         "objective": sol.objective,

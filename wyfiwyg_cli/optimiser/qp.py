@@ -341,6 +341,12 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
     box_rows("gimbal pitch range", lay.x(node, model.PHI_G), n + 1, *veh.gimbal_pitch_range, t_node)
     lim = shot.limits
     box_rows("altitude band", lay.x(node, 2), n + 1, lim.min_altitude, lim.max_altitude, t_node)
+    x_ref = reference(shot, targets, lay, dt)
+    if shot.terrain is not None:  # bounds around the reference path; ground.solve_above takes them again
+        from wyfiwyg_cli.optimiser import ground
+
+        fl = ground.first_floors(shot, x_ref[lay.x(node[:, None], np.arange(2)[None])])
+        box_rows(ground.GROUP, lay.x(node, 2), n + 1, fl.lower, fl.upper, t_node)
     if lim.fence is not None:
         from wyfiwyg_cli.shotfile.polygons import polygon_halfplanes
 
@@ -363,7 +369,7 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
               targets=targets, target_stages=ti, row_group=np.concatenate(row_group),
               row_time=np.concatenate(row_time),
               groups=groups, col_scale=col_scale, cost_rows=R, cost_target=d, cost_weight=weight,
-              x_ref=reference(shot, targets, lay, dt))
+              x_ref=x_ref)
 
 
 def reference(shot: Shot, targets: list[Target], lay: Layout, dt: float) -> np.ndarray:

@@ -22,6 +22,7 @@ from wyfiwyg_cli.shotfile.polygons import (
 )
 from wyfiwyg_cli.shotfile.types import (
     DEFAULT_CLEARANCE,
+    DEFAULT_MAX_ABOVE_GROUND,
     MAX_COORDINATE_M,
     MAX_KEYFRAME_WEIGHT,
     MAX_MAGNITUDE,
@@ -178,8 +179,9 @@ class Checker:
         return str(value)
 
 
-TOP_KEYS = ("version", "name", "origin", "vehicle", "limits", "timing", "weights", "keyframes", "camera", "scene")
-KEYFRAME_KEYS = ("position", "heading", "pitch", "look_at", "time", "turn", "hold", "weight", "name")
+TOP_KEYS = ("version", "name", "origin", "vehicle", "limits", "timing", "weights", "keyframes", "camera", "scene",
+            "terrain")
+KEYFRAME_KEYS = ("position", "heading", "pitch", "look_at", "time", "turn", "hold", "weight", "name", "above_ground")
 
 # Per vehicle key: (lower bound, lower bound open?) in file units; ranges are handled separately.
 _VEHICLE_BOUNDS = {
@@ -244,18 +246,32 @@ def read_vehicle(ch: Checker, value) -> vehicle_mod.Vehicle | None:
     return veh
 
 
-def read_limits(ch: Checker, value, version: int) -> Limits | None:
+def read_limits(ch: Checker, value, version: int, terrain: bool = False) -> Limits | None:
+    """With a terrain model the altitude band defaults to no band at all (a valley or a hillside is
+    below or above the take-off point), and the ground's clearance and max_above_ground bound the plan."""
     path = ("limits",)
+    band = (-MAX_COORDINATE_M, MAX_COORDINATE_M) if terrain else (0.0, 120.0)
+    ground = {"max_above_ground": DEFAULT_MAX_ABOVE_GROUND} if terrain else {}
     if value is None:
-        return Limits()
-    m = ch.mapping(path, value, {"min_altitude", "max_altitude", "fence", "max_distance", "clearance"})
+        return Limits(min_altitude=band[0], max_altitude=band[1], **ground)
+    m = ch.mapping(path, value, {"min_altitude", "max_altitude", "fence", "max_distance", "clearance",
+                                 "ground_clearance", "max_above_ground"})
     if m is None:
         return None
     clearance = DEFAULT_CLEARANCE
     if "clearance" in m:
         clearance = read_clearance(ch, path + ("clearance",), m["clearance"], version)
-    lo = ch.number(path + ("min_altitude",), m.get("min_altitude", 0.0), **COORD_LIMITS)
-    hi = ch.number(path + ("max_altitude",), m.get("max_altitude", 120.0), **COORD_LIMITS)
+    for key in ("ground_clearance", "max_above_ground"):
+        if key in m:
+            if not terrain:
+                ch.p.add(path + (key,), f"{key} needs a terrain model (terrain: PATH, or --terrain)", key=True)
+                continue
+            ground[key] = ch.number(path + (key,), m[key], lo=0, lo_open=key == "max_above_ground",
+                                    **COORD_LIMITS)
+    if any(v is None for v in ground.values()):
+        return None
+    lo = ch.number(path + ("min_altitude",), m.get("min_altitude", band[0]), **COORD_LIMITS)
+    hi = ch.number(path + ("max_altitude",), m.get("max_altitude", band[1]), **COORD_LIMITS)
     if lo is not None and hi is not None and lo >= hi:
         ch.p.add(path, f"limits leave no feasible trajectory: min_altitude {lo:g} >= max_altitude {hi:g}")
     dist = None
@@ -297,7 +313,7 @@ def read_limits(ch: Checker, value, version: int) -> Limits | None:
             return None
     if lo is None or hi is None or lo >= hi or (dist is None and "max_distance" in m) or clearance is None:
         return None
-    return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist, clearance=clearance)
+    return Limits(min_altitude=lo, max_altitude=hi, fence=fence, max_distance=dist, clearance=clearance, **ground)
 
 
 def needs_version_2(ch: Checker, path, version: int, what: str) -> bool:
@@ -436,8 +452,19 @@ def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
     m = ch.mapping(path, raw, set(KEYFRAME_KEYS), required=("position",))
     if m is None:
         return None
-    pos = ch.vector(path + ("position",), m["position"], 3, "[east, north, up] in metres", **COORD_LIMITS) \
-        if "position" in m else None
+    raw_pos = m.get("position")
+    above_ground = None
+    if isinstance(raw_pos, list) and len(raw_pos) == 2 and "above_ground" in m:
+        pos = ch.vector(path + ("position",), raw_pos, 2, "[east, north] in metres", **COORD_LIMITS)
+        pos = np.append(pos, math.nan) if pos is not None else None
+        above_ground = ch.number(path + ("above_ground",), m["above_ground"], **COORD_LIMITS)
+    else:
+        if "above_ground" in m:
+            ch.p.add(path + ("above_ground",), "expected a position of two numbers [east, north] with "
+                     "above_ground, found " + (found_text(raw_pos) if not isinstance(raw_pos, list)
+                                               else f"a list of {len(raw_pos)} numbers"), key=True)
+        what = "[east, north, up] in metres (or [east, north] with above_ground)"
+        pos = ch.vector(path + ("position",), raw_pos, 3, what, **COORD_LIMITS) if "position" in m else None
     heading = pitch = look_at = None
     if "look_at" in m:
         if "heading" in m or "pitch" in m:
@@ -465,7 +492,8 @@ def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
                     position=pos if pos is not None else np.full(3, math.nan),
                     heading_rad=rad(heading), pitch_rad=rad(pitch), time=time if time is not None else math.nan,
                     time_given=time is not None, hold=hold if hold is not None else math.nan,
-                    weight=weight if weight is not None else math.nan, turn=turn, look_at=look_at)
+                    weight=weight if weight is not None else math.nan, turn=turn, look_at=look_at,
+                    above_ground=above_ground)
 
 
 def check_times(kfs: list[Keyframe | None], gap: float | None, problems: Problems) -> None:

@@ -44,9 +44,11 @@ from wyfiwyg_cli.shotfile.types import (
 from wyfiwyg_cli.shotfile.yamlmarks import Marks, load_yaml
 
 
-def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str | None = None) -> Shot:
+def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str | None = None,
+               terrain: str | None = None) -> Shot:
     """Validate parsed YAML and build a Shot. Raises InputError with every problem found. `vehicle`
-    names a profile that replaces the file's own (which is still checked)."""
+    names a profile that replaces the file's own (which is still checked); `terrain` a terrain model
+    that replaces the file's own `terrain` (a path from the current folder, as --terrain gives it)."""
     names = {}
     if isinstance(data, dict) and isinstance(data.get("keyframes"), list):
         for i, k in enumerate(data["keyframes"]):
@@ -77,7 +79,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     if "name" in top:
         name = ch.text(("name",), top["name"]) or name
 
-    origin = None
+    origin, alt_given = None, False
     if "origin" in top:
         o = ch.mapping(("origin",), top["origin"], {"lat", "lon", "alt"}, required=("lat", "lon"))
         if o is not None:
@@ -86,11 +88,18 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             alt = ch.number(("origin", "alt"), o.get("alt", 0.0), **COORD_LIMITS)
             if None not in (lat, lon, alt):
                 origin = Origin(lat, lon, alt)
+            alt_given = "alt" in o
+    terrain_path = terrain
+    if terrain is None and "terrain" in top:
+        given = ch.text(("terrain",), top["terrain"])
+        if given is not None:  # relative to the shot file, as a file's own references are
+            folder = Path(marks.file).parent if marks.file not in ("-", "<string>") else Path()
+            terrain_path = str(folder / given)
 
     veh = read_vehicle(ch, top.get("vehicle"))
     if vehicle is not None:
         veh = vehicle_mod.profile(vehicle)
-    limits = read_limits(ch, top.get("limits"), version)
+    limits = read_limits(ch, top.get("limits"), version, terrain=terrain_path is not None)
 
     timing = Timing()
     if "timing" in top:
@@ -140,6 +149,17 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             problems.add(("keyframes",), f"expected a list of at least 2 keyframes, found {found}")
         else:
             slots = [read_keyframe(ch, i, raw) for i, raw in enumerate(raw_kfs)]
+    ground, ground_alt, warnings = None, None, []
+    if terrain_path is not None and origin is None:
+        problems.add(("terrain",) if "terrain" in top else (), "a terrain model needs the shot's origin: add "
+                     "`origin: {lat: …, lon: …, alt: …}`", key="terrain" in top)
+    elif terrain_path is not None and limits is not None:
+        ground, ground_alt, warnings = _on_the_ground(terrain_path, origin, alt_given, limits, slots, problems)
+    else:
+        for k in slots:
+            if k is not None and k.above_ground is not None:
+                problems.add(("keyframes", k.index, "above_ground"), "above_ground needs a terrain model "
+                             "(terrain: PATH in the shot, or --terrain PATH)", key=True)
     for k in slots:
         if limits is not None and k is not None and np.all(np.isfinite(k.position)):
             why = inside_envelope(limits, k.position)
@@ -152,15 +172,56 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     if resolve_times and slots:
         check_times(slots, timing.min_gap if timing is not None else None, problems)
     problems.raise_if_any()
-    limits, warnings = simplified_fence(limits, slots)
+    limits, fence_warnings = simplified_fence(limits, slots)
 
     shot = Shot(name=name, file=file, vehicle=veh, limits=limits, timing=timing, weights=weights,
                 camera=camera, keyframes=slots, origin=origin, scene=scene, version=version, raw=top, marks=marks,
-                warnings=warnings)
+                warnings=warnings + fence_warnings, terrain=ground, ground_alt=ground_alt)
     _resolve_angles(shot)
     if resolve_times:
         fill_times(shot)
     return shot
+
+
+GROUND_MARGIN_M = 1000.0  # around the keyframes and the take-off point: the approach, the return, overshoot
+
+
+def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, problems: Problems):
+    """The terrain model around the shot, the take-off point's height AMSL, and the warnings: keyframes
+    given above the ground placed, those below the clearance lifted to it, those below the ground
+    reported."""
+    from wyfiwyg_cli.terrain.load import load_terrain
+    from wyfiwyg_cli.terrain.model import Extent
+
+    kfs = [k for k in slots if k is not None and np.all(np.isfinite(k.position[:2]))]
+    en = np.array([[0.0, 0.0]] + [k.position[:2] for k in kfs])
+    ground = load_terrain(path, origin, Extent.around(en[:, 0], en[:, 1], margin=GROUND_MARGIN_M))
+    at_origin = float(ground.height(0.0, 0.0))
+    warnings = []
+    ground_alt = origin.alt if alt_given else at_origin
+    if alt_given and abs(origin.alt - at_origin) > ground.vertical_error_m:
+        warnings.append(f"origin.alt {origin.alt:g} m is {origin.alt - at_origin:+.1f} m from the terrain model's "
+                        f"ground at the origin ({at_origin:.1f} m AMSL), more than the model's own error "
+                        f"({ground.vertical_error_m:g} m): a take-off from a roof, or an origin typed wrong? "
+                        f"`up` is measured from origin.alt")
+    clearance = limits.ground_clearance
+    for k in kfs:
+        under = float(ground.height(k.position[0], k.position[1]))
+        if k.above_ground is not None:
+            if not math.isfinite(k.above_ground):
+                continue
+            k.position[2] = under + k.above_ground - ground_alt
+        above = ground_alt + k.position[2] - under
+        if above < 0:
+            problems.add(("keyframes", k.index, "position"), f"keyframe is {-above:.1f} m below the ground of the "
+                         f"terrain model ({under:.1f} m AMSL there)")
+        elif above < clearance - 1e-9:
+            k.position[2] += clearance - above
+            warnings.append(f"{k.label} lifted by {clearance - above:.2f} m to limits.ground_clearance "
+                            f"({clearance:g} m above the ground)")
+            above = clearance
+        k.above_ground = above
+    return ground, ground_alt, warnings
 
 
 def look_at_angles(position: np.ndarray, target: np.ndarray) -> tuple[float | None, float]:
@@ -249,13 +310,14 @@ def fill_times(shot: Shot) -> None:
         kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + nominal[j - 1]
 
 
-def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None) -> Shot:
+def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None,
+              terrain: str | None = None) -> Shot:
     """Read, validate and resolve a shot file; `vehicle` names a profile to plan it for instead of the
-    file's own."""
+    file's own, `terrain` a terrain model instead of the file's own."""
     file = str(path)
     if text is None:
         text = decode_utf8(read_input(path, "a shot file"), file)
     if not text.strip():
         raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
     data, marks = load_yaml(text, file)
-    return parse_shot(data, marks, vehicle=vehicle)
+    return parse_shot(data, marks, vehicle=vehicle, terrain=terrain)

@@ -23,6 +23,10 @@ NADIR_TOLERANCE = math.radians(0.5)
 DEFAULT_WEIGHTS = {"position": 1000.0, "orientation": 1000.0, "smoothness": 1.0, "time": 1.0}
 DEFAULT_LIMITS = {"min_altitude": 0.0, "max_altitude": 120.0}
 DEFAULT_CLEARANCE = 2.0  # m, version 2: how far the path keeps from every keep-out object
+# m, with a terrain model: how far above the ground the path keeps; SRTM's own heights err by about
+# 10 m (16 m at 90 %), so less than this would trust the model beyond what it knows.
+DEFAULT_GROUND_CLEARANCE = 10.0
+DEFAULT_MAX_ABOVE_GROUND = 120.0  # m, with a terrain model: the rule pilots fly under (120 m, 400 ft)
 VERSIONS = (1, 2)  # version 2: scene boxes and cylinders are keep-out volumes
 DEFAULT_TIMING = {"dt": 0.05, "start": "rest", "end": "rest"}
 
@@ -45,6 +49,8 @@ class Limits:
     fence: np.ndarray | None = None  # (K, 2) east/north, counter-clockwise
     max_distance: float | None = None
     clearance: float = DEFAULT_CLEARANCE  # m, version 2: the scene objects' clearance unless they set one
+    ground_clearance: float = DEFAULT_GROUND_CLEARANCE  # m above the terrain model's ground (with a model)
+    max_above_ground: float | None = None  # m above the model's ground, a hard limit (with a model)
 
     def halfplanes(self) -> tuple[np.ndarray, np.ndarray]:
         """Horizontal envelope as G @ [e, n] <= h: the fence's edges and the distance 16-gon."""
@@ -120,6 +126,7 @@ class Keyframe:
     weight: float = 1.0
     turn: str | None = None
     look_at: np.ndarray | None = None
+    above_ground: float | None = None  # m over the terrain model's ground: as given, then as resolved
 
     @property
     def label(self) -> str:
@@ -142,6 +149,10 @@ class Shot:
     raw: dict = field(default_factory=dict)
     marks: Marks | None = None
     warnings: list[str] = field(default_factory=list)  # about the file as read (plan and validate show them)
+    # The ground (a wyfiwyg_cli.terrain Terrain) when the shot or --terrain names a model, and the take-off
+    # point's height AMSL that `up` is measured from (origin.alt, or the model's ground at the origin).
+    terrain: object | None = None
+    ground_alt: float | None = None
 
     @property
     def times(self) -> np.ndarray:
@@ -201,7 +212,13 @@ class Shot:
             "scene": [_scene_to_dict(o, self.version) for o in self.scene],
         }
         if self.origin is not None:
-            out["origin"] = {"lat": self.origin.lat, "lon": self.origin.lon, "alt": self.origin.alt}
+            alt = self.ground_alt if self.ground_alt is not None else self.origin.alt
+            out["origin"] = {"lat": self.origin.lat, "lon": self.origin.lon, "alt": alt}
+        if self.terrain is not None:
+            out["terrain"] = str(self.terrain.path)
+            out["limits"]["ground_clearance"] = self.limits.ground_clearance
+            if self.limits.max_above_ground is not None:
+                out["limits"]["max_above_ground"] = self.limits.max_above_ground
         return out
 
 
