@@ -15,6 +15,7 @@ PACKAGE = ROOT / "wyfiwyg_cli"
 # Lowest first. Packages on one layer are independent of each other.
 LAYERS = [
     {"base"},
+    {"terrain"},
     {"shotfile"},
     {"optimiser"},
     {"mission"},
