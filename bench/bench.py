@@ -27,7 +27,7 @@ from wyfiwyg_cli.optimiser.solver import PiqpSolver, Solver  # noqa: E402
 from wyfiwyg_cli.shotfile.load import load_shot, parse_shot  # noqa: E402
 from wyfiwyg_cli.shotfile.yamlmarks import Marks  # noqa: E402
 
-AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream", "bench_watch"]
+AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream", "bench_watch", "bench_terrain"]
 
 
 def table(title: str, header: list[str], rows: list[list]) -> str:

@@ -42,8 +42,8 @@ Memory and time. Only the samples under the area are read: an SRTM tile's rows (
 inflated whole, 26 MB at most, to check its CRC), a GeoTIFF's window a band of whole block rows at a
 time, so that a load holds the grid and a band or two, never the window; a window of more than 64 M
 samples is read averaged over 2 x 2 (or more) samples. Measured (bench/bench_terrain.py): a 3" tile
-0.03 s for 10 x 10 km, a 1" one 0.15 s; 3 x 3 km of a 1 GB GeoTIFF at 1 m 0.5 s and 70 MB beside
-GDAL's own 25 MB. Loading a model once per shot and asking it many times is the intended use.
+0.04 s for 10 x 10 km, a 1" one 0.15-0.18 s; 3 x 3 km of a 1 GB GeoTIFF at 1 m 0.5 s and 70 MB beside
+GDAL's own 30 MB. Loading a model once per shot and asking it many times is the intended use.
 
 Errors (each an InputError, exit 2, naming the file): a name that is not a tile's, a size that is not
 1201^2 or 3601^2 samples, a damaged zip, a GeoTIFF without a CRS or one rasterio cannot read, voids
