@@ -40,7 +40,7 @@ def test_key_sets_equal_the_validators():
         assert props["weights"]["properties"][key]["default"] == value
     assert set(props["timing"]["properties"]) == set(types.DEFAULT_TIMING)
     assert set(props["limits"]["properties"]) == {"min_altitude", "max_altitude", "fence", "max_distance",
-                                                  "clearance"}
+                                                  "clearance", "ground_clearance", "max_above_ground"}
     scene_item = props["scene"]["items"]
     assert set(scene_item["properties"]) == {"name", "clearance", "keep_out", *types.SCENE_KINDS}
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tests.conftest import TESTS
+from tests.conftest import ROOT
 from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic
 
-TILE = TESTS / "data" / "terrain" / "S36E149.hgt.zip"  # public domain (NASA SRTM, 3 arc-second)
+TILE = ROOT / "shots" / "terrain" / "S36E149.hgt.zip"  # public domain (NASA SRTM, 3 arc-second)
 CMAC = Origin(-35.363261, 149.165230, 585.0)  # ArduPilot SITL's default home; ground 585 m
 N3 = 1201  # samples a side of a 3 arc-second tile
 WARP_M = 5.0  # pixel of the reprojected GeoTIFFs: fine enough to keep the tile's bilinear ground

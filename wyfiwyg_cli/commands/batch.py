@@ -19,6 +19,7 @@ class PlanJob:
     optimize_time: bool = False
     vehicle: str | None = None  # a profile replacing the shot's own
     fit_timing: bool = False
+    terrain: str | None = None  # a terrain model replacing the shot's own
 
 
 def output_paths(shots: list[str], out: str | None, out_dir: str | None, suffix: str = ".plan.json") -> list[str]:
@@ -47,7 +48,7 @@ def run_job(job: PlanJob) -> dict:
     summary = None
     notes = []
     try:
-        shot = load_shot(job.shot, vehicle=job.vehicle)
+        shot = load_shot(job.shot, vehicle=job.vehicle, terrain=job.terrain)
         if job.optimize_time:
             from wyfiwyg_cli.optimiser.timing import optimize_untimed
 

@@ -11,6 +11,7 @@ from wyfiwyg_cli.commands._common import (
     out_json,
     shown,
     take_stdout,
+    terrain_option,
     warn,
     wrote,
 )
@@ -63,6 +64,7 @@ def command(
     tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="Position tolerance for a missed keyframe.", min=0),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
                                         min=0),
+    terrain: str | None = terrain_option(),
     force_large: bool = force_large_option(),
 ):
     """Globally smooth timing: move keyframes in time to minimise the plan's cost (+ weight x duration)."""
@@ -91,7 +93,7 @@ def command(
     beside = default_out if shot_out == "-" else shot_out
     plan_out = str(Path(beside).parent / (file_stem(beside) + ".plan.json"))
     check_outputs([("the re-timed shot", shot_out), ("its plan", plan_out)], [shot])
-    original = load_shot(shot)
+    original = load_shot(shot, terrain=terrain)
     if feasible:
         from wyfiwyg_cli.optimiser.fit_timing import fit_timing
 

@@ -15,6 +15,7 @@ from wyfiwyg_cli.commands._common import (
     out_json,
     shown,
     take_stdout,
+    terrain_option,
     vehicle_option,
     warn,
     wrote,
@@ -48,7 +49,7 @@ def format_table(summaries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _workers(shots: list[str], wanted: int, vehicle: str | None) -> int:
+def _workers(shots: list[str], wanted: int, vehicle: str | None, terrain: str | None) -> int:
     """Parallel jobs within the cores asked for and the memory there is (the note says when fewer)."""
     if wanted <= 1 or len(shots) <= 1:
         return wanted
@@ -59,7 +60,7 @@ def _workers(shots: list[str], wanted: int, vehicle: str | None) -> int:
     estimates = []
     for s in shots:
         with contextlib.suppress(WyfiwygError):  # its worker reports it
-            estimates.append(shot_estimate(load_shot(s, vehicle=vehicle)))
+            estimates.append(shot_estimate(load_shot(s, vehicle=vehicle, terrain=terrain)))
     workers, note = parallel_jobs(estimates, wanted)
     if note:
         err(note)
@@ -83,6 +84,7 @@ def command(
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Angle tolerance for a missed keyframe.",
                                         min=0),
     vehicle: str | None = vehicle_option(),
+    terrain: str | None = terrain_option(),
     force_large: bool = force_large_option(),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
@@ -99,9 +101,9 @@ def command(
         raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)
     paths = output_paths(shots, output, out_dir)
-    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing)
+    job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing, terrain)
                 for s, p in zip(shots, paths, strict=True)]
-    workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle)
+    workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle, terrain)
     if len(job_list) > 1 and is_terminal() and not as_json:
         from rich.progress import Progress
 

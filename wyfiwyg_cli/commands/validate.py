@@ -2,7 +2,17 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, out, out_json, report_error, shown, warn
+from wyfiwyg_cli.commands._common import (
+    err,
+    handles_errors,
+    note,
+    out,
+    out_json,
+    report_error,
+    shown,
+    terrain_option,
+    warn,
+)
 
 # A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
 # (720 for 72) than meant: validate says so, and accepts it.
@@ -25,6 +35,7 @@ def heading_notes(shot) -> list[tuple[str, str]]:
 def command(
     shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
+    terrain: str | None = terrain_option(),
 ):
     """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
@@ -34,7 +45,7 @@ def command(
     codes, results = [], []
     for path in shots:
         try:
-            shot = load_shot(path)
+            shot = load_shot(path, terrain=terrain)
             precheck(shot)  # what plan refuses before solving, so that a valid shot is one plan takes
         except Exception as exc:  # noqa: BLE001 - one bad file never stops the others
             code = report_error(exc)
@@ -50,9 +61,13 @@ def command(
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
                         "duration_s": shot.duration, "keyframe_times_s": times})
+        heights = ""
+        if shot.terrain is not None:
+            results[-1]["keyframe_above_ground_m"] = [round(k.above_ground, 2) for k in shot.keyframes]
+            heights = f"; above the ground {', '.join(f'{k.above_ground:.1f}' for k in shot.keyframes)} m"
         if not as_json:
             out(shown(f"{path}: ok: '{shot.name}', {len(shot.keyframes)} keyframes, {shot.duration:.2f} s "
-                      f"(times {', '.join(f'{t:g}' for t in times)})"))
+                      f"(times {', '.join(f'{t:g}' for t in times)}{heights})"))
     if as_json:
         out_json(results[0] if len(results) == 1 else results)
     if len(shots) > 1 and not as_json:

@@ -133,6 +133,14 @@ def summary_figures(traj, shot) -> dict:
         return {}
     t, p, above = clearance_along(shot, traj)
     worst = int(np.argmin(above))
-    return {"min_ground_clearance_m": float(above[worst]), "min_ground_clearance_t_s": float(t[worst]),
+    return {"terrain": shot.terrain.description, "min_ground_clearance_m": float(above[worst]),
+            "min_ground_clearance_t_s": float(t[worst]),
             "min_ground_clearance_at_m": [float(p[worst, 0]), float(p[worst, 1])],
-            "max_above_ground_m": float(above.max())}
+            "max_above_ground_m": float(above.max()),
+            "keyframe_above_ground_m": [float(a) for a in keyframe_heights(shot)]}
+
+
+def keyframe_heights(shot) -> np.ndarray:
+    """Each keyframe's height above the model's ground, metres."""
+    p = np.array([k.position for k in shot.keyframes])
+    return shot.ground_alt + p[:, 2] - shot.terrain.height(p[:, 0], p[:, 1])

@@ -45,6 +45,7 @@ def plan_to_dict(result: PlanResult) -> dict:
         "shot": shot.to_dict(),
         "vehicle": {"name": shot.vehicle.name, **shot.vehicle.to_file_dict()},
         "summary": result.summary,
+        **({"terrain": {"path": str(shot.terrain.source), "sha256": shot.terrain.sha256}} if shot.terrain else {}),
         "keyframes": keyframes,
         "samples": traj.to_samples(),
     }
@@ -102,6 +103,7 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
         raise InputError(f"{file}: summary: expected a mapping, found {type(summary).__name__}")
     try:
         shot = parse_shot(data["shot"], Marks(file=file))
+        _same_ground(data, shot, file)
         shot.file = summary.get("file", file)
         traj, notes = verify(data, shot, file, replan=replan, qp=qp)
         shot.vehicle = dataclasses.replace(shot.vehicle, name=data["vehicle"].get("name", shot.vehicle.name))
@@ -114,6 +116,18 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
         raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
     # Its warnings were reported when it was planned; the summary keeps them. This run has none.
     return PlanResult(shot=shot, trajectory=traj, summary=summary, notes=notes)
+
+
+def _same_ground(data: dict, shot, file: str) -> None:
+    """A plan made over a terrain model is read over the same model, or not at all."""
+    record = data.get("terrain")
+    if shot.terrain is None:
+        if record is not None:
+            raise InputError(f"{file}: terrain: the plan records a terrain model its shot does not name")
+        return
+    if not isinstance(record, dict) or record.get("sha256") != shot.terrain.sha256:
+        raise InputError(f"{file}: terrain: the terrain model {shot.terrain.source} is not the one the plan was made "
+                         "on (its files changed since): plan the shot again")
 
 
 def checked_plan_dict(result: PlanResult) -> dict:

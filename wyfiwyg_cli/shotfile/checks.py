@@ -463,7 +463,7 @@ def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
             ch.p.add(path + ("above_ground",), "expected a position of two numbers [east, north] with "
                      "above_ground, found " + (found_text(raw_pos) if not isinstance(raw_pos, list)
                                                else f"a list of {len(raw_pos)} numbers"), key=True)
-        what = "[east, north, up] in metres (or [east, north] with above_ground)"
+        what = "[east, north, up] in metres"
         pos = ch.vector(path + ("position",), raw_pos, 3, what, **COORD_LIMITS) if "position" in m else None
     heading = pitch = look_at = None
     if "look_at" in m:

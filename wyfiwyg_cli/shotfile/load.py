@@ -154,7 +154,13 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
         problems.add(("terrain",) if "terrain" in top else (), "a terrain model needs the shot's origin: add "
                      "`origin: {lat: …, lon: …, alt: …}`", key="terrain" in top)
     elif terrain_path is not None and limits is not None:
-        ground, ground_alt, warnings = _on_the_ground(terrain_path, origin, alt_given, limits, slots, problems)
+        try:
+            ground, ground_alt, warnings = _on_the_ground(terrain_path, origin, alt_given, limits, slots, problems)
+        except InputError as exc:
+            if terrain is not None:  # --terrain: the option's own message
+                raise InputError(f"--terrain: {exc.message}") from None
+            problems.add(("terrain",), exc.message)
+            problems.raise_if_any()
     else:
         for k in slots:
             if k is not None and k.above_ground is not None:

@@ -49,7 +49,10 @@ def shot_schema() -> dict:
         "additionalProperties": False,
         "required": ["position"],
         "properties": {
-            "position": _vec(3, "[east, north, up] metres from the origin", m),
+            "position": {"oneOf": [_vec(3, "[east, north, up] metres from the origin", m),
+                                   _vec(2, "[east, north] metres from the origin, with above_ground", m)]},
+            "above_ground": {**NUM, "description": "with a terrain model and a position [east, north]: metres "
+                             "above the model's ground there"},
             "heading": {**NUM, "description": "camera heading, degrees clockwise from north"},
             "pitch": {**NUM, "minimum": -90, "maximum": 90, "description": "camera pitch, degrees, negative down"},
             "look_at": _vec(3, "[east, north, up] point centred at this keyframe (instead of heading/pitch)", m),
@@ -62,6 +65,9 @@ def shot_schema() -> dict:
             "name": {"type": "string"},
         },
         "not": {"required": ["look_at", "heading"]},
+        "if": {"required": ["above_ground"]},
+        "then": {"properties": {"position": {"maxItems": 2}}},
+        "else": {"properties": {"position": {"minItems": 3}}},
     }
     props = {
         "version": {"enum": list(shot_types.VERSIONS),
@@ -86,8 +92,15 @@ def shot_schema() -> dict:
                 "max_distance": {**NUM, "exclusiveMinimum": 0, "description": "m from the origin (16-gon)"},
                 "clearance": {**_CLEARANCE, "default": shot_types.DEFAULT_CLEARANCE,
                               "description": "version 2: m the path keeps from every keep-out object"},
+                "ground_clearance": {**NUM, "minimum": 0, "default": shot_types.DEFAULT_GROUND_CLEARANCE,
+                                     "description": "with a terrain model: m the path keeps above the ground"},
+                "max_above_ground": {**NUM, "exclusiveMinimum": 0, "default": shot_types.DEFAULT_MAX_ABOVE_GROUND,
+                                     "description": "with a terrain model: m above the ground the path stays "
+                                     "below"},
             },
         },
+        "terrain": {"type": "string", "description": "terrain model relative to the shot file: an SRTM .hgt or "
+                    ".hgt.zip tile, a GeoTIFF, or a folder of them"},
         "timing": {
             "type": "object", "additionalProperties": False,
             "properties": {"dt": {**NUM, "minimum": 0.005, "maximum": 1, "default": 0.05},

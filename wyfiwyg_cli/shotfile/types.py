@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -215,7 +216,7 @@ class Shot:
             alt = self.ground_alt if self.ground_alt is not None else self.origin.alt
             out["origin"] = {"lat": self.origin.lat, "lon": self.origin.lon, "alt": alt}
         if self.terrain is not None:
-            out["terrain"] = str(self.terrain.path)
+            out["terrain"] = str(Path(self.terrain.source).resolve())
             out["limits"]["ground_clearance"] = self.limits.ground_clearance
             if self.limits.max_above_ground is not None:
                 out["limits"]["max_above_ground"] = self.limits.max_above_ground
