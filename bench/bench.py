@@ -239,6 +239,47 @@ def bench_keepout() -> str:
                  ["shot", "stages", "objects", "rounds", "without", "with", "ratio", "closest m"], rows)
 
 
+def relief_shots(duration: float) -> tuple[object, object]:
+    """The synthetic shot over rolling ridges (30 m high, 150 m apart: steeper than most real ground),
+    its keyframes 11 m above the ground under them, so that the clearance binds between them; and the
+    same shot with those heights but no model."""
+    from dataclasses import replace as replaced
+
+    from wyfiwyg_cli.terrain.model import Terrain
+
+    e = np.arange(-1000.0, 1000.01, 10.0)
+    ee, nn = np.meshgrid(e, e)
+    ridges = Terrain.from_grid(500 + 15 * (1 + np.sin(ee / 24.0) * np.cos(nn / 31.0)), 10.0, -1000.0, -1000.0)
+    flat = synthetic_shot(duration, 0.05)
+    for k in flat.keyframes:
+        k.position[2] = float(ridges.height(k.position[0], k.position[1])) - 500 + 11.0
+    over = synthetic_shot(duration, 0.05)
+    for k, f in zip(over.keyframes, flat.keyframes, strict=True):
+        k.position = f.position.copy()
+    over.terrain, over.ground_alt = ridges, 500.0
+    over.limits = replaced(over.limits, min_altitude=-1e4, max_altitude=1e4)
+    return over, flat
+
+
+def bench_ground() -> str:
+    """Plans over a terrain model against the same shots without one."""
+    from wyfiwyg_cli.optimiser import ground
+
+    rows = []
+    for duration, repeats in ((20.0, 7), (180.0, 3)):
+        over, flat = relief_shots(duration)
+        t_on, solved = median_time(lambda s=over: solve_checked(s), repeats)
+        t_off, plain = median_time(lambda s=flat: solve_checked(s), repeats)
+        low = float(ground.clearance_along(over, solved.trajectory)[2].min())
+        low_plain = float(ground.clearance_along(over, plain.trajectory)[2].min())
+        rows.append([f"synthetic {duration:g} s over ridges", solved.qp.layout.stages, f"{t_off * 1e3:.1f}",
+                     f"{t_on * 1e3:.1f}", f"{t_on / t_off:.1f}x",
+                     f"{low:.2f} (clearance {over.limits.ground_clearance:g})", f"{low_plain:.2f}"])
+    return table("Ground: plan over a terrain model against the same shot without one (ms, median); targets: at "
+                 "most 3x, the 20 s shot at most 100 ms", ["shot", "stages", "without", "with", "ratio",
+                                                           "lowest above ground m", "without the model"], rows)
+
+
 def bench_startup() -> str:
     exe = ROOT / ".venv" / "bin" / "wyfiwyg"
     cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "wyfiwyg_cli"]
@@ -269,11 +310,11 @@ def bench_areas() -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="skip the 30 000-stage problems")
-    parser.add_argument("--only", choices=["solver", "bundled", "keepout", "timing", "startup", "areas"],
+    parser.add_argument("--only", choices=["solver", "bundled", "keepout", "ground", "timing", "startup", "areas"],
                         action="append")
     args = parser.parse_args()
     parts = {"solver": lambda: bench_solver(args.quick), "bundled": bench_bundled, "keepout": bench_keepout,
-             "timing": bench_timing, "startup": bench_startup, "areas": bench_areas}
+             "ground": bench_ground, "timing": bench_timing, "startup": bench_startup, "areas": bench_areas}
     print(f"# wyfiwyg benchmarks ({time.strftime('%Y-%m-%d %H:%M')}, {sys.platform}, "
           f"python {sys.version.split()[0]})")
     for name, fn in parts.items():

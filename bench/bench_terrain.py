@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from _common import print_rows  # noqa: E402
 
-TILE = ROOT / "tests" / "data" / "terrain" / "S36E149.hgt.zip"
+TILE = ROOT / "shots" / "terrain" / "S36E149.hgt.zip"
 CMAC = (-35.363261, 149.165230, 585.0)
 SIDE = 16384  # samples a side of the large GeoTIFF: 16384^2 float32 = 1 GiB
 STRIP = 512

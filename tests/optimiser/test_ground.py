@@ -151,3 +151,12 @@ def test_the_terrain_option_gives_one_model_to_a_shot_without_one(tmp_path, cwd)
     r = run_cli("validate", path)
     assert r.exit_code == 2 and "above_ground needs a terrain model" in r.stderr
     assert math.isfinite(load_shot(str(path), terrain=str(TILE)).ground_alt)
+
+
+def test_a_wide_shot_without_a_model_is_told_the_ground_is_flat():
+    def shot(east_m):
+        return parse_shot({"version": 2, "keyframes": [{"position": [0, 0, 20], "heading": 0},
+                                                      {"position": [east_m, 0, 20], "heading": 0}]}, Marks(file="<w>"))
+
+    assert any("no terrain model: the ground is taken as flat" in w for w in shot(1200).warnings)
+    assert not any("terrain" in w for w in shot(900).warnings)

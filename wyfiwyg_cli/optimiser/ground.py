@@ -6,9 +6,10 @@ solve) plus `limits.ground_clearance`, as a lower bound of its altitude; and, wi
 `limits.max_above_ground`, a ceiling: the lowest ground in the disc plus that height. A disc holds the
 node's share of the stage on either side and a margin for how far the next solve may move it, so a
 plan whose nodes stay inside their discs keeps the clearance at every node and between them. After
-each solve the plan is measured at SAMPLES_PER_STAGE points a stage, bilinearly on the model; where
-it moved past its margins or came closer than the clearance, the floors are taken again around the new
-path with wider margins, and the same QP (the same rows, new bounds) is solved warm. The bounds are
+each solve the plan is measured at SAMPLES_PER_STAGE points a stage, bilinearly on the model (as its
+verification measures it); where it came closer than the clearance (its nodes having moved past
+their margins), the floors are taken again around the new path with wider margins, and the same QP
+(the same rows, new bounds) is solved warm. The bounds are
 conservative by at most the ground's slope times the disc's radius (a few metres on a hillside).
 """
 
@@ -23,7 +24,7 @@ from wyfiwyg_cli.base.errors import InfeasibleError
 
 SAMPLES_PER_STAGE = 10
 TOLERANCE_M = 0.05  # the clearance a plan may miss by: the solver's own accuracy, not the model's
-FIRST_MARGIN_M = 10.0  # how far the first solve may move a node from the reference path
+FIRST_MARGIN_M = 3.0  # how far the first solve may move a node from the reference path
 ROUNDS = 8
 GROUP = "ground clearance"
 
@@ -87,10 +88,9 @@ def clearance_along(shot, traj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return t, p, above
 
 
-def _settled(shot, fl: Floors, traj, nodes: np.ndarray) -> bool:
-    moved = np.linalg.norm(nodes[:, :2] - fl.east_north, axis=1)
-    if np.any(moved > fl.margin):
-        return False
+def _settled(shot, traj) -> bool:
+    """Whether the plan keeps the clearance (and max_above_ground) as measured on the model: what its
+    verification checks, whatever its nodes' discs were."""
     _, _, above = clearance_along(shot, traj)
     too_high = (shot.limits.max_above_ground is not None
                 and above.max() > shot.limits.max_above_ground + TOLERANCE_M)
@@ -107,9 +107,9 @@ def solve_above(shot, qp, solve):
         if k:
             qp.l[rows], qp.u[rows] = fl.lower, fl.upper
         solved = solve(qp, previous)
-        nodes = _nodes(qp, solved.solution.x)
-        if _settled(shot, fl, solved.trajectory, nodes):
+        if _settled(shot, solved.trajectory):
             return solved
+        nodes = _nodes(qp, solved.solution.x)
         moved = np.linalg.norm(nodes[:, :2] - fl.east_north, axis=1)
         fl = floors(shot, nodes[:, :2], np.maximum(2 * fl.margin, moved + 1.0))
         previous = solved

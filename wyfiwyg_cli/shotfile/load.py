@@ -162,6 +162,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             problems.add(("terrain",), exc.message)
             problems.raise_if_any()
     else:
+        warnings = _flat_ground_note(slots)
         for k in slots:
             if k is not None and k.above_ground is not None:
                 problems.add(("keyframes", k.index, "above_ground"), "above_ground needs a terrain model "
@@ -189,7 +190,20 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     return shot
 
 
+FLAT_NOTE_SPAN_M = 1000.0  # a shot wider than this without a terrain model is told the ground is flat
 GROUND_MARGIN_M = 1000.0  # around the keyframes and the take-off point: the approach, the return, overshoot
+
+
+def _flat_ground_note(slots) -> list[str]:
+    """Without a model the ground is the take-off point's plane: say so where that is a long way."""
+    en = np.array([k.position[:2] for k in slots if k is not None and np.all(np.isfinite(k.position[:2]))])
+    if len(en) < 2:
+        return []
+    span = float(np.max(np.linalg.norm(en[:, None] - en[None], axis=-1)))
+    if span <= FLAT_NOTE_SPAN_M:
+        return []
+    return [f"the keyframes span {span / 1000:.1f} km and the shot has no terrain model: the ground is taken as "
+            "flat at the take-off height (give one with `terrain: PATH` or --terrain, e.g. an SRTM tile)"]
 
 
 def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, problems: Problems):
