@@ -160,3 +160,20 @@ def test_a_wide_shot_without_a_model_is_told_the_ground_is_flat():
 
     assert any("no terrain model: the ground is taken as flat" in w for w in shot(1200).warnings)
     assert not any("terrain" in w for w in shot(900).warnings)
+
+
+def test_fly_refuses_a_plan_made_without_the_model_that_goes_into_the_hill(tmp_path, cwd):
+    """The failure this removes: a shot flown west of CMAC at 15 m above the take-off point meets the
+    rising ground; planned flat, fly --terrain refuses it at preflight (exit 3), naming where."""
+    flat = tmp_path / "west.yaml"
+    flat.write_text(f"version: 2\norigin: {{lat: {CMAC['lat']}, lon: {CMAC['lon']}, alt: 585}}\nkeyframes:\n"
+                    "  - {position: [0, 0, 15], heading: 270}\n"
+                    "  - {position: [-1500, 0, 15], heading: 270, time: 135}\n", encoding="utf-8")
+    assert run_cli("plan", flat, "-o", "west.plan.json").exit_code == 0
+    r = run_cli("fly", "west.plan.json", "--dry-run", "--mode", "stream", "--terrain", TILE)
+    assert r.exit_code == 3
+    assert "ground clearance: the flight comes" in r.stderr and "m below the terrain model's ground" in r.stderr
+    assert "RTL over the ground" in r.stderr and "RTL_ALT >=" in r.stderr
+    assert run_cli("fly", "west.plan.json", "--dry-run", "--mode", "stream").exit_code == 0  # flat, it passes
+    r = run_cli("fly", ROOT / "shots" / "hillside.yaml", "--dry-run", "--mode", "stream")
+    assert r.exit_code == 0 and "pass     ground clearance" in r.stdout

@@ -18,6 +18,7 @@ from wyfiwyg_cli.commands._common import (
     origin_option,
     out,
     out_json,
+    terrain_option,
     vehicle_option,
     warn,
 )
@@ -51,6 +52,7 @@ def command(
                                             "the shot origin and the vehicle's home, m."),
     origin: str | None = origin_option(),
     vehicle: str | None = vehicle_option(),
+    terrain: str | None = terrain_option(),
     tolerance_m: float = typer.Option(1.0, "--tolerance-m", help="Mission: largest waypoint-engine "
                                       "deviation from the plan, m."),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Mission: largest heading/pitch "
@@ -105,7 +107,8 @@ def command(
 
         check_outputs([("--tlog", str(tlog))], [source])  # before the vehicle is spoken to
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly")
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, origin_for=f"{source}: fly",
+                               terrain=terrain)
     for w in result.warnings:  # a shot planned here; a plan file's were said when it was planned
         warn(source, w)
     for text in result.notes:

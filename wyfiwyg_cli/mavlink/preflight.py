@@ -69,6 +69,8 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
         if flight.end == "rtl":
             checks.append(_rtl_clearance("RTL clearance", flight.setpoints.position[-1:], None, home, flight, info))
         checks.append(_rtl_clearance("failsafe RTL", flight.setpoints.position, flight.setpoints, home, flight, info))
+    if shot.terrain is not None:
+        checks += _ground(shot, flight, info)
     checks.append(_speeds(flight.setpoints, info))
     # A mission played on board is flown by GUIDED's controller, as a stream is.
     control = "stream" if flight.onboard else flight.mode
@@ -248,6 +250,61 @@ def _rtl_clearance(name: str, points, sp, home, flight, info) -> Check:
         fix += " and RTL_CONE_SLOPE 0 (its cone keeps the return lower near home)"
     return Check(name, FAIL, f"an RTL{at} at {param} {alt:g} m{said} crosses {object_words(back.object)}: it needs "
                              f"{fix}")
+
+
+def _height_words(above: float) -> str:
+    return f"{above:.1f} m above" if above >= 0 else f"{-above:.1f} m below"
+
+
+def _ground(shot, flight, info) -> list[Check]:
+    """The flight over the terrain model: the approach and the shot above the ground by the clearance
+    (the climb off the take-off point apart), and an RTL from any point of it, which climbs to the
+    vehicle's RTL altitude above home and flies straight back, above the ground all the way."""
+    from wyfiwyg_cli.mission.route import RTL_DEFAULTS
+
+    sp, terrain, clearance = flight.setpoints, shot.terrain, shot.limits.ground_clearance
+    in_air = np.ones(len(sp.t), bool)
+    for name, a, b in sp.phases:
+        if name == "climb":
+            in_air &= ~((sp.t >= a - 1e-9) & (sp.t <= b + 1e-9))
+    p = sp.position
+    above = shot.ground_alt + p[:, 2] - terrain.height(p[:, 0], p[:, 1])
+    low = int(np.argmin(np.where(in_air, above, np.inf)))
+    tol = 0.05
+    if above[low] >= clearance - tol:
+        flown = Check("ground clearance", PASS, f"the flight keeps {above[low]:.1f} m above the terrain model's "
+                      f"ground (limits.ground_clearance {clearance:g} m)")
+    else:
+        flown = Check("ground clearance", FAIL,
+                      f"the flight comes {_height_words(float(above[low]))} the terrain model's ground at t = "
+                      f"{sp.t[low]:.1f} s "
+                      f"({sp.phase_at(float(sp.t[low]))}, east {p[low, 0]:.0f} m, north {p[low, 1]:.0f} m), under "
+                      f"limits.ground_clearance {clearance:g} m: plan the shot over the model (terrain: PATH, or "
+                      "plan --terrain)")
+    firmware = info.firmware if info is not None else flight.firmware
+    param, alt = info.rtl_altitude if info is not None and info.rtl_altitude is not None else \
+        RTL_DEFAULTS.get(firmware, RTL_DEFAULTS["ardupilot"])
+    home = home_enu(shot, info)
+    every = max(1, int(round(1.0 / max(float(np.median(np.diff(sp.t))), 1e-3))))  # about one point a second
+    start = p[::every]
+    s = np.linspace(0.0, 1.0, 64)
+    line = start[:, None, :2] + s[None, :, None] * (home[None, None, :2] - start[:, None, :2])
+    ground = terrain.height(line[..., 0], line[..., 1]) - shot.ground_alt  # in `up`
+    need = ground.max(axis=1) + clearance - home[2]  # RTL_ALT above home that keeps the clearance
+    cruise = np.maximum(start[:, 2] - home[2], alt)  # it climbs to RTL_ALT, or keeps a higher altitude
+    short = need - cruise
+    worst = int(np.argmax(short))
+    if short[worst] <= tol:
+        rtl = Check("RTL over the ground", PASS, f"{param} {alt:g} m: a return from any point of the flight stays "
+                    f"{clearance:g} m above the terrain model's ground")
+    else:
+        t = float(sp.t[::every][worst])
+        rtl = Check("RTL over the ground", FAIL,
+                    f"an RTL from t = {t:.1f} s ({sp.phase_at(t)}) at {param} {alt:g} m comes under "
+                    f"limits.ground_clearance over the terrain on its way home: it needs {param} >= "
+                    f"{float(need.max()):.0f} m" + (" (or RTL_ALT_TYPE 1, terrain-relative, where the vehicle has "
+                                                   "terrain data)" if param == "RTL_ALT" else ""))
+    return [flown, rtl]
 
 
 def _speeds(sp, info) -> Check:

@@ -153,13 +153,14 @@ def checked_plan_dict(result: PlanResult) -> dict:
 
 def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_m: float = 0.5,
                       tolerance_deg: float = 3.0, vehicle: str | None = None,
-                      origin_for: str | None = None) -> PlanResult:
+                      origin_for: str | None = None, terrain: str | None = None) -> PlanResult:
     """A plan file is read; a shot is loaded and planned (for the profile `vehicle` when given). `origin`
     fills in a missing shot origin; `origin_for` (what needs it) makes a missing one an error before
-    anything is planned."""
+    anything is planned. `terrain` plans a shot over that model; a plan made without one is checked over
+    it (its own model, if it has one, stays)."""
     from wyfiwyg_cli.base.geo import require_origin
     from wyfiwyg_cli.optimiser.planner import plan_shot
-    from wyfiwyg_cli.shotfile.load import load_shot
+    from wyfiwyg_cli.shotfile.load import attach_terrain, load_shot
 
     plan_file = is_plan_file(path)
     if plan_file:
@@ -169,9 +170,11 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
         result = load_plan(path)
         shot = result.shot
     else:
-        shot = load_shot(path, vehicle=vehicle)
+        shot = load_shot(path, vehicle=vehicle, terrain=terrain)
     if origin is not None and shot.origin is None:
         shot.origin = origin
+    if terrain is not None and shot.terrain is None:
+        attach_terrain(shot, terrain)
     if origin_for is not None:
         require_origin(shot.origin, origin_for)
     if not plan_file:

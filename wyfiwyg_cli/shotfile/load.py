@@ -194,6 +194,22 @@ FLAT_NOTE_SPAN_M = 1000.0  # a shot wider than this without a terrain model is t
 GROUND_MARGIN_M = 1000.0  # around the keyframes and the take-off point: the approach, the return, overshoot
 
 
+def attach_terrain(shot: Shot, path: str) -> None:
+    """A terrain model for the checks of a shot planned without one (`fly --terrain` of such a plan):
+    the keyframes stay where they are; `up` is from origin.alt."""
+    from wyfiwyg_cli.terrain.load import load_terrain
+    from wyfiwyg_cli.terrain.model import Extent
+
+    if shot.origin is None:
+        raise InputError("--terrain: a terrain model needs the shot's origin (add one, or pass --origin)")
+    en = np.array([[0.0, 0.0]] + [k.position[:2] for k in shot.keyframes])
+    try:
+        shot.terrain = load_terrain(path, shot.origin, Extent.around(en[:, 0], en[:, 1], margin=GROUND_MARGIN_M))
+    except InputError as exc:
+        raise InputError(f"--terrain: {exc.message}") from None
+    shot.ground_alt = shot.origin.alt
+
+
 def _flat_ground_note(slots) -> list[str]:
     """Without a model the ground is the take-off point's plane: say so where that is a long way."""
     en = np.array([k.position[:2] for k in slots if k is not None and np.all(np.isfinite(k.position[:2]))])
