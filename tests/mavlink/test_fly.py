@@ -220,6 +220,7 @@ def test_preflight_flags_the_fence_and_band():
         origin = Origin(*EKF)
         vehicle = VEHICLE
         limits = Limits(min_altitude=5.0, max_altitude=20.0, max_distance=30.0)
+        terrain = None
 
     traj = line(duration=2.0, start=(0.0, 0.0, 10.0), vel=(20.0, 0.0, 10.0))  # ends 40 m out, 30 m up
     sp = legs.approach(VEHICLE, np.zeros(3), 0.5, traj, 10.0).then(legs.from_trajectory(traj, 10.0))
@@ -427,6 +428,7 @@ def test_endurance_counts_the_approach_and_the_return():
         origin = Origin(*EKF)
         vehicle = short
         limits = Limits()
+        terrain = None
 
     traj = line(duration=10.0, start=(0.0, 100.0, 20.0), vel=(0.0, 1.0, 0.0))
     sp = legs.approach(short, np.zeros(3), 0.5, traj, 10.0).then(legs.from_trajectory(traj, 10.0))
