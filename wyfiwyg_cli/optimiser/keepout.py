@@ -37,7 +37,6 @@ import time
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.sparse as sp
 
 from wyfiwyg_cli.base.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.optimiser import model
@@ -214,9 +213,11 @@ def _planes(seen: _Sampled, objects, slots: Slots, shot: Shot,
     return normal, offset, np.einsum("si,si->s", normal, p) - offset
 
 
-def _rows(qp, slots: Slots, normal: np.ndarray, mass: float) -> sp.csc_matrix:
+def _rows(qp, slots: Slots, normal: np.ndarray, mass: float):
     """The rows n . (r_i + v_i tau + F_i tau^2 / (2 m)), all nine entries stored (zeros too) so that
     the sparsity pattern depends on the slots only."""
+    import scipy.sparse as sp  # here: the memory estimate of `validate` uses this module, not its rows
+
     lay = qp.layout
     s = len(slots.stage)
     cols = np.concatenate([lay.x(slots.stage[:, None], np.arange(3)), lay.x(slots.stage[:, None], 4 + np.arange(3)),
@@ -228,6 +229,8 @@ def _rows(qp, slots: Slots, normal: np.ndarray, mass: float) -> sp.csc_matrix:
 
 def with_rows(base, slots: Slots, normal, offset, objects, mass):
     """The QP with keep-out rows appended (a group per object, named in limit warnings)."""
+    import scipy.sparse as sp
+
     lower = offset - normal @ model.GRAVITY * slots.tau**2 / 2
     groups = list(base.groups)
     group_of = []
