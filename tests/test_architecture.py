@@ -87,11 +87,11 @@ def test_no_import_runs_up_a_layer_or_across_one():
     assert not upward, "\n".join(sorted(upward))
 
 
-def test_no_import_circles():
-    g = graph()
-    index, low, on_stack, stack, circles = {}, {}, set(), [], []
+def circles(g: dict[str, set[str]]) -> list[list[str]]:
+    """The import graph's circles: its strongly connected components of more than one module (Tarjan)."""
+    index, low, on_stack, stack, found = {}, {}, set(), [], []
 
-    def visit(v):  # Tarjan's strongly connected components
+    def visit(v):
         index[v] = low[v] = len(index)
         stack.append(v)
         on_stack.add(v)
@@ -110,12 +110,17 @@ def test_no_import_circles():
                 if w == v:
                     break
             if len(component) > 1:
-                circles.append(sorted(component))
+                found.append(sorted(component))
 
     for v in sorted(g):
         if v not in index:
             visit(v)
-    assert not circles, "\n".join(" <-> ".join(c) for c in circles)
+    return found
+
+
+def test_no_import_circles():
+    found = circles(graph())
+    assert not found, "\n".join(" <-> ".join(c) for c in found)
 
 
 def test_the_checks_see_an_upward_import_and_a_circle(tmp_path):
@@ -125,6 +130,8 @@ def test_the_checks_see_an_upward_import_and_a_circle(tmp_path):
     known = modules()
     assert imports(probe, known) == {"wyfiwyg_cli.mavlink.link"}
     assert layer("wyfiwyg_cli.mavlink.link") > layer("wyfiwyg_cli.shotfile.scene")
+    assert circles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": set()}) == []
 
 
 def test_architecture_page_names_every_package():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import logging
 import re
 import sys
 import traceback
@@ -65,18 +64,20 @@ def err(message: str = "") -> None:
     typer.echo(shown(message, newlines=True), err=True)
 
 
-class _DebugLog(logging.Handler):
-    """The library's debug log (what a solver printed) on stderr, where our own messages go."""
-
-    def emit(self, record: logging.LogRecord) -> None:
-        err(self.format(record))
-
-
 def show_debug_log(debug: bool) -> None:
-    """--debug shows the package's debug log; without it, nothing below a warning."""
+    """--debug shows the package's debug log (what a solver printed) on stderr, where our own messages
+    go; without it, nothing below a warning. Without --debug, and before anything has logged, logging
+    is not imported: Python's default already drops the debug log, and start-up stays short."""
+    if not debug and "logging" not in sys.modules:
+        return
+    import logging
+
     log = logging.getLogger("wyfiwyg_cli")
-    if not any(isinstance(h, _DebugLog) for h in log.handlers):
-        log.addHandler(_DebugLog())
+    if not any(getattr(h, "wyfiwyg_debug", False) for h in log.handlers):
+        handler = logging.Handler()
+        handler.emit = lambda record: err(handler.format(record))
+        handler.wyfiwyg_debug = True
+        log.addHandler(handler)
     log.setLevel(logging.DEBUG if debug else logging.WARNING)
 
 

@@ -105,15 +105,19 @@ def _home(shot, info, limit: float) -> Check:
     return Check(name, PASS if dist <= limit else FAIL, detail)
 
 
-def _band(shot, sp) -> Check:
-    lim = shot.limits
-    tol = BAND_TOLERANCE * (lim.max_altitude - lim.min_altitude)
-    # The vertical climb from the take-off point necessarily starts below a band that is off the ground.
+def _in_air(sp) -> np.ndarray:
+    """The setpoints off the take-off climb, which necessarily starts on the ground, below any band."""
     in_air = np.ones(len(sp.t), bool)
     for name, a, b in sp.phases:
         if name == "climb":
             in_air &= ~((sp.t >= a - 1e-9) & (sp.t <= b + 1e-9))
-    up = sp.position[in_air, 2]
+    return in_air
+
+
+def _band(shot, sp) -> Check:
+    lim = shot.limits
+    tol = BAND_TOLERANCE * (lim.max_altitude - lim.min_altitude)
+    up = sp.position[_in_air(sp), 2]
     low, high = float(np.min(up)), float(np.max(up))
     ok = low >= lim.min_altitude - tol and high <= lim.max_altitude + tol
     return Check("altitude band", PASS if ok else FAIL,
@@ -261,15 +265,12 @@ def _ground(shot, flight, info) -> list[Check]:
     (the climb off the take-off point apart), and an RTL from any point of it, which climbs to the
     vehicle's RTL altitude above home and flies straight back, above the ground all the way."""
     from wyfiwyg_cli.mission.route import RTL_DEFAULTS
+    from wyfiwyg_cli.optimiser.ground import height_above
 
     sp, terrain, clearance = flight.setpoints, shot.terrain, shot.limits.ground_clearance
-    in_air = np.ones(len(sp.t), bool)
-    for name, a, b in sp.phases:
-        if name == "climb":
-            in_air &= ~((sp.t >= a - 1e-9) & (sp.t <= b + 1e-9))
     p = sp.position
-    above = shot.ground_alt + p[:, 2] - terrain.height(p[:, 0], p[:, 1])
-    low = int(np.argmin(np.where(in_air, above, np.inf)))
+    above = height_above(shot, p)
+    low = int(np.argmin(np.where(_in_air(sp), above, np.inf)))
     tol = 0.05
     if above[low] >= clearance - tol:
         flown = Check("ground clearance", PASS, f"the flight keeps {above[low]:.1f} m above the terrain model's "

@@ -31,12 +31,10 @@ GROUP = "ground clearance"
 
 @dataclass
 class Floors:
-    """Bounds on each node's `up`, and the horizontal positions and margins they hold for."""
+    """Bounds on each node's `up`."""
 
     lower: np.ndarray  # (n + 1,) m, ENU up
     upper: np.ndarray  # (n + 1,) m, ENU up (inf without max_above_ground)
-    east_north: np.ndarray  # (n + 1, 2) where the discs are centred
-    margin: np.ndarray  # (n + 1,) m a node may move from its centre and keep its bounds
 
 
 def _stencil(radius: float, step: float) -> np.ndarray:
@@ -73,19 +71,23 @@ def floors(shot, east_north: np.ndarray, margin: np.ndarray) -> Floors:
     lower = lo - shot.ground_alt + limits.ground_clearance
     upper = (hi - shot.ground_alt + limits.max_above_ground if limits.max_above_ground is not None
              else np.full(len(lo), np.inf))
-    return Floors(lower, upper, east_north.copy(), np.asarray(margin, float).copy())
+    return Floors(lower, upper)
 
 
 def first_floors(shot, reference_east_north: np.ndarray) -> Floors:
     return floors(shot, reference_east_north, np.full(len(reference_east_north), FIRST_MARGIN_M))
 
 
+def height_above(shot, p: np.ndarray) -> np.ndarray:
+    """How far ENU points (..., 3) are above the shot's terrain model, metres."""
+    return shot.ground_alt + p[..., 2] - shot.terrain.height(p[..., 0], p[..., 1])
+
+
 def clearance_along(shot, traj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Times, ENU positions and heights above the ground at SAMPLES_PER_STAGE points a stage."""
     t = np.arange(traj.stages * SAMPLES_PER_STAGE + 1) * (traj.dt / SAMPLES_PER_STAGE)
     p = traj.at_time(t).position
-    above = shot.ground_alt + p[:, 2] - shot.terrain.height(p[:, 0], p[:, 1])
-    return t, p, above
+    return t, p, height_above(shot, p)
 
 
 def _settled(shot, traj) -> bool:
@@ -101,17 +103,18 @@ def solve_above(shot, qp, solve):
     """Solve `qp` (built with the ground's rows, one per node) in rounds until the plan keeps the
     ground clearance; `solve(qp, previous)` is one solve with the scene's objects kept out."""
     rows = np.flatnonzero(qp.row_group == qp.groups.index(GROUP))
-    fl = first_floors(shot, _nodes(qp)[:, :2])
+    # build_qp took the first floors around the reference path, FIRST_MARGIN_M wide
+    centres = _nodes(qp)[:, :2]
+    margin = np.full(len(centres), FIRST_MARGIN_M)
     previous = None
-    for k in range(ROUNDS):
-        if k:
-            qp.l[rows], qp.u[rows] = fl.lower, fl.upper
+    for _ in range(ROUNDS):
         solved = solve(qp, previous)
         if _settled(shot, solved.trajectory):
             return solved
-        nodes = _nodes(qp, solved.solution.x)
-        moved = np.linalg.norm(nodes[:, :2] - fl.east_north, axis=1)
-        fl = floors(shot, nodes[:, :2], np.maximum(2 * fl.margin, moved + 1.0))
+        nodes = _nodes(qp, solved.solution.x)[:, :2]
+        margin = np.maximum(2 * margin, np.linalg.norm(nodes - centres, axis=1) + 1.0)
+        fl = floors(shot, nodes, margin)
+        qp.l[rows], qp.u[rows], centres = fl.lower, fl.upper, nodes
         previous = solved
     t, p, above = clearance_along(shot, solved.trajectory)
     worst = int(np.argmin(above))
@@ -142,5 +145,4 @@ def summary_figures(traj, shot) -> dict:
 
 def keyframe_heights(shot) -> np.ndarray:
     """Each keyframe's height above the model's ground, metres."""
-    p = np.array([k.position for k in shot.keyframes])
-    return shot.ground_alt + p[:, 2] - shot.terrain.height(p[:, 0], p[:, 1])
+    return height_above(shot, np.array([k.position for k in shot.keyframes]))

@@ -5,6 +5,8 @@ times at cruise pace)."""
 from __future__ import annotations
 
 import math
+import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -197,17 +199,37 @@ GROUND_MARGIN_M = 1000.0  # around the keyframes and the take-off point: the app
 def attach_terrain(shot: Shot, path: str) -> None:
     """A terrain model for the checks of a shot planned without one (`fly --terrain` of such a plan):
     the keyframes stay where they are; `up` is from origin.alt."""
-    from wyfiwyg_cli.terrain.load import load_terrain
-    from wyfiwyg_cli.terrain.model import Extent
-
     if shot.origin is None:
         raise InputError("--terrain: a terrain model needs the shot's origin (add one, or pass --origin)")
-    en = np.array([[0.0, 0.0]] + [k.position[:2] for k in shot.keyframes])
     try:
-        shot.terrain = load_terrain(path, shot.origin, Extent.around(en[:, 0], en[:, 1], margin=GROUND_MARGIN_M))
+        shot.terrain = _ground_around(path, shot.origin, shot.keyframes)
     except InputError as exc:
         raise InputError(f"--terrain: {exc.message}") from None
     shot.ground_alt = shot.origin.alt
+
+
+def _ground_around(path: str, origin: Origin, keyframes):
+    """The terrain model over the keyframes and the take-off point, GROUND_MARGIN_M around them. A
+    plan's verification reads its shot again at once: an unchanged file gives the same model."""
+    from wyfiwyg_cli.terrain.load import load_terrain
+    from wyfiwyg_cli.terrain.model import Extent
+
+    en = np.array([[0.0, 0.0]] + [k.position[:2] for k in keyframes])
+    extent = Extent.around(en[:, 0], en[:, 1], margin=GROUND_MARGIN_M)
+    try:
+        st = os.stat(path)
+    except OSError:  # the reader says what is wrong
+        st = None
+    if st is None or not stat.S_ISREG(st.st_mode):  # a folder's files may change under an unchanged folder
+        return load_terrain(path, origin, extent)
+    key = (str(Path(path).resolve()), st.st_size, st.st_mtime_ns, origin, extent)
+    if key not in _GROUNDS:
+        _GROUNDS.clear()  # one model at a time: a batch plans its shots in separate processes
+        _GROUNDS[key] = load_terrain(path, origin, extent)
+    return _GROUNDS[key]
+
+
+_GROUNDS: dict = {}  # the last file's model, while its size and time stay (a Terrain is read-only)
 
 
 def _flat_ground_note(slots) -> list[str]:
@@ -226,12 +248,8 @@ def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, pr
     """The terrain model around the shot, the take-off point's height AMSL, and the warnings: keyframes
     given above the ground placed, those below the clearance lifted to it, those below the ground
     reported."""
-    from wyfiwyg_cli.terrain.load import load_terrain
-    from wyfiwyg_cli.terrain.model import Extent
-
     kfs = [k for k in slots if k is not None and np.all(np.isfinite(k.position[:2]))]
-    en = np.array([[0.0, 0.0]] + [k.position[:2] for k in kfs])
-    ground = load_terrain(path, origin, Extent.around(en[:, 0], en[:, 1], margin=GROUND_MARGIN_M))
+    ground = _ground_around(path, origin, kfs)
     at_origin = float(ground.height(0.0, 0.0))
     warnings = []
     ground_alt = origin.alt if alt_given else at_origin
