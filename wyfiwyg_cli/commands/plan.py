@@ -23,10 +23,10 @@ from wyfiwyg_cli.commands._common import (
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
-    ("pos err m", "max_position_error_m", "{:.3f}"), ("head err", "max_heading_error_deg", "{:.2f}"),
-    ("pitch err", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
-    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed", "horizontal", "{:.1f}/{:g}"),
-    ("climb", "ascent", "{:.1f}/{:g}"), ("descent", "descent", "{:.1f}/{:g}"),
+    ("pos err m", "max_position_error_m", "{:.3f}"), ("head err deg", "max_heading_error_deg", "{:.2f}"),
+    ("pitch err deg", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
+    ("ang jerk deg/s3", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed m/s", "horizontal", "{:.1f}/{:g}"),
+    ("climb m/s", "ascent", "{:.1f}/{:g}"), ("descent m/s", "descent", "{:.1f}/{:g}"),
     ("force use", "max_force_use", "{:.2f}"), ("solve ms", "solve_time_s", "{:.0f}"),
 ]
 
