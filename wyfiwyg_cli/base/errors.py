@@ -7,11 +7,13 @@ class WyfiwygError(Exception):
     """Base of every error the tool raises on purpose."""
 
     exit_code = 1
+    code = "failure"  # its diagnostics' code when it was raised without any (base/diagnostics.py)
 
-    def __init__(self, message: str, problems: list[str] | None = None):
+    def __init__(self, message: str, problems: list[str] | None = None, diagnostics: list | None = None):
         super().__init__(message)
         self.message = message
         self.problems = problems or []
+        self.diagnostics = diagnostics or []  # base.diagnostics.Diagnostic, one per problem
 
     def lines(self) -> list[str]:
         """What the user is shown, one line per problem."""
@@ -22,16 +24,20 @@ class InputError(WyfiwygError):
     """Bad input or usage (exit 2): a malformed file, a bad option, colliding outputs."""
 
     exit_code = 2
+    code = "bad-input"
 
 
 class InfeasibleError(InputError):
     """Limits that leave no feasible trajectory (exit 2, naming the limits)."""
+
+    code = "infeasible"
 
 
 class ResultError(WyfiwygError):
     """Valid input whose result misses what it must (exit 3): strict misses, tolerances, preflight."""
 
     exit_code = 3
+    code = "result"
 
 
 class SolverError(WyfiwygError):

@@ -32,6 +32,37 @@ def terrain_option():
                         "folder of them) instead of the shot's own `terrain`.")
 
 
+def format_option(command: str):
+    """--format github, of validate and plan: the results as GitHub Actions annotations on stdout."""
+    return typer.Option("text", "--format", callback=_one_of("text", "github"),
+                        help=f"text (default), or github: every problem and warning as a GitHub Actions "
+                        f"workflow command on stdout, shown on its line of the shot file (instead of {command}'s "
+                        "results; not with --json).")
+
+
+def _one_of(*choices: str):
+    def check(value: str) -> str:
+        if value not in choices:
+            raise typer.BadParameter(f"expected one of {', '.join(choices)}, found {value!r}")
+        return value
+
+    return check
+
+
+def annotations(fmt: str, as_json: bool) -> bool:
+    """Whether stdout takes GitHub annotations (--format github), which --json would share it with."""
+    if fmt == "github" and as_json:
+        from wyfiwyg_cli.base.errors import InputError
+
+        raise InputError("--format github and --json: both would be written to stdout; give one")
+    return fmt == "github"
+
+
+def print_annotations(diagnostics) -> None:
+    for d in diagnostics:
+        out(d.github())
+
+
 def _force_large(value: bool) -> bool:
     budget.configure(force=value, notify=err)
     return value

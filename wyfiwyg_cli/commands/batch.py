@@ -38,31 +38,34 @@ def output_paths(shots: list[str], out: str | None, out_dir: str | None, suffix:
 
 
 def run_job(job: PlanJob) -> dict:
-    """Plan one shot and write its plan file; never raises (the result says what happened)."""
+    """Plan one shot and write its plan file; never raises (the result says what happened, its
+    `diagnostics` every warning, note and problem as records)."""
+    from wyfiwyg_cli.base.diagnostics import Coded, Diagnostic, of_error
     from wyfiwyg_cli.base.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.base.fileio import write_json_atomic
     from wyfiwyg_cli.optimiser.planfile import checked_plan_dict
     from wyfiwyg_cli.optimiser.planner import missed_keyframes, plan_shot
+    from wyfiwyg_cli.shotfile.checks import shot_diagnostics
     from wyfiwyg_cli.shotfile.load import load_shot
 
     summary = None
-    notes = []
+    notes, found = [], []
     try:
         shot = load_shot(job.shot, vehicle=job.vehicle, terrain=job.terrain)
         if job.optimize_time:
             from wyfiwyg_cli.optimiser.timing import optimize_untimed
 
             retimed = optimize_untimed(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
-            notes.append(f"--optimize-time: {retimed.change()}")
+            notes.append(Coded("retimed", f"--optimize-time: {retimed.change()}"))
             # The re-timed shot's plan was made by the optimisation already.
             result = retimed.after
         elif job.fit_timing:
             from wyfiwyg_cli.optimiser.fit_timing import fit_timing
 
             fitted = fit_timing(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
-            notes.append(f"--fit-timing: {fitted.change()}")
-            notes += [f"--fit-timing: {s.first} -> {s.last} {s.asked_s:.3f} -> {s.needed_s:.3f} s ({s.why})"
-                      for s in fitted.segments if s.needed_s > s.asked_s]
+            notes.append(Coded("retimed", f"--fit-timing: {fitted.change()}"))
+            notes += [Coded("retimed", f"--fit-timing: {s.first} -> {s.last} {s.asked_s:.3f} -> {s.needed_s:.3f} s "
+                            f"({s.why})") for s in fitted.segments if s.needed_s > s.asked_s]
             result = fitted.after
         else:
             result = plan_shot(shot, tolerance_m=job.tolerance_m, tolerance_deg=job.tolerance_deg)
@@ -70,18 +73,21 @@ def run_job(job: PlanJob) -> dict:
         write_json_atomic(job.out, checked_plan_dict(result))
         summary = dict(result.summary)
         summary["output"] = job.out
+        found = shot_diagnostics(result.shot, notes) + shot_diagnostics(result.shot, result.warnings)
         if job.strict:
             missed = missed_keyframes(result, job.tolerance_m, job.tolerance_deg)
             if missed:
-                raise ResultError(f"{job.shot}: --strict: {', '.join(missed)} missed beyond the tolerance "
-                                  f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
-        return {"ok": True, "summary": summary, "notes": notes}
+                message = (f"{job.shot}: --strict: {', '.join(missed)} missed beyond the tolerance "
+                           f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
+                raise ResultError(message, diagnostics=[Diagnostic("keyframe-missed-strict", "error", message)])
+        return {"ok": True, "summary": summary, "notes": notes, "diagnostics": [d.to_dict() for d in found]}
     except WyfiwygError as exc:
+        found += of_error(exc, job.shot)
         return {"ok": False, "file": job.shot, "error": exc.lines(), "exit_code": exc.exit_code,
-                "summary": summary, "notes": notes}
+                "summary": summary, "notes": notes, "diagnostics": [d.to_dict() for d in found]}
     except Exception as exc:  # noqa: BLE001 - a worker must report, not die
         return {"ok": False, "file": job.shot, "error": [f"internal error: {type(exc).__name__}: {exc}"],
-                "exit_code": 1}
+                "exit_code": 1, "diagnostics": [d.to_dict() for d in of_error(exc, job.shot)]}
     except KeyboardInterrupt as exc:
         from wyfiwyg_cli.base.interrupt import end_worker_process
 

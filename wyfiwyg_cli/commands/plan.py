@@ -6,13 +6,16 @@ import os
 import typer
 
 from wyfiwyg_cli.commands._common import (
+    annotations,
     err,
     force_large_option,
+    format_option,
     handles_errors,
     is_terminal,
     note,
     out,
     out_json,
+    print_annotations,
     shown,
     take_stdout,
     terrain_option,
@@ -86,6 +89,7 @@ def command(
     vehicle: str | None = vehicle_option(),
     terrain: str | None = terrain_option(),
     force_large: bool = force_large_option(),
+    fmt: str = format_option("plan"),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
     from wyfiwyg_cli.base.errors import worst_exit_code
@@ -100,6 +104,7 @@ def command(
 
         raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)
+    github = annotations(fmt, as_json)
     paths = output_paths(shots, output, out_dir)
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing, terrain)
                 for s, p in zip(shots, paths, strict=True)]
@@ -117,7 +122,7 @@ def command(
     for r in results:
         if r["ok"] or r.get("summary"):
             summaries.append(r["summary"])
-            listing.append(r["summary"])
+            listing.append({**r["summary"], "diagnostics": r["diagnostics"]})
             for text in r["notes"]:
                 note(r["summary"]["file"], text)
             for w in r["summary"]["warnings"]:
@@ -127,10 +132,15 @@ def command(
             for line in r["error"]:
                 err(line if line.startswith("error") else f"error: {line}")
             if not r.get("summary"):
-                listing.append({"file": r["file"], "error": "; ".join(r["error"]), "exit_code": r["exit_code"]})
+                listing.append({"file": r["file"], "error": "; ".join(r["error"]), "exit_code": r["exit_code"],
+                                "diagnostics": r["diagnostics"]})
         codes.append(0 if r["ok"] else r["exit_code"])
     if as_json:
         out_json(listing[0] if len(shots) == 1 and listing else listing)
+    elif github:
+        from wyfiwyg_cli.base.diagnostics import Diagnostic
+
+        print_annotations(Diagnostic(**d) for r in results for d in r["diagnostics"])
     elif summaries:
         out(format_table(summaries))
     return worst_exit_code(codes)

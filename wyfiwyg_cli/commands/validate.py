@@ -2,12 +2,16 @@ from __future__ import annotations
 
 import typer
 
+from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.commands._common import (
+    annotations,
     err,
+    format_option,
     handles_errors,
     note,
     out,
     out_json,
+    print_annotations,
     report_error,
     shown,
     terrain_option,
@@ -19,15 +23,14 @@ from wyfiwyg_cli.commands._common import (
 LIKELY_TYPO_DEG = 360.0
 
 
-def heading_notes(shot) -> list[tuple[str, str]]:
-    """(where, text) for each keyframe heading the file gives outside [-360, 360]."""
+def heading_notes(shot) -> list[Coded]:
+    """A note for each keyframe heading the file gives outside [-360, 360]."""
     notes = []
     for k, raw in zip(shot.keyframes, shot.raw.get("keyframes", []), strict=True):
         h = raw.get("heading")
         if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > LIKELY_TYPO_DEG:
-            notes.append((shot.marks.where(("keyframes", k.index, "heading")),
-                          f"{k.label}.heading: {h:g} is more than a full turn, read as {h % 360:g} "
-                          "(modulo 360): a typo?"))
+            notes.append(Coded("heading-turns", f"{k.label}.heading: {h:g} is more than a full turn, read as "
+                               f"{h % 360:g} (modulo 360): a typo?", ("keyframes", k.index, "heading")))
     return notes
 
 
@@ -36,13 +39,17 @@ def command(
     shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
     terrain: str | None = terrain_option(),
+    fmt: str = format_option("validate"),
 ):
     """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
+    from wyfiwyg_cli.base.diagnostics import of_error
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
     from wyfiwyg_cli.optimiser.plannable import precheck
+    from wyfiwyg_cli.shotfile.checks import shot_diagnostics
     from wyfiwyg_cli.shotfile.load import load_shot
 
-    codes, results = [], []
+    github = annotations(fmt, as_json)
+    codes, results, diagnostics = [], [], []
     for path in shots:
         try:
             shot = load_shot(path, terrain=terrain)
@@ -50,26 +57,35 @@ def command(
         except Exception as exc:  # noqa: BLE001 - one bad file never stops the others
             code = report_error(exc)
             codes.append(code)
+            found = of_error(exc, path)
+            diagnostics += found
             lines = exc.lines() if isinstance(exc, WyfiwygError) else [f"internal error: {type(exc).__name__}: {exc}"]
-            results.append({"file": path, "valid": False, "exit_code": code, "problems": lines})
+            results.append({"file": path, "valid": False, "exit_code": code, "problems": lines,
+                            "diagnostics": [d.to_dict() for d in found]})
             continue
         codes.append(0)
         for text in shot.warnings:
             warn(path, text)
-        for where, text in heading_notes(shot):
-            note(where, text)
+        notes = heading_notes(shot)
+        for text in notes:
+            note(shot.marks.where(text.path), text)
+        found = shot_diagnostics(shot, shot.warnings) + shot_diagnostics(shot, notes)
+        diagnostics += found
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
-                        "duration_s": shot.duration, "keyframe_times_s": times})
+                        "duration_s": shot.duration, "keyframe_times_s": times,
+                        "diagnostics": [d.to_dict() for d in found]})
         heights = ""
         if shot.terrain is not None:
             results[-1]["keyframe_above_ground_m"] = [round(k.above_ground, 2) for k in shot.keyframes]
             heights = f"; above the ground {', '.join(f'{k.above_ground:.1f}' for k in shot.keyframes)} m"
-        if not as_json:
+        if not as_json and not github:
             out(shown(f"{path}: ok: '{shot.name}', {len(shot.keyframes)} keyframes, {shot.duration:.2f} s "
                       f"(times {', '.join(f'{t:g}' for t in times)}{heights})"))
     if as_json:
         out_json(results[0] if len(results) == 1 else results)
+    elif github:
+        print_annotations(diagnostics)
     if len(shots) > 1 and not as_json:
         err(f"{codes.count(0)} of {len(shots)} shots valid")
     return worst_exit_code(codes)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.base.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.optimiser import model
 from wyfiwyg_cli.shotfile import scene
@@ -478,8 +479,9 @@ def _inside_clearances(shot: Shot, deeper: float = 1e-9) -> list[tuple]:
 
 def keyframe_warnings(shot: Shot, errors: dict) -> list[str]:
     """Keyframes inside an object's clearance, which the plan keeps out of (so it misses them)."""
-    return [f"{k.label} is {d:.2f} m from scene {o.kind} '{o.name}', inside its {o.clearance:g} m clearance: the "
-            f"plan keeps the clearance and passes {errors['position_m'][k.index]:.2f} m from the keyframe"
+    return [Coded("keyframe-in-clearance", f"{k.label} is {d:.2f} m from scene {o.kind} '{o.name}', inside its "
+                  f"{o.clearance:g} m clearance: the plan keeps the clearance and passes "
+                  f"{errors['position_m'][k.index]:.2f} m from the keyframe", ("keyframes", k.index))
             for k, o, d in _inside_clearances(shot)]
 
 
@@ -498,12 +500,13 @@ def crossing_warnings(traj, shot: Shot) -> list[str]:
         return []
     t = sample_times(traj)
     inside = scene.signed_distance(traj.at_time(t).position, solids, grown=False) < 0
-    out = []
+    out, index = [], {id(o): i for i, o in enumerate(shot.scene)}
     for j, o in enumerate(solids):
         if np.any(inside[:, j]):
             why = "keep_out: false" if shot.version >= 2 else (
                 "version 1 scenes are for previews only: with `version: 2` the plan keeps "
                 f"{shot.limits.clearance:g} m clear of every box and cylinder (docs/shot-format.md)")
-            out.append(f"the path passes through scene {o.kind} '{o.name}' between t = {t[inside[:, j]].min():.2f} "
-                       f"and {t[inside[:, j]].max():.2f} s ({why})")
+            out.append(Coded("object-crossed", f"the path passes through scene {o.kind} '{o.name}' between t = "
+                             f"{t[inside[:, j]].min():.2f} and {t[inside[:, j]].max():.2f} s ({why})",
+                             ("scene", index[id(o)])))
     return out

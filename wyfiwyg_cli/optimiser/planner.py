@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.base.errors import InfeasibleError, SolverError
 from wyfiwyg_cli.optimiser import metrics, model
 from wyfiwyg_cli.optimiser.plannable import precheck
@@ -132,10 +133,10 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
         else:
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         hint = "" if k.index in held else _time_hint(shot, k, bounds, tol_deg)  # (no timing reaches it)
-        warnings.append(
-            f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
-            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
-        )
+        warnings.append(Coded(
+            "keyframe-missed", f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
+            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}", ("keyframes", k.index),
+        ))
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:
             continue
@@ -144,7 +145,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             spans = episodes(qp.row_time[rows], qp.dt)
             listed = ", ".join(f"{a:.2f}-{b:.2f}" for a, b in spans[:MAX_EPISODES])
             more = f" and {len(spans) - MAX_EPISODES} more times" if len(spans) > MAX_EPISODES else ""
-            warnings.append(f"limit touched: {name} at t = {listed} s{more}")
+            warnings.append(Coded("limit-touched", f"limit touched: {name} at t = {listed} s{more}"))
     return warnings
 
 
@@ -331,7 +332,7 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
     warnings += _limit_warnings(qp, sol, traj, shot, errs, tolerance_m, tolerance_deg, solved.slack)
     warnings += keepout.crossing_warnings(traj, shot)
     if sol.status != "solved":
-        warnings.append(f"the solver reported '{sol.status}'")
+        warnings.append(Coded("solver-status", f"the solver reported '{sol.status}'"))
     summary = {
         "name": shot.name,
         "file": shot.file,

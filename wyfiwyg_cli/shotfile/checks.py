@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from wyfiwyg_cli.base.diagnostics import CODES, Coded, Diagnostic
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.shotfile import fence as fence_mod
 from wyfiwyg_cli.shotfile import scene as scene_mod
@@ -57,22 +58,40 @@ class Problems:
                 out += f".{short_text(p)}" if out else short_text(p)
         return out or "(top level)"
 
-    def add(self, path, message: str, key: bool = False) -> None:
-        self.at(self.marks.position(path, key=key), path, message)
+    def add(self, path, message: str, key: bool = False, code: str = "invalid-value") -> None:
+        self.at(self.marks.position(path, key=key), path, message, code)
 
-    def at(self, position: tuple[int, int], path, message: str) -> None:
+    def at(self, position: tuple[int, int], path, message: str, code: str = "invalid-value") -> None:
         line, col = position
-        self.found.append((position, f"{self.marks.file}:{line}:{col}: {self.path_str(path)}: {message}"))
+        self.found.append((position, Diagnostic(code, "error", message, self.marks.file, line, col,
+                                                self.path_str(path))))
+
+    def diagnostic(self, text: str) -> Diagnostic:
+        """A warning's or note's record: at its key path's mark when it has one (`Coded`), else the file."""
+        path, code = getattr(text, "path", ()), getattr(text, "code", "bad-input")
+        line, col = self.marks.position(path) if path else (None, None)
+        return Diagnostic(code, CODES[code][0], str(text), self.marks.file, line, col,
+                          self.path_str(path) if path else None)
+
+    @property
+    def diagnostics(self) -> list[Diagnostic]:
+        """By line and column; problems at one place in the order they were found."""
+        return [d for _, d in sorted(self.found, key=lambda f: f[0])]
 
     @property
     def lines(self) -> list[str]:
-        """By line and column; problems at one place in the order they were found."""
-        return [text for _, text in sorted(self.found, key=lambda f: f[0])]
+        return [f"{d.file}:{d.line}:{d.column}: {d.key}: {d.message}" for d in self.diagnostics]
 
     def raise_if_any(self) -> None:
         if self.found:
             lines = self.lines
-            raise InputError(lines[0], problems=lines)
+            raise InputError(lines[0], problems=lines, diagnostics=self.diagnostics)
+
+
+def shot_diagnostics(shot, texts) -> list[Diagnostic]:
+    """The records of a shot's warnings or notes, each at the line of the key it is about."""
+    problems = Problems(shot.marks, {k.index: k.name for k in shot.keyframes})
+    return [problems.diagnostic(text) for text in texts]
 
 
 def found_text(value) -> str:
@@ -125,10 +144,11 @@ class Checker:
             if not isinstance(key, str) or key not in allowed:
                 near = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
                 hint = f" (did you mean '{near[0]}'?)" if near else f" (known keys: {', '.join(sorted(allowed))})"
-                self.p.add(tuple(path) + (key,), f"unknown key '{short_text(key)}'{hint}", key=True)
+                self.p.add(tuple(path) + (key,), f"unknown key '{short_text(key)}'{hint}", key=True,
+                           code="unknown-key")
         for key in required:
             if key not in value:
-                self.p.add(path, f"expected the key '{key}', found none")
+                self.p.add(path, f"expected the key '{key}', found none", code="missing-key")
         return {k: v for k, v in value.items() if v is not None or k in required}
 
     def number(self, path, value, *, lo=None, hi=None, lo_open=False, integer=False, what="a number",
@@ -202,7 +222,7 @@ def read_vehicle(ch: Checker, value) -> vehicle_mod.Vehicle | None:
         return profiles["default"]
     if isinstance(value, str):
         if value not in profiles:
-            ch.p.add(path, vehicle_mod.unknown_profile(value))
+            ch.p.add(path, vehicle_mod.unknown_profile(value), code="unknown-profile")
             return None
         return profiles[value]
     m = ch.mapping(path, value, set(vehicle_mod.FILE_KEYS) | {"base"})
@@ -264,7 +284,8 @@ def read_limits(ch: Checker, value, version: int, terrain: bool = False) -> Limi
     for key in ("ground_clearance", "max_above_ground"):
         if key in m:
             if not terrain:
-                ch.p.add(path + (key,), f"{key} needs a terrain model (terrain: PATH, or --terrain)", key=True)
+                ch.p.add(path + (key,), f"{key} needs a terrain model (terrain: PATH, or --terrain)", key=True,
+                         code="needs-terrain")
                 continue
             ground[key] = ch.number(path + (key,), m[key], lo=0, lo_open=key == "max_above_ground",
                                     **COORD_LIMITS)
@@ -273,7 +294,8 @@ def read_limits(ch: Checker, value, version: int, terrain: bool = False) -> Limi
     lo = ch.number(path + ("min_altitude",), m.get("min_altitude", band[0]), **COORD_LIMITS)
     hi = ch.number(path + ("max_altitude",), m.get("max_altitude", band[1]), **COORD_LIMITS)
     if lo is not None and hi is not None and lo >= hi:
-        ch.p.add(path, f"limits leave no feasible trajectory: min_altitude {lo:g} >= max_altitude {hi:g}")
+        ch.p.add(path, f"limits leave no feasible trajectory: min_altitude {lo:g} >= max_altitude {hi:g}",
+                 code="infeasible-limits")
     dist = None
     if "max_distance" in m:
         dist = ch.number(path + ("max_distance",), m["max_distance"], lo=0, lo_open=True, **COORD_LIMITS)
@@ -294,22 +316,24 @@ def read_limits(ch: Checker, value, version: int, terrain: bool = False) -> Limi
         keep = np.linalg.norm(fence - np.roll(fence, 1, axis=0), axis=1) > 1e-9
         fence, index = fence[keep], np.flatnonzero(keep)
         if len(fence) < 3:
-            ch.p.add(path + ("fence",), f"expected at least 3 distinct [east, north] points, found {len(fence)}")
+            ch.p.add(path + ("fence",), f"expected at least 3 distinct [east, north] points, found {len(fence)}",
+                     code="bad-polygon")
             return None
         area = signed_area(fence)
         if abs(area) < 1e-6:
-            ch.p.add(path + ("fence",), "expected a polygon with an area, found a degenerate one")
+            ch.p.add(path + ("fence",), "expected a polygon with an area, found a degenerate one", code="bad-polygon")
             return None
         if area < 0:
             fence, index = fence[::-1].copy(), index[::-1]
         if not is_convex(fence):
-            ch.p.add(path + ("fence",), "expected a convex polygon, found a non-convex one")
+            ch.p.add(path + ("fence",), "expected a convex polygon, found a non-convex one", code="bad-polygon")
             return None
         crossing = self_crossing(fence)
         if crossing is not None:
             (a, b), (c, d) = (index[list(e)] for e in crossing)
             ch.p.add(path + ("fence",), f"expected a simple convex polygon, found one that crosses itself: the "
-                     f"edge fence[{a}]-fence[{b}] meets fence[{c}]-fence[{d}] (a star, or a ring wound twice)")
+                     f"edge fence[{a}]-fence[{b}] meets fence[{c}]-fence[{d}] (a star, or a ring wound twice)",
+                     code="bad-polygon")
             return None
     if lo is None or hi is None or lo >= hi or (dist is None and "max_distance" in m) or clearance is None:
         return None
@@ -320,7 +344,8 @@ def needs_version_2(ch: Checker, path, version: int, what: str) -> bool:
     """False (and a problem reported) when a version 1 file uses a version 2 key."""
     if version >= 2:
         return True
-    ch.p.add(path, f"{what} needs version: 2 (version 1 scenes are for previews only and have no {what})", key=True)
+    ch.p.add(path, f"{what} needs version: 2 (version 1 scenes are for previews only and have no {what})", key=True,
+             code="needs-version-2")
     return False
 
 
@@ -352,9 +377,9 @@ def simplified_fence(limits: Limits, keyframes: list[Keyframe]) -> tuple[Limits,
     inner = fence_mod.simplify(limits.fence, np.array([k.position for k in keyframes]))
     if len(inner) == len(limits.fence):  # every vertex holds a keyframe in: the budget judges its size
         return limits, []
-    return replace(limits, fence=inner), [
-        f"fence simplified from {len(limits.fence)} to {len(inner)} sides, up to "
-        f"{fence_mod.depth(limits.fence, inner):.3g} m inside the fence given"]
+    return replace(limits, fence=inner), [Coded(
+        "fence-simplified", f"fence simplified from {len(limits.fence)} to {len(inner)} sides, up to "
+        f"{fence_mod.depth(limits.fence, inner):.3g} m inside the fence given", ("limits", "fence"))]
 
 
 def inside_envelope(limits: Limits, p: np.ndarray) -> str | None:
@@ -502,7 +527,8 @@ def check_times(kfs: list[Keyframe | None], gap: float | None, problems: Problem
     unknown gap leave out the checks that need them; a time that failed only joins two intervals, whose
     sum is still needed."""
     if kfs[0] is not None and kfs[0].time_given and kfs[0].time != 0:
-        problems.add(("keyframes", 0, "time"), f"expected 0 (the first keyframe is the start), found {kfs[0].time:g}")
+        problems.add(("keyframes", 0, "time"), f"expected 0 (the first keyframe is the start), found {kfs[0].time:g}",
+                     code="keyframe-times")
     if gap is None:
         return
     anchors = [0] + [i for i, k in enumerate(kfs[1:], 1) if k is not None and k.time_given]
@@ -517,4 +543,4 @@ def check_times(kfs: list[Keyframe | None], gap: float | None, problems: Problem
             need = "strictly increasing times" if kfs[b].time <= start else (
                 f"at least {gap * (b - a) + holds:g} s after {kfs[a].label} at {start:g} s "
                 f"(minimum gap {gap:g} s per segment, holds {holds:g} s)")
-            problems.add(("keyframes", b, "time"), f"expected {need}, found {kfs[b].time:g}")
+            problems.add(("keyframes", b, "time"), f"expected {need}, found {kfs[b].time:g}", code="keyframe-times")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.fileio import read_input
 from wyfiwyg_cli.base.geo import Origin
@@ -43,7 +44,7 @@ from wyfiwyg_cli.shotfile.types import (
     Timing,
     Weights,
 )
-from wyfiwyg_cli.shotfile.yamlmarks import Marks, load_yaml
+from wyfiwyg_cli.shotfile.yamlmarks import Marks, file_error, load_yaml
 
 
 def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str | None = None,
@@ -58,14 +59,14 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
                 names[i] = str(k["name"])
     problems = Problems(marks, names)
     for path, first_line, position in marks.duplicates:
-        problems.at(position, path, f"duplicate key (first at line {first_line})")
+        problems.at(position, path, f"duplicate key (first at line {first_line})", code="duplicate-key")
     for path, chars in marks.oversized:
         problems.add(path, f"expected a number of usual size, found an integer of {chars} digits")
     if marks.oversized:  # read as 0: checking on would talk about a number the file does not have
         problems.raise_if_any()
     ch = Checker(problems)
     if data is None:
-        problems.add((), "the file is empty: expected a shot mapping")
+        problems.add((), "the file is empty: expected a shot mapping", code="empty-file")
         problems.raise_if_any()
     top = ch.mapping((), data, set(TOP_KEYS), required=("version", "keyframes"))
     if top is None:
@@ -73,7 +74,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     version = top.get("version", 1)
     if version not in VERSIONS or isinstance(version, bool):
         problems.add(("version",), f"expected the integer 1 or 2 (the versions this tool reads), found "
-                     f"{found_text(version)}")
+                     f"{found_text(version)}", code="unsupported-version")
         version = max(VERSIONS)
 
     file = marks.file
@@ -154,30 +155,30 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     ground, ground_alt, warnings = None, None, []
     if terrain_path is not None and origin is None:
         problems.add(("terrain",) if "terrain" in top else (), "a terrain model needs the shot's origin: add "
-                     "`origin: {lat: …, lon: …, alt: …}`", key="terrain" in top)
+                     "`origin: {lat: …, lon: …, alt: …}`", key="terrain" in top, code="missing-key")
     elif terrain_path is not None and limits is not None:
         try:
             ground, ground_alt, warnings = _on_the_ground(terrain_path, origin, alt_given, limits, slots, problems)
         except InputError as exc:
             if terrain is not None:  # --terrain: the option's own message
                 raise InputError(f"--terrain: {exc.message}") from None
-            problems.add(("terrain",), exc.message)
+            problems.add(("terrain",), exc.message, code="terrain-model")
             problems.raise_if_any()
     else:
         warnings = _flat_ground_note(slots)
         for k in slots:
             if k is not None and k.above_ground is not None:
                 problems.add(("keyframes", k.index, "above_ground"), "above_ground needs a terrain model "
-                             "(terrain: PATH in the shot, or --terrain PATH)", key=True)
+                             "(terrain: PATH in the shot, or --terrain PATH)", key=True, code="needs-terrain")
     for k in slots:
         if limits is not None and k is not None and np.all(np.isfinite(k.position)):
             why = inside_envelope(limits, k.position)
             if why:
-                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}", code="keyframe-outside")
         if k is not None and np.all(np.isfinite(k.position)):
             why = inside_object(scene, k.position)
             if why:
-                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}")
+                problems.add(("keyframes", k.index, "position"), f"keyframe is {why}", code="keyframe-outside")
     if resolve_times and slots:
         check_times(slots, timing.min_gap if timing is not None else None, problems)
     problems.raise_if_any()
@@ -240,8 +241,9 @@ def _flat_ground_note(slots) -> list[str]:
     span = float(np.max(np.linalg.norm(en[:, None] - en[None], axis=-1)))
     if span <= FLAT_NOTE_SPAN_M:
         return []
-    return [f"the keyframes span {span / 1000:.1f} km and the shot has no terrain model: the ground is taken as "
-            "flat at the take-off height (give one with `terrain: PATH` or --terrain, e.g. an SRTM tile)"]
+    return [Coded("flat-ground", f"the keyframes span {span / 1000:.1f} km and the shot has no terrain model: the "
+                  "ground is taken as flat at the take-off height (give one with `terrain: PATH` or --terrain, "
+                  "e.g. an SRTM tile)")]
 
 
 def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, problems: Problems):
@@ -254,10 +256,10 @@ def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, pr
     warnings = []
     ground_alt = origin.alt if alt_given else at_origin
     if alt_given and abs(origin.alt - at_origin) > ground.vertical_error_m:
-        warnings.append(f"origin.alt {origin.alt:g} m is {origin.alt - at_origin:+.1f} m from the terrain model's "
-                        f"ground at the origin ({at_origin:.1f} m AMSL), more than the model's own error "
-                        f"({ground.vertical_error_m:g} m): a take-off from a roof, or an origin typed wrong? "
-                        f"`up` is measured from origin.alt")
+        warnings.append(Coded("origin-altitude", f"origin.alt {origin.alt:g} m is {origin.alt - at_origin:+.1f} m from "
+                              f"the terrain model's ground at the origin ({at_origin:.1f} m AMSL), more than the "
+                              f"model's own error ({ground.vertical_error_m:g} m): a take-off from a roof, or an "
+                              "origin typed wrong? `up` is measured from origin.alt", ("origin", "alt")))
     clearance = limits.ground_clearance
     for k in kfs:
         under = float(ground.height(k.position[0], k.position[1]))
@@ -268,11 +270,12 @@ def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, pr
         above = ground_alt + k.position[2] - under
         if above < 0:
             problems.add(("keyframes", k.index, "position"), f"keyframe is {-above:.1f} m below the ground of the "
-                         f"terrain model ({under:.1f} m AMSL there)")
+                         f"terrain model ({under:.1f} m AMSL there)", code="below-ground")
         elif above < clearance - 1e-9:
             k.position[2] += clearance - above
-            warnings.append(f"{k.label} lifted by {clearance - above:.2f} m to limits.ground_clearance "
-                            f"({clearance:g} m above the ground)")
+            warnings.append(Coded("keyframe-lifted", f"{k.label} lifted by {clearance - above:.2f} m to "
+                                  f"limits.ground_clearance ({clearance:g} m above the ground)",
+                                  ("keyframes", k.index)))
             above = clearance
         k.above_ground = above
     return ground, ground_alt, warnings
@@ -372,6 +375,7 @@ def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = N
     if text is None:
         text = decode_utf8(read_input(path, "a shot file"), file)
     if not text.strip():
-        raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
+        raise file_error(file, 1, 1, "empty-file",
+                         "the file is empty: expected a shot mapping with version and keyframes")
     data, marks = load_yaml(text, file)
     return parse_shot(data, marks, vehicle=vehicle, terrain=terrain)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import yaml
 
+from wyfiwyg_cli.base.diagnostics import Diagnostic
 from wyfiwyg_cli.base.errors import InputError
 
 Path = tuple  # of str keys and int indices
@@ -60,6 +61,12 @@ _INT_TAG = "tag:yaml.org,2002:int"
 _MAX_INT_CHARS = 100
 
 
+def file_error(file: str, line: int, col: int, code: str, message: str) -> InputError:
+    """A problem with the file as a whole, or with its YAML, at one place: FILE:LINE:COL: what."""
+    return InputError(f"{file}:{line}:{col}: {message}",
+                      diagnostics=[Diagnostic(code, "error", message, file, line, col)])
+
+
 def load_yaml(text: str, file: str) -> tuple[object, Marks]:
     """Parse one YAML document safely; raise InputError naming file, line and column."""
     marks = Marks(file=file)
@@ -68,30 +75,30 @@ def load_yaml(text: str, file: str) -> tuple[object, Marks]:
         try:
             node = loader.get_single_node()
             if node is None:
-                raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping")
+                raise file_error(file, 1, 1, "empty-file", "the file is empty: expected a shot mapping")
             _walk(node, (), marks, file, set())
             data = loader.construct_document(node)
         finally:
             loader.dispose()
     except RecursionError:
-        raise InputError(f"{file}:1:1: invalid YAML: nested too deeply to read (a shot needs a few levels)") \
-            from None
+        raise file_error(file, 1, 1, "yaml-syntax", "invalid YAML: nested too deeply to read (a shot needs a few "
+                         "levels)") from None
     except yaml.reader.ReaderError as exc:
         # A character YAML forbids: PyYAML gives only an offset into the text.
         pos = max(0, min(exc.position, len(text)))
         line = text.count("\n", 0, pos) + 1
         col = pos - (text.rfind("\n", 0, pos) + 1) + 1
-        raise InputError(f"{file}:{line}:{col}: invalid YAML: {exc.reason} character {exc.character!r} "
+        raise file_error(file, line, col, "yaml-syntax", f"invalid YAML: {exc.reason} character {exc.character!r} "
                          "(YAML allows only printable characters)") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        where = f"{file}:{mark.line + 1}:{mark.column + 1}" if mark else f"{file}:1:1"
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         what = exc.problem or exc.context or "invalid YAML"
         if isinstance(exc, yaml.constructor.ConstructorError):
             what = f"{what} (YAML tags that build objects are not allowed)"
-        raise InputError(f"{where}: invalid YAML: {what}") from None
+        raise file_error(file, line, col, "yaml-syntax", f"invalid YAML: {what}") from None
     except yaml.YAMLError as exc:
-        raise InputError(f"{file}:1:1: invalid YAML: {exc}") from None
+        raise file_error(file, 1, 1, "yaml-syntax", f"invalid YAML: {exc}") from None
     return data, marks
 
 
