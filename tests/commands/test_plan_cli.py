@@ -335,6 +335,7 @@ def test_several_shots_one_failing_the_others_are_written(cwd):
     assert result.exit_code == 2  # worst of 0, 2, 3
     listing = _strict_json(result.stdout)
     assert [e.get("file") for e in listing] == ["good.yaml", "bad.yaml", "fast.yaml"]
+    assert listing[1].pop("diagnostics")[0]["code"] == "unsupported-version"
     assert listing[1] == {"file": "bad.yaml", "exit_code": 2,
                           "error": "bad.yaml:1:10: version: expected the integer 1 or 2 (the versions this "
                                    "tool reads), found 3"}
@@ -407,7 +408,7 @@ def test_plan_file_format(reveal_plan):
     assert plan["format"] == "wyfiwyg-plan" and plan["version"] == 1
     assert plan["generator"]["tool"] == "wyfiwyg" and "solver_settings" in plan["generator"]
     assert {k: v for k, v in plan["summary"].items() if k != "solve_time_s"} == \
-        {k: v for k, v in summary.items() if k not in ("solve_time_s", "output")}
+        {k: v for k, v in summary.items() if k not in ("solve_time_s", "output", "diagnostics")}
     # the shot as parsed: times filled in, look_at resolved
     assert [k["time"] for k in plan["shot"]["keyframes"]] == pytest.approx(summary["keyframe_times_s"])
     assert all("look_at" not in k for k in plan["shot"]["keyframes"])
