@@ -20,8 +20,10 @@ BOUND_FRACTION = 1e-3  # of each bound's range (CLI contract)
 
 @pytest.fixture(autouse=True)
 def _own_state_dir(tmp_path, monkeypatch):
-    """fly's parameter record lives in $XDG_STATE_HOME: never the user's own during tests."""
+    """fly's parameter record lives in $XDG_STATE_HOME, the user's vehicle profiles in $XDG_CONFIG_HOME:
+    never the user's own during tests."""
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path / "config"))
 
 
 @pytest.fixture

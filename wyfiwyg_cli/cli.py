@@ -21,7 +21,7 @@ app = typer.Typer(
     "Exit codes: 0 done, 1 runtime failure, 2 bad input or usage, 3 result misses what it must.",
     epilog=REFERENCE,
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,  # --install-completion, --show-completion: typer's, for bash, zsh, fish, PowerShell
     pretty_exceptions_enable=False,
     # Plain help, as a man page has it: rich's panels show Python type names and cut summaries.
     rich_markup_mode=None,

@@ -20,10 +20,49 @@ def origin_option(help_text: str = "LAT,LON,ALT (deg, deg, m AMSL) when the shot
     return typer.Option(None, "--origin", help=help_text)
 
 
+def complete_profile(incomplete: str) -> list[str]:
+    """Shell completion of a profile: the names (built-in, then the user's), or profile files."""
+    from wyfiwyg_cli.shotfile.vehicle_files import SUFFIXES, is_file_name, names
+
+    if is_file_name(incomplete) or incomplete.startswith("."):
+        return complete_files(incomplete, SUFFIXES)
+    return [n for n in names() if n.startswith(incomplete)] or complete_files(incomplete, SUFFIXES)
+
+
+def complete_files(incomplete: str, suffixes: tuple[str, ...]) -> list[str]:
+    """Shell completion of a file argument: the folders and the files with one of `suffixes` whose
+    path begins with what is typed (hidden ones only when a dot is typed)."""
+    import os
+
+    folder, start = os.path.split(incomplete)
+    try:
+        entries = sorted(os.scandir(folder or "."), key=lambda e: e.name)
+    except OSError:
+        return []
+    found = []
+    for entry in entries:
+        if not entry.name.startswith(start) or (entry.name.startswith(".") and not start.startswith(".")):
+            continue
+        if entry.is_dir():
+            found.append(os.path.join(folder, entry.name) + "/")
+        elif entry.name.endswith(suffixes):
+            found.append(os.path.join(folder, entry.name))
+    return found
+
+
+def complete_shot(incomplete: str) -> list[str]:
+    return complete_files(incomplete, (".yaml", ".yml"))
+
+
+def complete_shot_or_plan(incomplete: str) -> list[str]:
+    return complete_files(incomplete, (".yaml", ".yml", ".json"))
+
+
 def vehicle_option():
     """The --vehicle option: plan a shot for another profile than the one its file names."""
-    return typer.Option(None, "--vehicle", help="Plan for this vehicle profile instead of the shot's own "
-                        "(`wyfiwyg profiles` lists them).")
+    return typer.Option(None, "--vehicle", autocompletion=complete_profile,
+                        help="Plan for this vehicle profile (a name `wyfiwyg profiles` lists, or a profile file) "
+                        "instead of the shot's own.")
 
 
 def terrain_option():

@@ -6,6 +6,7 @@ import typer
 
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.commands._common import (
+    complete_shot_or_plan,
     err,
     force_large_option,
     handles_errors,
@@ -80,7 +81,8 @@ def _log_format(path: str) -> str | None:
 
 @handles_errors
 def command(
-    plan: str = typer.Argument(..., help="The plan (or a shot, planned first).", metavar="PLAN"),
+    plan: str = typer.Argument(
+        ..., autocompletion=complete_shot_or_plan, help="The plan (or a shot, planned first).", metavar="PLAN"),
     log: str = typer.Argument(..., help="The flown log, in any format import-flight reads.", metavar="LOG"),
     fmt: str = typer.Option(None, "--format", help="The log's format (default: detected from the content)."),
     offset: float = typer.Option(

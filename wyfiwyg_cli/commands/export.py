@@ -7,6 +7,7 @@ from pathlib import Path
 import typer
 
 from wyfiwyg_cli.commands._common import (
+    complete_shot_or_plan,
     force_large_option,
     handles_errors,
     note,
@@ -33,7 +34,8 @@ def _default_output(source: Path, suffix: str, fmt: str) -> Path:
 
 @handles_errors
 def command(
-    source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
+    source: Path = typer.Argument(
+        ..., autocompletion=complete_shot_or_plan, help="A shot (YAML) or a plan file (*.plan.json)."),
     format_name: str = typer.Option(..., "--format", "-f", help=f"Output format: {_FORMATS_HELP}."),
     output: str | None = typer.Option(None, "-o", "--output", help="File to write (- for stdout; "
                                        "default: <stem> + the format's suffix)."),

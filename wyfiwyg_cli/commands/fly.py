@@ -10,6 +10,7 @@ from pathlib import Path
 import typer
 
 from wyfiwyg_cli.commands._common import (
+    complete_shot_or_plan,
     err,
     force_large_option,
     handles_errors,
@@ -26,7 +27,8 @@ from wyfiwyg_cli.commands._common import (
 
 @handles_errors
 def command(
-    source: Path = typer.Argument(..., help="A shot (YAML) or a plan file (*.plan.json)."),
+    source: Path = typer.Argument(
+        ..., autocompletion=complete_shot_or_plan, help="A shot (YAML) or a plan file (*.plan.json)."),
     connect: str | None = typer.Option(None, "--connect", help="udpin:HOST:PORT, udpout:HOST:PORT, "
                                        "tcp:HOST:PORT, tcpin:HOST:PORT, or a serial device with an optional "
                                        "baud rate: /dev/ttyUSB0, /dev/ttyUSB0:57600, COM3,115200."),

@@ -5,6 +5,7 @@ import math
 import typer
 
 from wyfiwyg_cli.commands._common import (
+    complete_shot,
     force_large_option,
     handles_errors,
     out,
@@ -43,7 +44,8 @@ def before_after_table(result) -> str:
 
 @handles_errors
 def command(
-    shot: str = typer.Argument(..., help="The shot file to re-time.", metavar="SHOT"),
+    shot: str = typer.Argument(
+        ..., autocompletion=complete_shot, help="The shot file to re-time.", metavar="SHOT"),
     keep_duration: bool = typer.Option(False, "--keep-duration", help="Keep the last keyframe's time fixed."),
     time_weight: float = typer.Option(None, "--time-weight",
                                       help="Cost per second of duration, > 0 (default: the shot's weights.time)."),

@@ -7,6 +7,7 @@ import typer
 
 from wyfiwyg_cli.commands._common import (
     annotations,
+    complete_shot,
     err,
     force_large_option,
     format_option,
@@ -72,7 +73,8 @@ def _workers(shots: list[str], wanted: int, vehicle: str | None, terrain: str | 
 
 @handles_errors
 def command(
-    shots: list[str] = typer.Argument(..., help="Shot files to plan.", metavar="SHOT..."),
+    shots: list[str] = typer.Argument(
+        ..., autocompletion=complete_shot, help="Shot files to plan.", metavar="SHOT..."),
     output: str = typer.Option(None, "-o", "--out", help="Plan file (one shot only; - for stdout). "
                               "Default <stem>.plan.json."),
     out_dir: str = typer.Option(None, "--out-dir", help="Folder for the plan files of several shots."),
@@ -96,9 +98,9 @@ def command(
     from wyfiwyg_cli.commands.batch import PlanJob, output_paths, run_jobs
 
     if vehicle is not None:
-        from wyfiwyg_cli.shotfile.vehicle import profile
+        from wyfiwyg_cli.shotfile.vehicle_files import option_profile
 
-        profile(vehicle)  # a wrong name is exit 2 before anything is solved
+        option_profile(vehicle)  # a wrong name or file is exit 2 before anything is solved
     if optimize_time and fit_timing:
         from wyfiwyg_cli.base.errors import InputError
 

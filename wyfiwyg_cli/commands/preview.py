@@ -9,6 +9,7 @@ import typer
 
 from wyfiwyg_cli.base.fileio import check_out_dir, check_outputs, file_stem
 from wyfiwyg_cli.commands._common import (
+    complete_shot_or_plan,
     err,
     force_large_option,
     handles_errors,
@@ -65,7 +66,8 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
 
 @handles_errors
 def command(
-    inputs: list[str] = typer.Argument(..., help="Shots (YAML) or plan files (*.plan.json); several are "
+    inputs: list[str] = typer.Argument(
+        ..., autocompletion=complete_shot_or_plan, help="Shots (YAML) or plan files (*.plan.json); several are "
                                        "overlaid on one sheet.", metavar="SHOT|PLAN..."),
     out_dir: Path = typer.Option(Path("."), "--out-dir", help="Folder for the files written (made if missing)."),
     fmt: str = typer.Option("png", "--format", "-f", help="Figure format: png, svg or pdf."),

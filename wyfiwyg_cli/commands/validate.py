@@ -5,6 +5,7 @@ import typer
 from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.commands._common import (
     annotations,
+    complete_shot,
     err,
     format_option,
     handles_errors,
@@ -36,7 +37,8 @@ def heading_notes(shot) -> list[Coded]:
 
 @handles_errors
 def command(
-    shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),
+    shots: list[str] = typer.Argument(
+        ..., autocompletion=complete_shot, help="Shot files to check.", metavar="SHOT..."),
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
     terrain: str | None = terrain_option(),
     fmt: str = format_option("validate"),

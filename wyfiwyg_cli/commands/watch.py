@@ -8,7 +8,7 @@ import threading
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, out, report_error, warn
+from wyfiwyg_cli.commands._common import complete_shot, err, handles_errors, note, out, report_error, warn
 
 DEFAULT_PORT = 8765
 WAIT_STEP_S = 0.25  # the main thread's waits: short, so that Ctrl-C is taken at once
@@ -56,7 +56,8 @@ def _watching(shots: list[str], on_change, stop: threading.Event, failed: list) 
 
 @handles_errors
 def command(
-    shots: list[str] = typer.Argument(..., help="Shot files to watch.", metavar="SHOT..."),
+    shots: list[str] = typer.Argument(
+        ..., autocompletion=complete_shot, help="Shot files to watch.", metavar="SHOT..."),
     port: int = typer.Option(DEFAULT_PORT, "--port", help="Serve the page at http://127.0.0.1:PORT/ (0: any free "
                              "port).", min=0, max=65535),
     open_page: bool = typer.Option(False, "--open", help="Open the page in the web browser."),

@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from wyfiwyg_cli.base.diagnostics import CODES, Coded, Diagnostic
+from wyfiwyg_cli.base.diagnostics import CODES, Coded, Diagnostic, of_error
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.shotfile import fence as fence_mod
 from wyfiwyg_cli.shotfile import scene as scene_mod
@@ -73,6 +73,15 @@ class Problems:
         return Diagnostic(code, CODES[code][0], str(text), self.marks.file, line, col,
                           self.path_str(path) if path else None)
 
+    def include(self, path, exc: InputError) -> None:
+        """Another file's problems (a profile file's), each at its own place, listed where `path` is in
+        this file; a problem without a place is this key's."""
+        position = self.marks.position(path)
+        for d in of_error(exc):
+            if d.line is None:
+                d = Diagnostic(d.code, "error", d.message, self.marks.file, *position, self.path_str(path))
+            self.found.append((position, d))
+
     @property
     def diagnostics(self) -> list[Diagnostic]:
         """By line and column; problems at one place in the order they were found."""
@@ -80,7 +89,8 @@ class Problems:
 
     @property
     def lines(self) -> list[str]:
-        return [f"{d.file}:{d.line}:{d.column}: {d.key}: {d.message}" for d in self.diagnostics]
+        return [f"{d.file}:{d.line}:{d.column}: {d.key}: {d.message}" if d.key else f"{d.file}:{d.line}:{d.column}: "
+                f"{d.message}" for d in self.diagnostics]
 
     def raise_if_any(self) -> None:
         if self.found:
@@ -215,17 +225,23 @@ _VEHICLE_BOUNDS = {
 }
 
 
-def read_vehicle(ch: Checker, value) -> vehicle_mod.Vehicle | None:
+def read_vehicle(ch: Checker, value, path=("vehicle",), extra_keys=frozenset(),
+                 lookup=None) -> vehicle_mod.Vehicle | None:
+    """A vehicle mapping at `path`, or a profile's name: a built-in, or what `lookup(name)` finds (it
+    raises an InputError for no profile, or for a profile file's problems)."""
     profiles = vehicle_mod.PROFILES
-    path = ("vehicle",)
     if value is None:
         return profiles["default"]
     if isinstance(value, str):
-        if value not in profiles:
-            ch.p.add(path, vehicle_mod.unknown_profile(value), code="unknown-profile")
+        try:
+            veh = lookup(value) if lookup is not None else profiles.get(value)
+        except InputError as exc:
+            ch.p.include(path, exc)
             return None
-        return profiles[value]
-    m = ch.mapping(path, value, set(vehicle_mod.FILE_KEYS) | {"base"})
+        if veh is None:
+            ch.p.add(path, vehicle_mod.unknown_profile(value), code="unknown-profile")
+        return veh
+    m = ch.mapping(path, value, set(vehicle_mod.FILE_KEYS) | {"base"} | set(extra_keys))
     if m is None:
         return None
     base_name = m.get("base", "default")
@@ -236,7 +252,7 @@ def read_vehicle(ch: Checker, value) -> vehicle_mod.Vehicle | None:
     over = {}
     ok = True
     for key, raw in m.items():
-        if key == "base" or key not in vehicle_mod.FILE_KEYS:
+        if key not in vehicle_mod.FILE_KEYS:
             continue
         field_name, conv = vehicle_mod.FILE_KEYS[key]
         if key.endswith("_range"):

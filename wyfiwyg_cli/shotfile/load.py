@@ -16,7 +16,7 @@ from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.fileio import read_input
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.base.textread import decode_utf8
-from wyfiwyg_cli.shotfile import vehicle as vehicle_mod
+from wyfiwyg_cli.shotfile import vehicle_files
 from wyfiwyg_cli.shotfile.checks import (
     COORD_LIMITS,
     TOP_KEYS,
@@ -99,9 +99,10 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             folder = Path(marks.file).parent if marks.file not in ("-", "<string>") else Path()
             terrain_path = str(folder / given)
 
-    veh = read_vehicle(ch, top.get("vehicle"))
+    here = None if marks.file == "-" else Path(marks.file).parent  # a profile file is the shot's neighbour
+    veh = read_vehicle(ch, top.get("vehicle"), lookup=lambda name: vehicle_files.find(name, here))
     if vehicle is not None:
-        veh = vehicle_mod.profile(vehicle)
+        veh = vehicle_files.option_profile(vehicle)
     limits = read_limits(ch, top.get("limits"), version, terrain=terrain_path is not None)
 
     timing = Timing()

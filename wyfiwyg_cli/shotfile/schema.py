@@ -35,6 +35,11 @@ _VEHICLE_DOC = {
 }
 
 
+def vehicle_key_docs() -> dict[str, str]:
+    """Each key of a vehicle mapping with its unit and meaning (the schema's descriptions)."""
+    return dict(_VEHICLE_DOC)
+
+
 def shot_schema() -> dict:
     profiles = list(vehicle_mod.PROFILES)
     vehicle_props = {
@@ -81,6 +86,9 @@ def shot_schema() -> dict:
         },
         "vehicle": {"oneOf": [
             {"enum": profiles},
+            # A profile file beside the shot; the user's own profiles, by name, are unknown to a schema.
+            {"type": "string", "pattern": r"(/|\.ya?ml$)", "not": {"enum": profiles},
+             "description": "a profile file, relative to the shot (./my.yaml)"},
             {"type": "object", "additionalProperties": False, "properties": vehicle_props},
         ]},
         "limits": {

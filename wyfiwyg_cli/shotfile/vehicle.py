@@ -205,19 +205,14 @@ def with_overrides(base: Vehicle, overrides_si: dict, name: str | None = None) -
     return dataclasses.replace(base, name=name or base.name, **overrides_si)
 
 
-def unknown_profile(name) -> str:
-    """What to say of a name that is no profile: the names, and the nearest one."""
+def unknown_profile(name, names=(), files: bool = False) -> str:
+    """What to say of a name that is no profile: the names (the built-ins, then `names`), whether a
+    profile file would do, and the nearest name."""
     import difflib
 
-    near = difflib.get_close_matches(str(name), list(PROFILES), n=1, cutoff=0.5)
+    known = list(PROFILES) + list(names)
+    near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.5)
     hint = f" (did you mean '{near[0]}'?)" if near else ""
-    return f"expected a profile name ({', '.join(PROFILES)}), found {name!r}{hint}"
+    either = " or a profile file (NAME.yaml)" if files else ""
+    return f"expected a profile name ({', '.join(known)}){either}, found {name!r}{hint}"
 
-
-def profile(name: str) -> Vehicle:
-    """A profile by name (the --vehicle option); InputError naming the profiles otherwise."""
-    if name not in PROFILES:
-        from wyfiwyg_cli.base.errors import InputError
-
-        raise InputError(f"--vehicle: {unknown_profile(name)}")
-    return PROFILES[name]
