@@ -37,10 +37,14 @@ def test_frames_cover_the_shot_at_the_frame_rate(result):
 def test_mp4_has_every_frame_at_the_stated_size(result, tmp_path):
     import imageio_ffmpeg
 
+    from wyfiwyg_cli.base.progress import listening
+
     calls = []
-    made = video.write_video(result, tmp_path / "shot", FPS, WIDTH, "mp4", on_frame=calls.append)
+    with listening(lambda task, done, total: calls.append((task, done, total))):
+        made = video.write_video(result, tmp_path / "shot", FPS, WIDTH, "mp4")
     assert made.path == tmp_path / "shot.mp4" and made.warning is None
-    assert calls == list(range(made.frames))
+    task = f"rendering {result.shot.name}"
+    assert calls == [(task, i + 1, made.frames) for i in range(made.frames)] + [(task, None, None)]
     reader = imageio_ffmpeg.read_frames(str(made.path))
     meta = reader.__next__()
     assert tuple(meta["size"]) == (WIDTH, 64) and meta["fps"] == pytest.approx(FPS)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import re
 import sys
@@ -212,6 +213,51 @@ def is_terminal(stream=None) -> bool:
         return stream.isatty()
     except (AttributeError, ValueError):
         return False
+
+
+def shows_progress(fn):
+    """A command whose long work shows progress at a terminal (not with its --json)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with showing_progress(kwargs.get("as_json", kwargs.get("json_out", False))):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+@contextlib.contextmanager
+def showing_progress(quiet: bool = False):
+    """The library's progress reports (base/progress.py) as lines on stderr, each saying what it does and
+    how far, while the work inside runs: at a terminal only, and not with --json (`quiet`). rich colours
+    them only on a terminal and not at all with NO_COLOR set; the lines go when the work is done."""
+    if quiet or not is_terminal():
+        yield
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+    from wyfiwyg_cli.base.progress import listening
+
+    tasks: dict[str, int] = {}
+
+    def show(task: str, done, total) -> None:
+        if done is None:
+            if task in tasks:
+                bar.remove_task(tasks.pop(task))
+            return
+        if task not in tasks:
+            tasks[task] = bar.add_task(shown(task), total=total)
+        bar.update(tasks[task], completed=done, total=total)
+
+    columns = (TextColumn("{task.description}", markup=False), BarColumn(), TaskProgressColumn(
+        "{task.completed:.0f}/{task.total:.0f}", text_format_no_percentage="{task.completed:.0f}"),
+        TimeElapsedColumn())
+    # Our own lines on stderr are printed above the progress lines; so is stdout when it is the same
+    # terminal, and left alone otherwise (rich would send it to the progress lines' stream).
+    with Progress(*columns, console=Console(stderr=True, highlight=False), transient=True,
+                  redirect_stdout=is_terminal(sys.stdout)) as bar, listening(show):
+        yield
 
 
 STDOUT_CLOSED = 141  # 128 + SIGPIPE: what a Unix tool killed by writing to a closed pipe exits with

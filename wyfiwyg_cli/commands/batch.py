@@ -95,14 +95,19 @@ def run_job(job: PlanJob) -> dict:
         raise
 
 
-def run_jobs(jobs: list[PlanJob], workers: int, progress=None) -> list[dict]:
+def run_jobs(jobs: list[PlanJob], workers: int) -> list[dict]:
     """Run jobs in order-preserving parallel worker processes (or in-process for one)."""
+    from wyfiwyg_cli.base import progress
+
+    def done(count: int) -> None:
+        if len(jobs) > 1:
+            progress.report("planning shots", count, len(jobs))
+
     if workers <= 1 or len(jobs) <= 1:
         results = []
         for job in jobs:
             results.append(run_job(job))
-            if progress:
-                progress()
+            done(len(results))
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -112,10 +117,9 @@ def run_jobs(jobs: list[PlanJob], workers: int, progress=None) -> list[dict]:
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=worker_process_init)
     try:
         futures = {pool.submit(pool_job, run_job, job): i for i, job in enumerate(jobs)}
-        for fut in as_completed(futures):
+        for count, fut in enumerate(as_completed(futures), 1):
             results[futures[fut]] = fut.result()
-            if progress:
-                progress()
+            done(count)
     except BaseException:
         # Ctrl-C or SIGTERM: no queued shot starts, running ones end now (their SIGTERM handler removes
         # their temporary files), and nothing more is written.

@@ -15,6 +15,7 @@ from wyfiwyg_cli.commands._common import (
     out,
     out_json,
     shown,
+    shows_progress,
     warn,
 )
 
@@ -80,6 +81,7 @@ def _log_format(path: str) -> str | None:
 
 
 @handles_errors
+@shows_progress
 def command(
     plan: str = typer.Argument(
         ..., autocompletion=complete_shot_or_plan, help="The plan (or a shot, planned first).", metavar="PLAN"),

@@ -15,6 +15,7 @@ from wyfiwyg_cli.commands._common import (
     out,
     out_json,
     shown,
+    shows_progress,
     take_stdout,
     vehicle_option,
     warn,
@@ -33,6 +34,7 @@ def _default_output(source: Path, suffix: str, fmt: str) -> Path:
 
 
 @handles_errors
+@shows_progress
 def command(
     source: Path = typer.Argument(
         ..., autocompletion=complete_shot_or_plan, help="A shot (YAML) or a plan file (*.plan.json)."),

@@ -11,6 +11,7 @@ from wyfiwyg_cli.commands._common import (
     out,
     out_json,
     shown,
+    shows_progress,
     take_stdout,
     terrain_option,
     warn,
@@ -43,6 +44,7 @@ def before_after_table(result) -> str:
 
 
 @handles_errors
+@shows_progress
 def command(
     shot: str = typer.Argument(
         ..., autocompletion=complete_shot, help="The shot file to re-time.", metavar="SHOT"),

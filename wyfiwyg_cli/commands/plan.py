@@ -12,12 +12,12 @@ from wyfiwyg_cli.commands._common import (
     force_large_option,
     format_option,
     handles_errors,
-    is_terminal,
     note,
     out,
     out_json,
     print_annotations,
     shown,
+    shows_progress,
     take_stdout,
     terrain_option,
     vehicle_option,
@@ -72,6 +72,7 @@ def _workers(shots: list[str], wanted: int, vehicle: str | None, terrain: str | 
 
 
 @handles_errors
+@shows_progress
 def command(
     shots: list[str] = typer.Argument(
         ..., autocompletion=complete_shot, help="Shot files to plan.", metavar="SHOT..."),
@@ -111,14 +112,7 @@ def command(
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing, terrain)
                 for s, p in zip(shots, paths, strict=True)]
     workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle, terrain)
-    if len(job_list) > 1 and is_terminal() and not as_json:
-        from rich.progress import Progress
-
-        with Progress(transient=True) as bar:
-            task = bar.add_task("planning", total=len(job_list))
-            results = run_jobs(job_list, workers, progress=lambda: bar.advance(task))
-    else:
-        results = run_jobs(job_list, workers)
+    results = run_jobs(job_list, workers)
 
     codes, summaries, listing = [], [], []
     for r in results:

@@ -13,11 +13,11 @@ from wyfiwyg_cli.commands._common import (
     err,
     force_large_option,
     handles_errors,
-    is_terminal,
     note,
     origin_option,
     out_json,
     report_error,
+    shows_progress,
     warn,
 )
 
@@ -65,6 +65,7 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
 
 
 @handles_errors
+@shows_progress
 def command(
     inputs: list[str] = typer.Argument(
         ..., autocompletion=complete_shot_or_plan, help="Shots (YAML) or plan files (*.plan.json); several are "
@@ -147,16 +148,6 @@ def _per_input(path: str, result, files: dict, fmt: str, dpi: float, wrote) -> N
 
 
 def _video(result, stem: Path, fps: float, width: int, video_fmt: str):
-    from wyfiwyg_cli.preview.video import frame_count, write_video
+    from wyfiwyg_cli.preview.video import write_video
 
-    if not is_terminal():
-        return write_video(result, stem, fps, width, video_fmt)
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    total = frame_count(result.trajectory, fps)
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as bar:
-        task = bar.add_task(f"rendering {result.shot.name}", total=total)
-        return write_video(result, stem, fps, width, video_fmt,
-                           on_frame=lambda i: bar.update(task, completed=i + 1))
+    return write_video(result, stem, fps, width, video_fmt)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
 from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams, fly
 
@@ -151,6 +152,9 @@ def _leg_times(flight, plan: WaypointPlan) -> tuple[np.ndarray, np.ndarray]:
     return flight.arrival - engine_depart, np.maximum(plan_arrive - plan_depart, 1e-3)
 
 
+FIT_TASK = "fitting leg speeds to ArduPilot's engine"  # what the progress line says
+
+
 def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
                budget_s: float = SPEED_FIT_BUDGET_S) -> tuple[WaypointPlan, object, Prediction]:
     """The plan's waypoints with the leg speeds whose engine flight stays closest to the plan at equal
@@ -166,10 +170,11 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
     starts = starts[: max(1, min(2, flights // 2))]
     iterations = int(np.clip(flights // len(starts), 1, SPEED_FIT_ITERATIONS))
     best = None
-    for start in starts:
+    for k, start in enumerate(starts):
         speeds = np.clip(start, MIN_SPEED, cap)
         holds = np.array([w.hold_s for w in plan.waypoints[1:]])
-        for _ in range(iterations):
+        for i in range(iterations):
+            progress.report(FIT_TASK, k * iterations + i + 1, len(starts) * iterations)
             flight = _engine_flight(plan, speeds, engine, holds)
             guess = predict(plan, flight, traj)
             if best is None or guess.position_rms_m < best[3].position_rms_m:
@@ -177,6 +182,7 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
             took, wanted = _leg_times(flight, plan)
             speeds = np.clip(speeds * np.sqrt(took / wanted), MIN_SPEED, cap)
             holds = _fitted_holds(flight, plan)
+    progress.report(FIT_TASK, None)
     speeds, holds, flight, prediction = best
     wps = [plan.waypoints[0]] + [dataclasses.replace(w, speed=float(s), hold_s=float(h))
                                  for w, s, h in zip(plan.waypoints[1:], speeds, holds, strict=True)]

@@ -23,6 +23,7 @@ import os
 import time
 from dataclasses import dataclass
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.errors import InputError
 
 WARN_S, REFUSE_S = 30.0, 600.0
@@ -165,6 +166,7 @@ class Search:
                              f"expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}, would take it "
                              f"to {' and '.join(over)}: {estimate.remedy}, or pass --force-large to search on")
         self.plans += 1
+        progress.report(f"{self.what}: plans", self.plans)
 
 
 def parallel_jobs(estimates: list[Estimate], wanted: int) -> tuple[int, str | None]:

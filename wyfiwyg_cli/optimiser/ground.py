@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.errors import InfeasibleError
 
 SAMPLES_PER_STAGE = 10
@@ -99,6 +100,9 @@ def _settled(shot, traj) -> bool:
     return bool(above.min() >= shot.limits.ground_clearance - TOLERANCE_M and not too_high)
 
 
+ROUNDS_TASK = "ground rounds"  # what the progress line says (the planner ends it)
+
+
 def solve_above(shot, qp, solve):
     """Solve `qp` (built with the ground's rows, one per node) in rounds until the plan keeps the
     ground clearance; `solve(qp, previous)` is one solve with the scene's objects kept out."""
@@ -107,7 +111,8 @@ def solve_above(shot, qp, solve):
     centres = _nodes(qp)[:, :2]
     margin = np.full(len(centres), FIRST_MARGIN_M)
     previous = None
-    for _ in range(ROUNDS):
+    for done in range(ROUNDS):
+        progress.report(ROUNDS_TASK, done + 1, ROUNDS)
         solved = solve(qp, previous)
         if _settled(shot, solved.trajectory):
             return solved

@@ -38,6 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.base.errors import InfeasibleError, InputError, SolverError
 from wyfiwyg_cli.optimiser import model
@@ -259,6 +260,9 @@ def _warm(last, n_base: int, n_rows: int):
     return replace(sol, y=np.concatenate([sol.y[:n_base], np.zeros(n_rows)]))
 
 
+ROUNDS_TASK = "keep-out rounds"  # what the progress line says (the planner ends it)
+
+
 def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=None):
     """Rounds of `solve(qp, last_solved, warm_solution)` on the QP `base` with keep-out rows until the
     plan keeps every clearance and has settled. They start from the plan without keep-out rows,
@@ -287,6 +291,7 @@ def solve_clear(shot: Shot, objects: list[SceneObject], base, solve, previous=No
         return solve(qp, last, _warm(last, n_base, len(slots.stage)))
 
     for rounds in range(1, MAX_ROUNDS + 1):
+        progress.report(ROUNDS_TASK, rounds, MAX_ROUNDS)
         round_start = time.perf_counter()
         slots = _slots_near(seen, objects, dt, n, earlier)
         solved = None

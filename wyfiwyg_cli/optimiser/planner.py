@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.base.errors import InfeasibleError, SolverError
 from wyfiwyg_cli.optimiser import metrics, model
@@ -231,8 +232,9 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
         return _solve_scene(shot, qp, times, backend, previous, build_time)
     from wyfiwyg_cli.optimiser import ground
 
-    return ground.solve_above(shot, qp, lambda q, last: _solve_scene(shot, q, times, backend, last or previous,
-                                                                      build_time))
+    with progress.span(ground.ROUNDS_TASK):
+        return ground.solve_above(shot, qp, lambda q, last: _solve_scene(shot, q, times, backend, last or previous,
+                                                                          build_time))
 
 
 def _solve_scene(shot: Shot, qp: QP, times, backend: str, previous: Solved | None, build_time: float) -> Solved:
@@ -259,7 +261,8 @@ def _solve_scene(shot: Shot, qp: QP, times, backend: str, previous: Solved | Non
 
     while True:
         if objects:
-            solved = keepout.solve_clear(shot, objects, qp, solve, previous)
+            with progress.span(keepout.ROUNDS_TASK):
+                solved = keepout.solve_clear(shot, objects, qp, solve, previous)
         else:  # every object too far to reach
             solved = solve_qp(qp, shot, times, backend, previous, build_time=build_time)
         # A plan that strayed from its keyframes towards objects left out: again, with them.

@@ -8,12 +8,13 @@ import contextlib
 import io
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.errors import OutputError
 from wyfiwyg_cli.base.fileio import write_atomic
 from wyfiwyg_cli.preview.camera import SceneRenderer, View, font
@@ -57,20 +58,25 @@ def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]
         yield np.asarray(img)
 
 
-def write_video(result, stem: Path, fps: float = 15.0, width: int = VIDEO_WIDTH, fmt: str = "mp4",
-                on_frame: Callable[[int], None] | None = None) -> VideoResult:
+def write_video(result, stem: Path, fps: float = 15.0, width: int = VIDEO_WIDTH, fmt: str = "mp4") -> VideoResult:
     """Render and encode to `stem`.mp4 (or .gif); falls back to GIF, with a warning, when the
-    bundled ffmpeg is missing or fails. `on_frame(i)` is called after each frame (progress)."""
+    bundled ffmpeg is missing or fails. Each frame is reported (base/progress.py)."""
     count = frame_count(result.trajectory, fps)
+    task = f"rendering {result.shot.name}"
+    with progress.span(task):
+        return _write(result, stem, fps, width, fmt, count, task)
+
+
+def _write(result, stem: Path, fps: float, width: int, fmt: str, count: int, task: str) -> VideoResult:
     if fmt == "mp4":
         try:
-            data = _encode_mp4(_counted(frames(result, fps, width), on_frame), fps)
+            data = _encode_mp4(_counted(frames(result, fps, width), task, count), fps)
             return VideoResult(write_atomic(stem.with_suffix(".mp4"), data), count, fps)
         except _EncoderMissing as exc:
             warning = f"no MP4 encoder ({exc}); wrote a GIF instead"
     else:
         warning = None
-    data = _encode_gif(_counted(frames(result, fps, width), on_frame), fps)
+    data = _encode_gif(_counted(frames(result, fps, width), task, count), fps)
     return VideoResult(write_atomic(stem.with_suffix(".gif"), data), count, fps, warning)
 
 
@@ -78,11 +84,10 @@ class _EncoderMissing(Exception):
     pass
 
 
-def _counted(it: Iterator[np.ndarray], on_frame) -> Iterator[np.ndarray]:
+def _counted(it: Iterator[np.ndarray], task: str, count: int) -> Iterator[np.ndarray]:
     for i, frame in enumerate(it):
         yield frame
-        if on_frame is not None:
-            on_frame(i)
+        progress.report(task, i + 1, count)
 
 
 def _encode_mp4(frame_iter: Iterator[np.ndarray], fps: float) -> bytes:
