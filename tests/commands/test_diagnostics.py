@@ -111,3 +111,10 @@ def test_coded_warnings_survive_a_batchs_worker_processes():
 
     text = pickle.loads(pickle.dumps(Coded("limit-touched", "limit touched: x", ("limits",))))
     assert (text, text.code, text.path) == ("limit touched: x", "limit-touched", ("limits",))
+
+
+def test_a_shot_over_the_budget_is_coded_too_large(tmp_path):
+    shot = tmp_path / "long.yaml"
+    shot.write_text(FAST.replace("time: 3}", "time: 90000}").replace("[60, 0, 10]", "[600, 0, 10]"))
+    d = json.loads(run_cli("validate", shot, "--json").stdout)["diagnostics"]
+    assert [x["code"] for x in d] == ["too-large"] and d[0]["file"] == str(shot)

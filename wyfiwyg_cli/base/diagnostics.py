@@ -29,6 +29,7 @@ CODES = {
     "keyframe-outside": ("error", "a keyframe outside the limits, the fence or inside a keep-out object"),
     "keyframe-times": ("error", "keyframe times out of order or too close"),
     "bad-polygon": ("error", "a fence that is not a simple convex polygon with an area"),
+    "too-large": ("error", "a shot over the stage cap, a plan or render over the budget (without --force-large)"),
     "infeasible": ("error", "a shot whose plan cannot exist with its limits (the hover thrust, the stages)"),
     "bad-input": ("error", "any other bad input or usage"),
     "keyframe-missed-strict": ("error", "--strict: a keyframe missed beyond the tolerance (exit 3)"),

@@ -131,13 +131,19 @@ def _over(seconds: float, nbytes: float) -> list[str]:
     return over
 
 
+class TooLarge(InputError):
+    """Work over the budget, refused unless --force-large (exit 2)."""
+
+    code = "too-large"
+
+
 def check(estimate: Estimate) -> None:
     """Warn above the lower thresholds; exit 2 above the higher ones unless --force-large."""
     size = f"an expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}"
     over = _over(estimate.seconds, estimate.bytes)
     if over and not _STATE["force"]:
-        raise InputError(f"{estimate.what}: {size}, {' and '.join(over)}: {estimate.remedy}, or pass "
-                         "--force-large to run it anyway")
+        raise TooLarge(f"{estimate.what}: {size}, {' and '.join(over)}: {estimate.remedy}, or pass "
+                       "--force-large to run it anyway")
     if (over or estimate.seconds > WARN_S or estimate.bytes > WARN_BYTES) and _STATE["notify"] is not None:
         if _STATE["warned"] != estimate:  # time optimisation checks its shot, then plans it: one warning
             _STATE["notify"](f"warning: {estimate.what}: {size}")
@@ -162,9 +168,9 @@ class Search:
         spent = _clock() - self.start
         over = _over(spent + estimate.seconds, estimate.bytes)
         if over and not _STATE["force"]:
-            raise InputError(f"{self.what}: {self.plans} plans in {duration(spent)}; the next, {estimate.what}, an "
-                             f"expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}, would take it "
-                             f"to {' and '.join(over)}: {estimate.remedy}, or pass --force-large to search on")
+            raise TooLarge(f"{self.what}: {self.plans} plans in {duration(spent)}; the next, {estimate.what}, an "
+                           f"expected {duration(estimate.seconds)} and {gigabytes(estimate.bytes)}, would take it "
+                           f"to {' and '.join(over)}: {estimate.remedy}, or pass --force-large to search on")
         self.plans += 1
         progress.report(f"{self.what}: plans", self.plans)
 

@@ -3,7 +3,7 @@ thrust where the shot must be at rest. One check for `validate` and `plan` (it n
 
 from __future__ import annotations
 
-from wyfiwyg_cli.base.errors import InfeasibleError, InputError
+from wyfiwyg_cli.base.errors import InfeasibleError
 from wyfiwyg_cli.optimiser import budget
 from wyfiwyg_cli.optimiser.budget import stage_count
 from wyfiwyg_cli.shotfile.vehicle import G
@@ -15,7 +15,7 @@ def precheck(shot) -> None:
     """Conflicts that no solver needs to find: name the limits. And shots too long to plan at all."""
     stages = stage_count(shot.duration, shot.timing.dt)
     if stages > MAX_STAGES:
-        raise InputError(
+        raise budget.TooLarge(
             f"{shot.file}: keyframes: the shot lasts {shot.duration:.0f} s, {stages} stages at timing.dt "
             f"{shot.timing.dt:g} s: expected at most {MAX_STAGES} stages (check the keyframe positions and "
             "times, raise timing.dt, or split the shot)")
