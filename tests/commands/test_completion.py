@@ -65,3 +65,10 @@ def test_completion_is_installable():
     shown = subprocess.run([WYFIWYG, "--show-completion", "bash"], capture_output=True, text=True, timeout=60,
                            check=False)
     assert shown.returncode == 0 and "_WYFIWYG_COMPLETE=complete_bash" in shown.stdout
+
+
+def test_completing_loads_no_numpy():
+    code = ("import sys; from wyfiwyg_cli.commands._common import complete_profile, complete_shot; "
+            "complete_profile(''); complete_shot(''); assert 'numpy' not in sys.modules, 'numpy'")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 0, done.stderr

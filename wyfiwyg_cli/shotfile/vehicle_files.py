@@ -10,11 +10,7 @@ from pathlib import Path
 
 from wyfiwyg_cli.base.diagnostics import Diagnostic
 from wyfiwyg_cli.base.errors import InputError
-from wyfiwyg_cli.base.fileio import read_input
-from wyfiwyg_cli.base.textread import decode_utf8
-from wyfiwyg_cli.shotfile.checks import Checker, Problems, read_vehicle
 from wyfiwyg_cli.shotfile.vehicle import PROFILES, Vehicle, unknown_profile
-from wyfiwyg_cli.shotfile.yamlmarks import load_yaml
 
 SUFFIXES = (".yaml", ".yml")
 MAX_PROFILE_BYTES = 64 << 10  # a profile is a few dozen lines
@@ -60,6 +56,12 @@ def unknown(name) -> str:
 def read_profile(path: Path) -> Vehicle:
     """A profile file: the keys of a shot's `vehicle` mapping (`base` a built-in profile) and an optional
     `description`; named after the file. InputError with every problem, in the file's own lines."""
+    # Here, not above: shell completion lists the profiles' names without numpy and YAML.
+    from wyfiwyg_cli.base.fileio import read_input
+    from wyfiwyg_cli.base.textread import decode_utf8
+    from wyfiwyg_cli.shotfile.checks import Checker, Problems, read_vehicle
+    from wyfiwyg_cli.shotfile.yamlmarks import load_yaml
+
     file = str(path)
     data, marks = load_yaml(decode_utf8(read_input(path, "a vehicle profile", cap=MAX_PROFILE_BYTES), file), file)
     problems = Problems(marks)
