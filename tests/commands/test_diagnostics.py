@@ -76,6 +76,7 @@ def test_plan_json_and_github_give_the_warnings_at_their_keyframes(cwd):
     github = run_cli("plan", "fast.yaml", "--format", "github").stdout.splitlines()
     assert "::warning file=fast.yaml,line=5,col=5,title=keyframe-missed::keyframes[1] (far) missed by" in "\n".join(
         github)
+    assert run_cli("plan", "fast.yaml", "-o", "-", "--format", "github").exit_code == 2
     strict = json.loads(run_cli("plan", "fast.yaml", "--json", "--strict").stdout)
     assert strict["diagnostics"][-1]["code"] == "keyframe-missed-strict"
 

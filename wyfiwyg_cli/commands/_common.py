@@ -90,11 +90,13 @@ def _one_of(*choices: str):
 
 
 def annotations(fmt: str, as_json: bool) -> bool:
-    """Whether stdout takes GitHub annotations (--format github), which --json would share it with."""
-    if fmt == "github" and as_json:
+    """Whether stdout takes GitHub annotations (--format github), which --json or `-o -` (take_stdout,
+    first) would share it with."""
+    if fmt == "github" and (as_json or STATE["stdout_taken"]):
         from wyfiwyg_cli.base.errors import InputError
 
-        raise InputError("--format github and --json: both would be written to stdout; give one")
+        other = "--json" if as_json else "-o -"
+        raise InputError(f"--format github and {other}: both would be written to stdout; give one")
     return fmt == "github"
 
 
