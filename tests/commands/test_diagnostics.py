@@ -119,3 +119,12 @@ def test_a_shot_over_the_budget_is_coded_too_large(tmp_path):
     shot.write_text(FAST.replace("time: 3}", "time: 90000}").replace("[60, 0, 10]", "[600, 0, 10]"))
     d = json.loads(run_cli("validate", shot, "--json").stdout)["diagnostics"]
     assert [x["code"] for x in d] == ["too-large"] and d[0]["file"] == str(shot)
+
+
+def test_every_warning_of_the_bundled_shots_carries_its_code():
+    from tests.conftest import BUNDLED, planned
+    from wyfiwyg_cli.base.diagnostics import CODES, Coded
+
+    for shot in BUNDLED:
+        for text in planned(shot.stem).warnings:
+            assert isinstance(text, Coded) and text.code in CODES, (shot.stem, text)
