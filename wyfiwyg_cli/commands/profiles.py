@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import complete_profile, handles_errors, note, out, out_json
+from wyfiwyg_cli.commands._common import complete_profile, handles_errors, note, out, out_json, report_error
 
 
 def template(name: str) -> str:
@@ -44,21 +44,26 @@ def command(
 ):
     """List the vehicle profiles a shot's `vehicle:` can name, with their limits: the built-in ones, then
     your own (`$XDG_CONFIG_HOME/wyfiwyg/vehicles/NAME.yaml`)."""
+    from wyfiwyg_cli.base.errors import InputError
     from wyfiwyg_cli.shotfile.vehicle import PROFILES
     from wyfiwyg_cli.shotfile.vehicle_files import find, shadowed, user_profiles
 
     if show is not None:
         out(template(show))
         return
-    own = user_profiles()
-    profiles = {**PROFILES, **{name: find(name) for name in own}}
+    own, profiles, code = user_profiles(), dict(PROFILES), 0
+    for name in own:
+        try:
+            profiles[name] = find(name)
+        except InputError as exc:  # every problem of that file; the others are listed all the same
+            code = report_error(exc)
     files = {name: str(path) for name, path in own.items()}
     for path in shadowed():
         note(path, f"not a profile: '{path.stem}' is a built-in profile's name (rename the file)")
     if as_json:
         out_json({name: {"description": p.description, **({"file": files[name]} if name in files else {}),
                          **p.to_file_dict()} for name, p in profiles.items()})
-        return
+        return code
     for name, p in profiles.items():
         d = p.to_file_dict()
         out(f"{name}: {p.description}" + (f" ({files[name]})" if name in files else ""))
@@ -69,3 +74,4 @@ def command(
             f"{d['gimbal_pitch_rate']:g} deg/s, yaw {d['gimbal_yaw_range'][0]:g}..{d['gimbal_yaw_range'][1]:g} deg at "
             f"{d['gimbal_yaw_rate']:g} deg/s, endurance {d['max_flight_time'] / 60:g} min, camera "
             f"{d['camera_hfov']:g} deg")
+    return code
