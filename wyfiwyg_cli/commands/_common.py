@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import re
 import sys
@@ -20,16 +21,88 @@ def origin_option(help_text: str = "LAT,LON,ALT (deg, deg, m AMSL) when the shot
     return typer.Option(None, "--origin", help=help_text)
 
 
+def complete_profile(incomplete: str) -> list[str]:
+    """Shell completion of a profile: the names (built-in, then the user's), or profile files."""
+    from wyfiwyg_cli.shotfile.vehicle_files import SUFFIXES, is_file_name, names
+
+    if is_file_name(incomplete) or incomplete.startswith("."):
+        return complete_files(incomplete, SUFFIXES)
+    return [n for n in names() if n.startswith(incomplete)] or complete_files(incomplete, SUFFIXES)
+
+
+def complete_files(incomplete: str, suffixes: tuple[str, ...]) -> list[str]:
+    """Shell completion of a file argument: the folders and the files with one of `suffixes` whose
+    path begins with what is typed (hidden ones only when a dot is typed)."""
+    import os
+
+    folder, start = os.path.split(incomplete)
+    try:
+        entries = sorted(os.scandir(folder or "."), key=lambda e: e.name)
+    except OSError:
+        return []
+    found = []
+    for entry in entries:
+        if not entry.name.startswith(start) or (entry.name.startswith(".") and not start.startswith(".")):
+            continue
+        if entry.is_dir():
+            found.append(os.path.join(folder, entry.name) + "/")
+        elif entry.name.endswith(suffixes):
+            found.append(os.path.join(folder, entry.name))
+    return found
+
+
+def complete_shot(incomplete: str) -> list[str]:
+    return complete_files(incomplete, (".yaml", ".yml"))
+
+
+def complete_shot_or_plan(incomplete: str) -> list[str]:
+    return complete_files(incomplete, (".yaml", ".yml", ".json"))
+
+
 def vehicle_option():
     """The --vehicle option: plan a shot for another profile than the one its file names."""
-    return typer.Option(None, "--vehicle", help="Plan for this vehicle profile instead of the shot's own "
-                        "(`wyfiwyg profiles` lists them).")
+    return typer.Option(None, "--vehicle", autocompletion=complete_profile,
+                        help="Plan for this vehicle profile (a name `wyfiwyg profiles` lists, or a profile file) "
+                        "instead of the shot's own.")
 
 
 def terrain_option():
     """--terrain, of every command that reads shots: one terrain model for many shots."""
     return typer.Option(None, "--terrain", help="Terrain model (an SRTM .hgt or .hgt.zip tile, a GeoTIFF, or a "
                         "folder of them) instead of the shot's own `terrain`.")
+
+
+def format_option(command: str):
+    """--format github, of validate and plan: the results as GitHub Actions annotations on stdout."""
+    return typer.Option("text", "--format", callback=_one_of("text", "github"),
+                        help=f"text (default), or github: every problem and warning as a GitHub Actions "
+                        f"workflow command on stdout, shown on its line of the shot file (instead of {command}'s "
+                        "results; not with --json).")
+
+
+def _one_of(*choices: str):
+    def check(value: str) -> str:
+        if value not in choices:
+            raise typer.BadParameter(f"expected one of {', '.join(choices)}, found {value!r}")
+        return value
+
+    return check
+
+
+def annotations(fmt: str, as_json: bool) -> bool:
+    """Whether stdout takes GitHub annotations (--format github), which --json or `-o -` (take_stdout,
+    first) would share it with."""
+    if fmt == "github" and (as_json or STATE["stdout_taken"]):
+        from wyfiwyg_cli.base.errors import InputError
+
+        other = "--json" if as_json else "-o -"
+        raise InputError(f"--format github and {other}: both would be written to stdout; give one")
+    return fmt == "github"
+
+
+def print_annotations(diagnostics) -> None:
+    for d in diagnostics:
+        out(d.github())
 
 
 def _force_large(value: bool) -> bool:
@@ -142,6 +215,51 @@ def is_terminal(stream=None) -> bool:
         return stream.isatty()
     except (AttributeError, ValueError):
         return False
+
+
+def shows_progress(fn):
+    """A command whose long work shows progress at a terminal (not with its --json)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with showing_progress(kwargs.get("as_json", kwargs.get("json_out", False))):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
+@contextlib.contextmanager
+def showing_progress(quiet: bool = False):
+    """The library's progress reports (base/progress.py) as lines on stderr, each saying what it does and
+    how far, while the work inside runs: at a terminal only, and not with --json (`quiet`). rich colours
+    them only on a terminal and not at all with NO_COLOR set; the lines go when the work is done."""
+    if quiet or not is_terminal():
+        yield
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+
+    from wyfiwyg_cli.base.progress import listening
+
+    tasks: dict[str, int] = {}
+
+    def show(task: str, done, total) -> None:
+        if done is None:
+            if task in tasks:
+                bar.remove_task(tasks.pop(task))
+            return
+        if task not in tasks:
+            tasks[task] = bar.add_task(shown(task), total=total)
+        bar.update(tasks[task], completed=done, total=total)
+
+    columns = (TextColumn("{task.description}", markup=False), BarColumn(), TaskProgressColumn(
+        "{task.completed:.0f}/{task.total:.0f}", text_format_no_percentage="{task.completed:.0f}"),
+        TimeElapsedColumn())
+    # Our own lines on stderr are printed above the progress lines; so is stdout when it is the same
+    # terminal, and left alone otherwise (rich would send it to the progress lines' stream).
+    with Progress(*columns, console=Console(stderr=True, highlight=False), transient=True,
+                  redirect_stdout=is_terminal(sys.stdout)) as bar, listening(show):
+        yield
 
 
 STDOUT_CLOSED = 141  # 128 + SIGPIPE: what a Unix tool killed by writing to a closed pipe exits with

@@ -6,14 +6,18 @@ import os
 import typer
 
 from wyfiwyg_cli.commands._common import (
+    annotations,
+    complete_shot,
     err,
     force_large_option,
+    format_option,
     handles_errors,
-    is_terminal,
     note,
     out,
     out_json,
+    print_annotations,
     shown,
+    shows_progress,
     take_stdout,
     terrain_option,
     vehicle_option,
@@ -23,10 +27,10 @@ from wyfiwyg_cli.commands._common import (
 
 TABLE_COLUMNS = [
     ("shot", "name", "{}"), ("T s", "duration_s", "{:.1f}"), ("stages", "stages", "{}"),
-    ("pos err m", "max_position_error_m", "{:.3f}"), ("head err", "max_heading_error_deg", "{:.2f}"),
-    ("pitch err", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
-    ("ang jerk", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed", "horizontal", "{:.1f}/{:g}"),
-    ("climb", "ascent", "{:.1f}/{:g}"), ("descent", "descent", "{:.1f}/{:g}"),
+    ("pos err m", "max_position_error_m", "{:.3f}"), ("head err deg", "max_heading_error_deg", "{:.2f}"),
+    ("pitch err deg", "max_pitch_error_deg", "{:.2f}"), ("jerk m/s3", "mean_jerk_mps3", "{:.3f}"),
+    ("ang jerk deg/s3", "mean_angular_jerk_dps3", "{:.2f}"), ("h speed m/s", "horizontal", "{:.1f}/{:g}"),
+    ("climb m/s", "ascent", "{:.1f}/{:g}"), ("descent m/s", "descent", "{:.1f}/{:g}"),
     ("force use", "max_force_use", "{:.2f}"), ("solve ms", "solve_time_s", "{:.0f}"),
 ]
 
@@ -68,8 +72,10 @@ def _workers(shots: list[str], wanted: int, vehicle: str | None, terrain: str | 
 
 
 @handles_errors
+@shows_progress
 def command(
-    shots: list[str] = typer.Argument(..., help="Shot files to plan.", metavar="SHOT..."),
+    shots: list[str] = typer.Argument(
+        ..., autocompletion=complete_shot, help="Shot files to plan.", metavar="SHOT..."),
     output: str = typer.Option(None, "-o", "--out", help="Plan file (one shot only; - for stdout). "
                               "Default <stem>.plan.json."),
     out_dir: str = typer.Option(None, "--out-dir", help="Folder for the plan files of several shots."),
@@ -86,38 +92,33 @@ def command(
     vehicle: str | None = vehicle_option(),
     terrain: str | None = terrain_option(),
     force_large: bool = force_large_option(),
+    fmt: str = format_option("plan"),
 ):
     """Solve shots into trajectories and write plan files (summary and per-stage samples)."""
     from wyfiwyg_cli.base.errors import worst_exit_code
     from wyfiwyg_cli.commands.batch import PlanJob, output_paths, run_jobs
 
     if vehicle is not None:
-        from wyfiwyg_cli.shotfile.vehicle import profile
+        from wyfiwyg_cli.shotfile.vehicle_files import option_profile
 
-        profile(vehicle)  # a wrong name is exit 2 before anything is solved
+        option_profile(vehicle)  # a wrong name or file is exit 2 before anything is solved
     if optimize_time and fit_timing:
         from wyfiwyg_cli.base.errors import InputError
 
         raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)
+    github = annotations(fmt, as_json)
     paths = output_paths(shots, output, out_dir)
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing, terrain)
                 for s, p in zip(shots, paths, strict=True)]
     workers = _workers(shots, jobs or (os.cpu_count() or 1), vehicle, terrain)
-    if len(job_list) > 1 and is_terminal() and not as_json:
-        from rich.progress import Progress
-
-        with Progress(transient=True) as bar:
-            task = bar.add_task("planning", total=len(job_list))
-            results = run_jobs(job_list, workers, progress=lambda: bar.advance(task))
-    else:
-        results = run_jobs(job_list, workers)
+    results = run_jobs(job_list, workers)
 
     codes, summaries, listing = [], [], []
     for r in results:
         if r["ok"] or r.get("summary"):
             summaries.append(r["summary"])
-            listing.append(r["summary"])
+            listing.append({**r["summary"], "diagnostics": r["diagnostics"]})
             for text in r["notes"]:
                 note(r["summary"]["file"], text)
             for w in r["summary"]["warnings"]:
@@ -127,10 +128,15 @@ def command(
             for line in r["error"]:
                 err(line if line.startswith("error") else f"error: {line}")
             if not r.get("summary"):
-                listing.append({"file": r["file"], "error": "; ".join(r["error"]), "exit_code": r["exit_code"]})
+                listing.append({"file": r["file"], "error": "; ".join(r["error"]), "exit_code": r["exit_code"],
+                                "diagnostics": r["diagnostics"]})
         codes.append(0 if r["ok"] else r["exit_code"])
     if as_json:
         out_json(listing[0] if len(shots) == 1 and listing else listing)
+    elif github:
+        from wyfiwyg_cli.base.diagnostics import Diagnostic
+
+        print_annotations(Diagnostic(**d) for r in results for d in r["diagnostics"])
     elif summaries:
         out(format_table(summaries))
     return worst_exit_code(codes)
