@@ -28,6 +28,7 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                               "ATC_RATE_R_MAX": 0.0, "ATC_RATE_P_MAX": 0.0, "ATC_ACCEL_R_MAX": 110000.0,
                               "ATC_ACCEL_P_MAX": 110000.0, "ATC_INPUT_TC": 0.15, "SCHED_LOOP_RATE": 400.0,
                               "PSC_JERK_XY": 5.0, "PSC_JERK_Z": 5.0, "PSC_VELXY_FF": 0.0,
+                              "RTL_ALT_TYPE": 0.0, "TERRAIN_ENABLE": 1.0, "TERRAIN_SPACING": 100.0,
                               # four motors, then the servo mount's tilt and pan (as tests/sitl/gimbal.parm)
                               **{f"SERVO{i}_FUNCTION": float({1: 33, 2: 34, 3: 35, 4: 36, 9: 7, 10: 6}.get(i, 0))
                                  for i in range(1, 17)}},
@@ -40,6 +41,106 @@ ARDUPILOT_NAN_ALLOWED = {16: 0b1000, 17: 0b1000, 21: 0b1000, 22: 0b1000, 84: 0b1
 MAV_MISSION_INVALID_PARAM1 = 5
 
 MISSION_FLIGHT_S = 0.3  # how long the peer takes to fly a started mission
+TERRAIN_REQUEST_PERIOD_S = 0.1  # AP_Terrain's is 2 s; the tests wait less
+
+
+class Terrain:
+    """AP_Terrain's database as the vehicle keeps it (libraries/AP_Terrain, ported here on its own,
+    so that the tests check fly's placement of the ground against the vehicle's): grids of 28 x 32
+    int16 heights whose SW corner is a whole number of grid steps from the degree below, a cache of
+    TERRAIN_CACHE_SZ of them (the least recently used goes), TERRAIN_DATA kept only for a cached grid."""
+
+    LATLON_TO_M, LATLON_TO_M_INV = 0.011131884502145034, 89.83204953368922
+    SIZE_X, SIZE_Y, STEP_X, STEP_Y = 28, 32, 24, 28
+    CACHE = 12
+    MARGIN = 5  # TERRAIN_MARGIN 0.05 m * 100, in 1e-7 degrees (TERRAIN_LATLON_EQUAL)
+
+    def __init__(self, spacing: int):
+        self.spacing = spacing
+        self.grids: dict = {}  # (lat, lon) -> {"bitmap", "height", "used"}
+        self.clock = 0
+
+    @staticmethod
+    def _scale(lat_e7) -> float:
+        return max(math.cos(math.radians(lat_e7 * 1e-7)), 0.01)
+
+    def offset_from_degree(self, lat: int, lng: int):
+        """The degree SW of a point (1e-7 degrees) and the point's (north, east) metres from it."""
+        lat_deg = int((lat - 9999999 if lat < 0 else lat) / 1e7)  # C's division truncates
+        lon_deg = int((lng - 9999999 if lng < 0 else lng) / 1e7)
+        ref_lat, ref_lng = lat_deg * 10_000_000, lon_deg * 10_000_000
+        return (ref_lat, ref_lng), ((lat - ref_lat) * self.LATLON_TO_M,
+                                    (lng - ref_lng) * self.LATLON_TO_M * self._scale((lat + ref_lat) / 2))
+
+    def info(self, lat: int, lng: int):
+        """calculate_grid_info: (grid corner lat, lon), idx_x, idx_y, frac_x, frac_y."""
+        (ref_lat, ref_lng), (off_x, off_y) = self.offset_from_degree(lat, lng)
+        s = self.spacing
+        idx_x, idx_y = int(off_x / s), int(off_y / s)
+        gx, gy = idx_x // self.STEP_X, idx_y // self.STEP_Y
+        corner = self._offset(ref_lat, ref_lng, gx * self.STEP_X * s, gy * self.STEP_Y * s)
+        return corner, idx_x % self.STEP_X, idx_y % self.STEP_Y, (off_x - idx_x * s) / s, (off_y - idx_y * s) / s
+
+    def _offset(self, lat: int, lng: int, north: float, east: float) -> tuple[int, int]:
+        """Location::offset_latlng."""
+        dlat = int(north * self.LATLON_TO_M_INV)
+        dlng = int((east * self.LATLON_TO_M_INV) / self._scale(lat + dlat / 2))
+        return lat + dlat, lng + dlng
+
+    def grid(self, corner):
+        self.clock += 1
+        for key, g in self.grids.items():
+            if abs(key[0] - corner[0]) <= self.MARGIN and abs(key[1] - corner[1]) <= self.MARGIN:
+                g["used"] = self.clock
+                return g
+        if len(self.grids) >= self.CACHE:
+            del self.grids[min(self.grids, key=lambda k: self.grids[k]["used"])]
+        g = {"bitmap": 0, "height": [[0] * self.SIZE_Y for _ in range(self.SIZE_X)], "used": self.clock}
+        self.grids[corner] = g
+        return g
+
+    def height_amsl(self, lat: int, lng: int) -> float | None:
+        corner, ix, iy, fx, fy = self.info(lat, lng)
+        g = self.grid(corner)
+        cells = [(ix, iy), (ix, iy + 1), (ix + 1, iy), (ix + 1, iy + 1)]
+        if not all(g["bitmap"] >> ((x // 4) * 8 + y // 4) & 1 for x, y in cells):
+            return None
+        h = g["height"]
+        a = (1 - fx) * h[ix][iy] + fx * h[ix + 1][iy]
+        b = (1 - fx) * h[ix][iy + 1] + fx * h[ix + 1][iy + 1]
+        return (1 - fy) * a + fy * b
+
+    def around(self, lat: int, lng: int) -> None:
+        """update_surrounding_tiles: the grids 0.7 of a grid around the vehicle, and its own."""
+        for x in (-1, 0, 1):
+            for y in (-1, 0, 1):
+                self.height_amsl(*self._offset(lat, lng, x * self.SIZE_X * 0.7 * self.spacing,
+                                               y * self.SIZE_Y * 0.7 * self.spacing))
+
+    def missing(self):
+        """The first cached grid with blocks missing: (lat, lon, mask), or None."""
+        full = (1 << 56) - 1
+        for (lat, lng), g in self.grids.items():
+            if g["bitmap"] != full:
+                return lat, lng, full & ~g["bitmap"]
+        return None
+
+    def data(self, msg) -> None:
+        if msg.grid_spacing != self.spacing or msg.gridbit >= 56:
+            return
+        for (lat, lng), g in self.grids.items():
+            if abs(lat - msg.lat) <= self.MARGIN and abs(lng - msg.lon) <= self.MARGIN:
+                x0, y0 = (msg.gridbit // 8) * 4, (msg.gridbit % 8) * 4
+                for x in range(4):
+                    for y in range(4):
+                        g["height"][x0 + x][y0 + y] = msg.data[x * 4 + y]
+                g["bitmap"] |= 1 << msg.gridbit
+                return
+
+    def statistics(self) -> tuple[int, int]:
+        """get_statistics: (pending, loaded) blocks over the cache."""
+        loaded = sum(bin(g["bitmap"]).count("1") for g in self.grids.values())
+        return 56 * len(self.grids) - loaded, loaded
 
 
 def free_udp_port() -> int:
@@ -91,6 +192,7 @@ class Faults:
     drift: tuple = (0.0, 0.0, 0.0)  # NED m added to the reported position
     mode_change_after: float | None = None  # seconds after the first setpoint: a pilot switches mode
     mode_change_to: int = 5  # ArduCopter LOITER
+    terrain_data_lost: bool = False  # every TERRAIN_DATA is lost on the way (the vehicle keeps asking)
 
 
 @dataclass
@@ -130,6 +232,11 @@ class Peer:
         self.requests_sent: list[tuple[str, int]] = []
         self.acks_received: list[int] = []  # MISSION_ACK types the GCS sent
         self.first_setpoint: float | None = None
+        self.intervals: dict[int, float] = {}  # SET_MESSAGE_INTERVAL: message id -> us
+        self.terrain = Terrain(int(self.params.get("TERRAIN_SPACING", 100))) if autopilot == ARDUPILOT else None
+        self.terrain_requests: list = []  # (lat, lon, mask) sent
+        self.terrain_data: list = []  # TERRAIN_DATA received
+        self._next_terrain = 0.0
         self._upload = None
         self._asked: dict[int, int] = {}
         self._stop = threading.Event()
@@ -215,6 +322,8 @@ class Peer:
                     self.mav.global_position_int_send(int((now - boot) * 1000), 0, 0, 0, int(-z * 1000),
                                                       0, 0, 0, 0)
                     next_pos = now + 0.05
+            if self.conn.clients and not silent:
+                self._terrain_update(now)
             msg = self.conn.recv_msg()
             if msg is None:
                 self.conn.select(0.005)
@@ -228,6 +337,41 @@ class Peer:
             handler = getattr(self, "_on_" + msg.get_type(), None)
             if handler is not None:
                 handler(msg, now)
+
+    def location_e7(self) -> tuple[int, int]:
+        import pymap3d
+
+        lat, lon, _ = pymap3d.ned2geodetic(*self.position, *self.ekf_origin)
+        return int(round(lat * 1e7)), int(round(lon * 1e7))
+
+    def _terrain_enabled(self) -> bool:
+        return self.terrain is not None and self.params.get("TERRAIN_ENABLE") == 1
+
+    def _terrain_update(self, now: float) -> None:
+        """AP_Terrain::update and send_request: the grids home and around the vehicle, and a request
+        for what a cached grid lacks when the GCS asked for TERRAIN_REQUEST."""
+        if not self._terrain_enabled() or now < self._next_terrain or not self._ready(self.position_after):
+            return
+        self._next_terrain = now + TERRAIN_REQUEST_PERIOD_S
+        self.terrain.around(*self.location_e7())
+        if self.intervals.get(133, 0) > 0:
+            missing = self.terrain.missing()
+            if missing is not None:
+                self.terrain_requests.append(missing)
+                self.mav.terrain_request_send(missing[0], missing[1], self.terrain.spacing, missing[2])
+
+    def _on_TERRAIN_DATA(self, msg, now) -> None:
+        self.terrain_data.append(msg)
+        if self._terrain_enabled() and not self.faults.terrain_data_lost:
+            self.terrain.data(msg)
+
+    def _on_TERRAIN_CHECK(self, msg, now) -> None:
+        if not self._terrain_enabled():
+            return
+        h = self.terrain.height_amsl(msg.lat, msg.lon)
+        pending, loaded = self.terrain.statistics()
+        self.mav.terrain_report_send(msg.lat, msg.lon, 0 if h is None else self.terrain.spacing,
+                                     0.0 if h is None else h, 0.0, pending, loaded)
 
     def _reported(self, now: float):
         x, y, z = self.position
@@ -253,6 +397,8 @@ class Peer:
             self.position[2] = -msg.param7 + self.home_local[2]
         elif cmd == 512:
             self._send_requested(int(msg.param1))
+        elif cmd == 511:
+            self.intervals[int(msg.param1)] = msg.param2
         elif cmd == 300:
             # MISSION_START: the vehicle switches to its mission mode and (at once) flies it.
             self.custom_mode = 3 if self.autopilot == ARDUPILOT else (4 << 16) | (4 << 24)

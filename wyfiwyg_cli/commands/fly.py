@@ -152,6 +152,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     from wyfiwyg_cli.mavlink.flight import execute, prepare
     from wyfiwyg_cli.mavlink.onboard import enable_scripting, wants_scripting
     from wyfiwyg_cli.mavlink.state import survey
+    from wyfiwyg_cli.mavlink.terrain import load_on_vehicle, serve
 
     if firmware != "auto" and link.firmware != firmware:
         raise WyfiwygError(f"--firmware {firmware}, but the vehicle's heartbeat says {link.firmware}")
@@ -164,6 +165,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if restored:
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
+    terrain = serve(link, result.shot)  # the vehicle asks for its ground from now on, the whole flight
     info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
     enabled = {}
     if wants_scripting(options, link, info):
@@ -171,9 +173,15 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
             "setting SCR_ENABLE 1 for this flight (restored after it) and rebooting the autopilot "
             "(--waypoints flies a waypoint mission instead)")
         enabled = enable_scripting(link, record, ready_timeout)
+        if terrain is not None:
+            terrain.start()  # a rebooted vehicle has forgotten the stream it was asked for
         info = survey(link, result.shot.origin, ready_deadline=time.monotonic() + ready_timeout,
                       on_wait=_Waiting(ready_timeout))
     prepared = prepare(result, options, link.firmware, info)
+    if not prepared.failed:
+        loaded = load_on_vehicle(link, terrain, result.shot, prepared, info, options.end, ready_timeout)
+        if loaded is not None:
+            prepared.checks.append(loaded)
     report = _report(result, prepared, options, dry_run=False)
     if prepared.failed:
         _print(report, json_out)
@@ -183,6 +191,8 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if ask is not None and not _confirm(ask):
         raise WyfiwygError("arming not confirmed: nothing was sent")
     report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
+    if terrain is not None:
+        report["terrain_blocks_sent"] = terrain.sent
     if enabled:
         report["params_set"] = {**{k: list(v) for k, v in enabled.items()}, **report.get("params_set", {})}
     if report.get("fence_enabled") is False:

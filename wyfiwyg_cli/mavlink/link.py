@@ -80,6 +80,9 @@ class Link:
     last_heartbeat: float = 0.0
     heartbeat: object = None
     latest: dict = field(default_factory=dict)  # message type -> last message from the vehicle
+    # message type -> what is called with each one as it arrives, whoever is receiving (the vehicle's
+    # requests that must be answered all through a flight: mavlink/terrain.py)
+    handlers: dict = field(default_factory=dict)
     _last_gcs_heartbeat: float = 0.0
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
     url: str = ""  # what connect() opened, for reopen()
@@ -147,6 +150,9 @@ class Link:
             if not self._from_vehicle(msg):
                 continue
             self._note(msg)
+            handler = self.handlers.get(msg.get_type())
+            if handler is not None:
+                handler(msg)
             return msg
 
     def recv(self, types, timeout: float, condition=None):

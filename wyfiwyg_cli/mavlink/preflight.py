@@ -267,7 +267,7 @@ def _ground(shot, flight, info) -> list[Check]:
     from wyfiwyg_cli.mission.route import RTL_DEFAULTS
     from wyfiwyg_cli.optimiser.ground import height_above
 
-    sp, terrain, clearance = flight.setpoints, shot.terrain, shot.limits.ground_clearance
+    sp, clearance = flight.setpoints, shot.limits.ground_clearance
     p = sp.position
     above = height_above(shot, p)
     low = int(np.argmin(np.where(_in_air(sp), above, np.inf)))
@@ -288,24 +288,71 @@ def _ground(shot, flight, info) -> list[Check]:
     home = home_enu(shot, info)
     every = max(1, int(round(1.0 / max(float(np.median(np.diff(sp.t))), 1e-3))))  # about one point a second
     start = p[::every]
+    cap = info.capabilities if info is not None else {}
+    if firmware == "ardupilot" and cap.get("RTL_ALT_TYPE") == 1 and cap.get("TERRAIN_ENABLE") == 1:
+        rtl = _rtl_over_terrain(sp, every, above, param, alt, clearance, tol)
+    else:
+        rtl = _rtl_over_ground(shot, sp, start, home, param, alt, clearance, tol, every, firmware)
+    checks = [flown, rtl]
+    if firmware == "ardupilot":
+        checks.append(_terrain_database(info))
+    return checks
+
+
+def _rtl_over_ground(shot, sp, start, home, param, alt, clearance, tol, every, firmware) -> Check:
+    """An RTL that climbs to `alt` above home (or keeps a higher altitude) and flies straight home."""
     s = np.linspace(0.0, 1.0, 64)
     line = start[:, None, :2] + s[None, :, None] * (home[None, None, :2] - start[:, None, :2])
-    ground = terrain.height(line[..., 0], line[..., 1]) - shot.ground_alt  # in `up`
+    ground = shot.terrain.height(line[..., 0], line[..., 1]) - shot.ground_alt  # in `up`
     need = ground.max(axis=1) + clearance - home[2]  # RTL_ALT above home that keeps the clearance
     cruise = np.maximum(start[:, 2] - home[2], alt)  # it climbs to RTL_ALT, or keeps a higher altitude
     short = need - cruise
     worst = int(np.argmax(short))
+    how = " (PX4 has no terrain protocol: it returns at RTL_RETURN_ALT above home, in a straight line)" \
+        if firmware == "px4" else ""
     if short[worst] <= tol:
-        rtl = Check("RTL over the ground", PASS, f"{param} {alt:g} m: a return from any point of the flight stays "
-                    f"{clearance:g} m above the terrain model's ground")
-    else:
-        t = float(sp.t[::every][worst])
-        rtl = Check("RTL over the ground", FAIL,
-                    f"an RTL from t = {t:.1f} s ({sp.phase_at(t)}) at {param} {alt:g} m comes under "
-                    f"limits.ground_clearance over the terrain on its way home: it needs {param} >= "
-                    f"{float(need.max()):.0f} m" + (" (or RTL_ALT_TYPE 1, terrain-relative, where the vehicle has "
-                                                   "terrain data)" if param == "RTL_ALT" else ""))
-    return [flown, rtl]
+        return Check("RTL over the ground", PASS, f"{param} {alt:g} m: a return from any point of the flight stays "
+                     f"{clearance:g} m above the terrain model's ground{how}")
+    t = float(sp.t[::every][worst])
+    fix = " (or RTL_ALT_TYPE 1, terrain-relative, where the vehicle has terrain data)" if param == "RTL_ALT" else how
+    return Check("RTL over the ground", FAIL,
+                 f"an RTL from t = {t:.1f} s ({sp.phase_at(t)}) at {param} {alt:g} m comes under "
+                 f"limits.ground_clearance over the terrain on its way home: it needs {param} >= "
+                 f"{float(need.max()):.0f} m{fix}")
+
+
+def _rtl_over_terrain(sp, every, above, param, alt, clearance, tol) -> Check:
+    """ArduCopter's RTL with RTL_ALT_TYPE 1 and a terrain database (ModeRTL::compute_return_target):
+    home at RTL_ALT above the vehicle's terrain, or the height above it the vehicle already has."""
+    name = "RTL over the ground"
+    t = sp.t[::every]
+    cruise = np.where(_in_air(sp)[::every], np.maximum(above[::every], alt), np.inf)
+    worst = int(np.argmin(cruise))
+    words = (f"RTL_ALT_TYPE 1 (terrain-relative) with TERRAIN_ENABLE 1: a return follows the ground at "
+             f"{param} {alt:g} m or higher, over the vehicle's terrain database, which fly fills from the model")
+    if cruise[worst] >= clearance - tol:
+        return Check(name, PASS, f"{words}; it stays {clearance:g} m above the terrain model's ground")
+    return Check(name, FAIL, f"{words}: an RTL from t = {t[worst]:.1f} s ({sp.phase_at(float(t[worst]))}) comes "
+                             f"{float(cruise[worst]):.1f} m above the ground, under limits.ground_clearance "
+                             f"{clearance:g} m: it needs {param} >= {clearance:g} m")
+
+
+def _terrain_database(info) -> Check:
+    """ArduPilot's own terrain database, which fly fills from the model (mavlink/terrain.py)."""
+    name = "terrain database"
+    if info is None:
+        return Check(name, SKIPPED, "needs a vehicle (TERRAIN_ENABLE, TERRAIN_SPACING)")
+    enable, spacing = info.capabilities.get("TERRAIN_ENABLE"), info.capabilities.get("TERRAIN_SPACING")
+    if enable is None:
+        return Check(name, SKIPPED, "the vehicle reports no TERRAIN_ENABLE (built without terrain support): it gets "
+                                    "no ground from fly")
+    if enable == 0:
+        return Check(name, SKIPPED, "TERRAIN_ENABLE 0: the vehicle's terrain features are off (no terrain-relative "
+                                    "RTL, no terrain failsafe; a simulator's ground is flat): fly sends it no ground "
+                                    "(TERRAIN_ENABLE 1 to have fly fill its terrain database from the model)")
+    every = f" every {spacing:g} m (TERRAIN_SPACING)" if spacing else ""
+    return Check(name, PASS, f"TERRAIN_ENABLE 1: fly fills the vehicle's terrain database from the model{every}, "
+                             "in whole metres, before it arms")
 
 
 def _speeds(sp, info) -> Check:

@@ -41,7 +41,8 @@ CAPABILITY_PARAMS = {
     "ardupilot": {"ANGLE_MAX": math.radians(0.01), "WPNAV_ACCEL": 0.01, "MNT1_TYPE": 1.0,
                   "MNT1_PITCH_MIN": math.radians(1), "MNT1_PITCH_MAX": math.radians(1),
                   "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1),
-                  "PSC_JERK_XY": 1.0, "PSC_JERK_Z": 1.0, "RTL_CONE_SLOPE": 1.0, "SCR_ENABLE": 1.0},
+                  "PSC_JERK_XY": 1.0, "PSC_JERK_Z": 1.0, "RTL_CONE_SLOPE": 1.0, "SCR_ENABLE": 1.0,
+                  "RTL_ALT_TYPE": 1.0, "TERRAIN_ENABLE": 1.0, "TERRAIN_SPACING": 1.0},
     "px4": {"MPC_TILTMAX_AIR": math.radians(1)},
 }
 
