@@ -50,11 +50,17 @@ def binary(sitl_dir: Path) -> Path:
 
 
 def shot_home(shot: Path) -> tuple[tuple[float, float, float], bool]:
-    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin)."""
+    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin). Over
+    a terrain model, at the model's ground there: SITL's own ground is its terrain database's
+    (SIM_TERRAIN 1), which fly fills from the model, moved to put home on its --home altitude."""
     from wyfiwyg_cli.shotfile.load import load_shot
 
-    o = load_shot(shot).origin
-    return ((o.lat, o.lon, o.alt), True) if o is not None else (DEFAULT_HOME, False)
+    s = load_shot(shot)
+    o = s.origin
+    if o is None:
+        return DEFAULT_HOME, False
+    alt = float(s.terrain.height(0.0, 0.0)) if s.terrain is not None else o.alt
+    return (o.lat, o.lon, alt), True
 
 
 class Sitl:
@@ -202,7 +208,59 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
     if log:
         row["flown_clearance"] = flown_clearance(shot, log, home)
+        row["terrain"] = terrain_figures(shot, log)
     return row
+
+
+TERRH_TOLERANCE_M = 3.0  # the vehicle's terrain heights against the model (whole metres every TERRAIN_SPACING)
+
+
+TAKE_OFF_RADIUS_M = 5.0  # the take-off climb and a landing are straight up and down within this of home
+
+
+def terrain_figures(shot: Path, log: Path) -> dict | None:
+    """Over a terrain model, from the autopilot's DataFlash log: the lowest height above the model's
+    ground of the whole flight but the climb and a descent straight above the take-off point (more
+    than TAKE_OFF_RADIUS_M from it: the approach, the shot and the end), with the top of the climb,
+    and the vehicle's own terrain heights (TERR.TerrH, its database) against the model's ground under
+    the same points."""
+    import numpy as np
+    from pymavlink import DFReader
+
+    from wyfiwyg_cli.base.geo import geodetic_to_enu
+    from wyfiwyg_cli.shotfile.load import load_shot
+
+    s = load_shot(shot)
+    if s.terrain is None:
+        return None
+    rows: dict[str, list] = {"POS": [], "TERR": []}
+    reader = DFReader.DFReader_binary(str(log))
+    while (m := reader.recv_match(type=list(rows))) is not None:
+        if m.get_type() == "POS":
+            rows["POS"].append((m.TimeUS * 1e-6, m.Lat, m.Lng, m.Alt))
+        elif m.Status == 2:  # TerrainStatusOK: the vehicle has the ground under it
+            rows["TERR"].append((m.TimeUS * 1e-6, m.Lat, m.Lng, m.TerrH))
+    figures: dict = {"clearance_m": s.limits.ground_clearance}
+    pos = np.array(rows["POS"])
+    if len(pos):
+        enu = geodetic_to_enu(pos[:, 1], pos[:, 2], pos[:, 3], s.origin)
+        above = pos[:, 3] - s.terrain.height(enu[:, 0], enu[:, 1])
+        away = np.hypot(enu[:, 0], enu[:, 1]) > TAKE_OFF_RADIUS_M
+        if away.any():
+            first = int(np.argmax(away))
+            k = int(np.flatnonzero(away)[np.argmin(above[away])])
+            figures.update(lowest_above_ground_m=round(float(above[k]), 2),
+                           lowest_at_s=round(float(pos[k, 0] - pos[first, 0]), 1),
+                           lowest_at_en_m=[round(float(enu[k, 0]), 1), round(float(enu[k, 1]), 1)],
+                           climb_top_above_ground_m=round(float(np.max(above[:first + 1])), 2))
+    terr = np.array(rows["TERR"])
+    if len(terr):
+        enu = geodetic_to_enu(terr[:, 1], terr[:, 2], terr[:, 3], s.origin)
+        inside = s.terrain.covers(enu[:, 0], enu[:, 1])
+        diff = terr[inside, 3] - s.terrain.height(enu[inside, 0], enu[inside, 1])
+        figures.update(terr_samples=int(inside.sum()), terrh_minus_model_max_m=round(float(np.max(np.abs(diff))), 2),
+                       terrh_minus_model_rms_m=round(float(np.sqrt(np.mean(diff ** 2))), 2))
+    return figures
 
 
 FIGURES = (("position_error_m", "pos m"), ("path_distance_m", "path m"), ("heading_error_deg", "head deg"),
@@ -229,8 +287,27 @@ def table(rows: list[dict]) -> str:
             pred = row.get("predicted")
             predicted = (f"{pred['position_rms_m']:.2f} m rms, {pred['duration_s']:.1f} s" if pred else "-")
             lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration, predicted])
-    widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
+    return _columns(lines) + _terrain_table(rows)
+
+
+def _columns(lines: list[list]) -> str:
+    widths = [max(len(str(r[i])) for r in lines) for i in range(len(lines[0]))]
     return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in lines)
+
+
+def _terrain_table(rows: list[dict]) -> str:
+    """The flights over a terrain model: the lowest height above its ground, and TerrH against it."""
+    lines = [["flight", "lowest above ground m", "clearance m", "at s (from leaving home)", "climb top m",
+              "TerrH - model max/rms m", "TERR samples"]]
+    for row in rows:
+        t = row.get("terrain")
+        if t:
+            err = (f"{t['terrh_minus_model_max_m']:.2f}/{t['terrh_minus_model_rms_m']:.2f}"
+                   if "terr_samples" in t else "no TERR")
+            lines.append([row["flight"], t.get("lowest_above_ground_m", "-"), t["clearance_m"],
+                          t.get("lowest_at_s", "-"), t.get("climb_top_above_ground_m", "-"), err,
+                          t.get("terr_samples", 0)])
+    return "" if len(lines) == 1 else "\n\nover the terrain model:\n" + _columns(lines)
 
 
 def main(argv=None) -> int:

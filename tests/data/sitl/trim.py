@@ -1,10 +1,12 @@
 """Re-create the trimmed real ArduCopter SITL logs of this folder from the full ones.
 
-    .venv/bin/python tests/data/sitl/trim.py [SOURCE_DIR]
+    .venv/bin/python tests/data/sitl/trim.py [SOURCE_DIR] [--terrain FLIGHTS_DIR]
 
-SOURCE_DIR defaults to /work/shared/data/ardupilot-sitl (its README says how they were flown). The
-tests read the trimmed copies (tests/e2e/test_real_logs.py) and never run this script. It keeps, byte
-for byte, only what the readers read:
+SOURCE_DIR defaults to /work/shared/data/ardupilot-sitl (its README says how they were flown);
+FLIGHTS_DIR is the --out folder of `tests/sitl/flights.py --shots shots/hillside.yaml`, whose
+flights over the terrain model are trimmed with their TERR messages too (TERRAIN_LOGS). The tests
+read the trimmed copies (tests/e2e/test_real_logs.py, tests/e2e/test_terrain_flights.py) and never
+run this script. It keeps, byte for byte, only what the readers read:
 
 - DataFlash .BIN: the format and unit definitions (FMT, FMTU, UNIT, MULT), every parameter (PARM:
   the reader takes the mount type MNT1_TYPE from them), and the messages `dataflash.TYPES` names
@@ -27,6 +29,9 @@ LOGS = {  # source file -> trimmed copy
     "mission-auto.BIN": "mission-auto.trimmed.BIN",
     "orbit-stream-gcs.tlog": "orbit-stream-gcs.trimmed.tlog",
 }
+# flights.py's flight folder -> trimmed copy: flown over the terrain model, with the vehicle's terrain
+TERRAIN_LOGS = {"hillside-mission": "hillside-mission.trimmed.BIN", "hillside-stream": "hillside-stream.trimmed.BIN"}
+TERRAIN_TYPES = ("TERR",)  # the vehicle's terrain height under it (TerrH) and its database's state
 DEFINITIONS = {"FMT", "FMTU", "UNIT", "MULT", "PARM"}  # kept from the whole log
 FLIGHT_PAD = 10.0  # s kept before take-off and after landing
 AIRBORNE = 1.0  # m above home: in flight
@@ -45,11 +50,11 @@ def _flight_window(path: Path) -> tuple[float, float]:
     return airborne[0] - FLIGHT_PAD, airborne[-1] + FLIGHT_PAD
 
 
-def trim_dataflash(src: Path, dst: Path) -> None:
+def trim_dataflash(src: Path, dst: Path, extra: tuple[str, ...] = ()) -> None:
     from wyfiwyg_cli.recordings.dataflash import TYPES
 
     lo, hi = _flight_window(src)
-    timed = set(TYPES) - DEFINITIONS
+    timed = (set(TYPES) | set(extra)) - DEFINITIONS
     data = src.read_bytes()
     lengths, names = {FMT_TYPE: FMT_LENGTH}, {FMT_TYPE: "FMT"}
     out = bytearray()
@@ -97,11 +102,24 @@ def trim_tlog(src: Path, dst: Path) -> None:
     dst.write_bytes(bytes(out))
 
 
-def main(source: Path = SOURCE) -> None:
-    for name, trimmed in LOGS.items():
-        (trim_tlog if name.endswith(".tlog") else trim_dataflash)(source / name, HERE / trimmed)
-        print(f"{HERE / trimmed}: {(HERE / trimmed).stat().st_size} bytes (from {(source / name).stat().st_size})")
+def main(source: Path = SOURCE, flights: Path | None = None) -> None:
+    done = []
+    if flights is None:
+        for name, trimmed in LOGS.items():
+            (trim_tlog if name.endswith(".tlog") else trim_dataflash)(source / name, HERE / trimmed)
+            done.append((source / name, HERE / trimmed))
+    else:
+        for folder, trimmed in TERRAIN_LOGS.items():
+            src = max((flights / folder / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
+            trim_dataflash(src, HERE / trimmed, TERRAIN_TYPES)
+            done.append((src, HERE / trimmed))
+    for src, dst in done:
+        print(f"{dst}: {dst.stat().st_size} bytes (from {src.stat().st_size})")
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else SOURCE)
+    args = sys.argv[1:]
+    terrain = Path(args.pop(args.index("--terrain") + 1)) if "--terrain" in args else None
+    if "--terrain" in args:
+        args.remove("--terrain")
+    main(Path(args[0]) if args else SOURCE, terrain)
