@@ -107,10 +107,12 @@ def test_ground_the_model_does_not_cover_is_not_sent_and_named(tmp_path):
     plan = _plan(tmp_path, NEAR_EDGE, "edge")
     with Peer(ekf_origin=NEAR_EDGE) as peer:
         r = _fly(peer, plan, "--ready-timeout", "2")
-        sent_north = max((m.lat for m in peer.terrain_data), default=None)
+        sent = list(peer.terrain_data)
     assert r.exit_code == 3
     assert "the terrain model does not cover" in r.stderr and "blocks of the grid at -35.0" in r.stderr
-    assert sent_north is not None and sent_north < -35.0 * 1e7  # what it covers went; nothing past the tile
+    # What the tile covers went, of the grids across its edge too; no sample past it (north of -35).
+    north = [terrain.block_points(m.lat, m.lon, m.grid_spacing, [m.gridbit])[0].max() for m in sent]
+    assert max(north) < -35.0 and len({(m.lat, m.lon) for m in sent}) >= 6
 
 
 def test_terrain_enable_0_is_said_and_nothing_is_sent(cmac_plan):
@@ -134,6 +136,33 @@ def test_a_px4_vehicle_gets_no_terrain_protocol(cmac_plan):
     assert "PX4 has no terrain protocol" in checks["RTL over the ground"]["detail"]
 
 
+def _line(east: float, north: float, up: float, duration: float = 20.0, speed: float = 10.0):
+    """Setpoints of a flight east at `speed` from (east, north, up)."""
+    n_t = int(duration * 10) + 1
+    t = np.linspace(0.0, duration, n_t)
+    pos = np.column_stack([east + speed * t, np.full(n_t, north), np.full(n_t, up)])
+    traj = Trajectory(t=t, position=pos, velocity=np.tile([speed, 0, 0], (n_t, 1)),
+                      body_heading_rad=np.full(n_t, np.pi / 2), body_yaw_rate=np.zeros(n_t),
+                      gimbal_yaw_rad=np.zeros(n_t), gimbal_pitch_rad=np.zeros(n_t),
+                      force=np.tile(-1.5 * GRAVITY, (n_t - 1, 1)), yaw_torque=np.zeros(n_t - 1),
+                      gimbal_rates=np.zeros((n_t - 1, 2)), mass=1.5, yaw_inertia=0.03)
+    return legs.from_trajectory(traj, 10.0)
+
+
+def test_terrain_checks_are_one_a_block_along_the_flight_and_the_way_home():
+    sp = _line(30.0, 1030.0, 20.0, duration=100.0)  # 1 km east, 1 km north of home (off the blocks' edges)
+    hold = terrain.check_points(sp, Origin(*CMAC), np.zeros(3), 100.0, "hold")
+    assert hold[0].where == "home" and 3 <= len(hold) <= 5  # one point in each 400 m block: home and 3 of the line
+    rtl = terrain.check_points(sp, Origin(*CMAC), np.zeros(3), 100.0, "rtl")
+    assert rtl[: len(hold)] == hold and any(p.where.startswith("the way home") for p in rtl)
+    # Every 400 m block the flight and the straight way home cross has its point.
+    e, n, _ = pymap3d.geodetic2enu([p.lat for p in rtl], [p.lon for p in rtl], CMAC[2], *CMAC)
+    checked = {(int(a // 400), int(b // 400)) for a, b in zip(e, n, strict=True)}
+    s = np.linspace(0.0, 1.0, 500)[:, None]
+    crossed = np.vstack([sp.position[:, :2], sp.position[-1, :2] * (1 - s)])
+    assert {(int(a // 400), int(b // 400)) for a, b in crossed} == checked
+
+
 # ---- preflight over a ridge between the shot and home
 
 
@@ -148,15 +177,7 @@ def _ridge_shot():
                                      {"position": [100, 1000, 20], "heading": 90, "time": 20}]}, Marks(file="<r>"))
     shot.terrain, shot.ground_alt = Terrain.from_grid(h, 10.0, e[0], n[0]), 500.0
     shot.limits = dataclasses.replace(shot.limits, ground_clearance=12.0)
-    n_t = 201
-    t = np.linspace(0.0, 20.0, n_t)
-    pos = np.column_stack([-100 + 10 * t, np.full(n_t, 1000.0), np.full(n_t, 20.0)])
-    traj = Trajectory(t=t, position=pos, velocity=np.tile([10.0, 0, 0], (n_t, 1)),
-                      body_heading_rad=np.full(n_t, np.pi / 2), body_yaw_rate=np.zeros(n_t),
-                      gimbal_yaw_rad=np.zeros(n_t), gimbal_pitch_rad=np.zeros(n_t),
-                      force=np.tile(-1.5 * GRAVITY, (n_t - 1, 1)), yaw_torque=np.zeros(n_t - 1),
-                      gimbal_rates=np.zeros((n_t - 1, 2)), mass=1.5, yaw_inertia=0.03)
-    return shot, preflight.FlightPlan(legs.from_trajectory(traj, 10.0), "hold", "stream", True)
+    return shot, preflight.FlightPlan(_line(-100.0, 1000.0, 20.0), "hold", "stream", True)
 
 
 def _ground_checks(firmware: str, rtl: tuple, **capabilities) -> dict:

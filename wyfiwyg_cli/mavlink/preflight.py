@@ -352,7 +352,7 @@ def _terrain_database(info) -> Check:
                                     "(TERRAIN_ENABLE 1 to have fly fill its terrain database from the model)")
     every = f" every {spacing:g} m (TERRAIN_SPACING)" if spacing else ""
     return Check(name, PASS, f"TERRAIN_ENABLE 1: fly fills the vehicle's terrain database from the model{every}, "
-                             "in whole metres, before it arms")
+                             "in whole metres, and waits for it to hold the flight's ground before anything is sent")
 
 
 def _speeds(sp, info) -> Check:

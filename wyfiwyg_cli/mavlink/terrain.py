@@ -70,14 +70,16 @@ def set_bits(mask: int) -> list[int]:
 
 class Ground:
     """Heights (m AMSL) of the shot's terrain model at WGS84 points; where the vehicle asks beyond
-    the area the shot's model was read over, its files are read again over that area, at the same
-    spacing (so the same grid nodes: the same heights where the two overlap)."""
+    the area the shot's model was read over (where it does not fly), its files are read again over
+    that area, at the model's spacing or a quarter of the vehicle's, whichever is coarser (3" SRTM's
+    25 m: the same grid nodes, so the same heights where the two overlap; a 1 m LIDAR model is read
+    every 25 m there, not every metre over a 3 km grid)."""
 
     def __init__(self, terrain):
         self.terrain = terrain
         self.models = [terrain]
 
-    def heights(self, lat, lon) -> np.ndarray | None:
+    def heights(self, lat, lon, vehicle_spacing: float = 0.0) -> np.ndarray | None:
         """Heights at every point, or None when the model's files do not cover all of them."""
         from wyfiwyg_cli.base.geo import geodetic_to_enu
 
@@ -93,8 +95,9 @@ class Ground:
         from wyfiwyg_cli.terrain.model import Extent
 
         try:
-            model = load_terrain(self.terrain.source, o, Extent.around(e, n, margin=2 * self.terrain.spacing),
-                                 spacing=self.terrain.spacing, vertical_error_m=self.terrain.vertical_error_m)
+            step = max(self.terrain.spacing, vehicle_spacing / 4)
+            model = load_terrain(self.terrain.source, o, Extent.around(e, n, margin=2 * step), spacing=step,
+                                 vertical_error_m=self.terrain.vertical_error_m)
         except InputError:
             return None
         self.models.append(model)
@@ -109,9 +112,9 @@ class TerrainServer:
     ground: Ground
     sent: int = 0  # TERRAIN_DATA messages sent
     requests: int = 0
-    uncovered: dict = field(default_factory=dict)  # (lat_e7, lon_e7, spacing) -> blocks not sent
     # TERRAIN_REPORTs seen, oldest first (wait_loaded takes them)
     reports: collections.deque = field(default_factory=lambda: collections.deque(maxlen=256))
+    off_model: set = field(default_factory=set)  # ((lat_e7, lon_e7, spacing), bit): blocks the model does not cover
 
     def start(self) -> None:
         """Listen on the link, and ask the vehicle for its requests (Copter's EXTRA3 stream, which
@@ -128,20 +131,27 @@ class TerrainServer:
 
     def answer(self, msg) -> None:
         self.requests += 1
-        bits = set_bits(int(msg.mask))
+        grid = (int(msg.lat), int(msg.lon), int(msg.grid_spacing))
+        bits = [b for b in set_bits(int(msg.mask)) if (grid, b) not in self.off_model]
         if not bits or msg.grid_spacing <= 0:
             return
         lat, lon = block_points(msg.lat, msg.lon, msg.grid_spacing, bits)
-        h = self.ground.heights(lat, lon)
-        key = (int(msg.lat), int(msg.lon), int(msg.grid_spacing))
-        if h is None:
-            self.uncovered[key] = len(bits)
-            return
-        self.uncovered.pop(key, None)
-        data = np.clip(np.rint(h), -32768, 32767).astype(int)
-        for b, row in zip(bits, data, strict=True):
-            self.link.mav.terrain_data_send(msg.lat, msg.lon, msg.grid_spacing, b, [int(v) for v in row])
+        h = self.ground.heights(lat, lon, msg.grid_spacing)
+        # A grid across the edge of the model's files: the blocks they cover go, one by one.
+        blocks = zip(bits, h, strict=True) if h is not None else \
+            ((b, self.ground.heights(lat[k], lon[k], msg.grid_spacing)) for k, b in enumerate(bits))
+        for b, row in blocks:
+            if row is None:
+                self.off_model.add((grid, b))
+                continue
+            data = [int(v) for v in np.clip(np.rint(row), -32768, 32767)]
+            self.link.mav.terrain_data_send(msg.lat, msg.lon, msg.grid_spacing, b, data)
             self.sent += 1
+
+    @property
+    def uncovered(self) -> dict:
+        """(lat_e7, lon_e7, spacing) of a grid -> how many of its blocks the model does not cover."""
+        return dict(collections.Counter(grid for grid, _ in self.off_model))
 
     def uncovered_words(self) -> str:
         return "; ".join(f"{n} blocks of the grid at {lat * 1e-7:.5f}, {lon * 1e-7:.5f} ({s} m)"
