@@ -7,8 +7,10 @@ cache (TerrainGCS.cpp handle_terrain_data). A grid is placed as the vehicle plac
 whole degree south-west of it, north = (lat - lat0) * LATLON_TO_M and east = dlon * LATLON_TO_M *
 cos(mid-latitude) (Location::get_distance_NE), block b's SW sample at north 4 * spacing * (b // 8),
 east 4 * spacing * (b % 8) of the grid's corner, sample i of the block at north spacing * (i // 4),
-east spacing * (i % 4). MAVProxy's terrain module places the same samples by offsets from the
-grid's corner on a sphere, which differs from this by centimetres within a grid.
+east spacing * (i % 4). MAVProxy's terrain module places them by true offsets from the grid's corner,
+but the vehicle's east metres are scaled by the cosine of the latitude midway to the degree, not of
+their own: its samples land up to 12 m (at CMAC, -35.4 deg) to 26 m (at 47.9 deg) from where the
+vehicle reads them, towards a grid's far corner.
 
 A block the model does not cover is not sent (the vehicle goes on asking, and TERRAIN_CHECK there
 reports no data): `uncovered` says which. TERRAIN_CHECK at points of the flight makes the vehicle
@@ -33,7 +35,6 @@ LATLON_TO_M = 0.011131884502145034  # AP_Math's metres per 1e-7 degree of latitu
 BLOCKS_NORTH, BLOCKS_EAST, BLOCK = 7, 8, 4  # TERRAIN_GRID_BLOCK_MUL_X, _MUL_Y, TERRAIN_GRID_MAVLINK_SIZE
 GRID_STEP_NORTH, GRID_STEP_EAST = (BLOCKS_NORTH - 1) * BLOCK, (BLOCKS_EAST - 1) * BLOCK  # grids overlap by one
 CHECK_PERIOD_S = 1.0  # between TERRAIN_CHECKs of the points still without data
-LOAD_TIMEOUT_S = 60.0
 
 
 def _degree_e7(v_e7: int) -> int:
@@ -167,8 +168,8 @@ class CheckPoint:
 
 def check_points(prepared_setpoints, origin, home_enu, spacing: float, end: str) -> list[CheckPoint]:
     """Points of the flight for TERRAIN_CHECK: home, the approach and the shot every `spacing` metres
-    (the vehicle's grid step), and the straight way home from the last pose (an RTL's). Points in
-    the same 4 x 4 block of the vehicle's grid ask for the same data: one is kept per block."""
+    (the vehicle's grid step), and the straight way home from the last pose (an RTL's). Points close
+    together ask for the same data: one is kept in each square of 4 spacings (a block's size)."""
     from wyfiwyg_cli.base.geo import enu_to_geodetic
 
     sp = prepared_setpoints
@@ -188,8 +189,7 @@ def check_points(prepared_setpoints, origin, home_enu, spacing: float, end: str)
     return [CheckPoint(float(a), float(b), words[k]) for a, b, k in zip(lat, lon, keep, strict=True)]
 
 
-def wait_loaded(link, server: TerrainServer, points: list[CheckPoint], timeout: float = LOAD_TIMEOUT_S,
-                on_wait=None):
+def wait_loaded(link, server: TerrainServer, points: list[CheckPoint], timeout: float):
     """TERRAIN_CHECK every point until the vehicle reports terrain data at each and nothing pending
     (answering its requests meanwhile). Returns a preflight Check: pass, or fail naming what is missing."""
     from wyfiwyg_cli.mavlink.preflight import FAIL, PASS, Check
@@ -224,8 +224,6 @@ def wait_loaded(link, server: TerrainServer, points: list[CheckPoint], timeout: 
                                              f"{time.monotonic() - start:.0f} s)")
         if time.monotonic() >= deadline:
             break
-        if on_wait is not None:
-            on_wait(len(keys) - len(have), pending)
     missing = [p.where for k, p in keys.items() if k not in have]
     words = f"after {timeout:g} s the vehicle has "
     if missing:
@@ -253,8 +251,7 @@ def serve(link, shot) -> TerrainServer | None:
     return server
 
 
-def load_on_vehicle(link, server: TerrainServer | None, shot, prepared, info, end: str, timeout: float,
-                    on_wait=None):
+def load_on_vehicle(link, server: TerrainServer | None, shot, prepared, info, end: str, timeout: float):
     """The preflight check that the vehicle holds the ground along the flight (None when it has no
     terrain database to fill: preflight's "terrain database" check says why)."""
     if server is None or info is None or info.capabilities.get("TERRAIN_ENABLE") != 1:
@@ -263,4 +260,4 @@ def load_on_vehicle(link, server: TerrainServer | None, shot, prepared, info, en
 
     spacing = info.capabilities.get("TERRAIN_SPACING") or 100.0
     points = check_points(prepared.setpoints, shot.origin, home_enu(shot, info), spacing, end)
-    return wait_loaded(link, server, points, timeout, on_wait)
+    return wait_loaded(link, server, points, timeout)
