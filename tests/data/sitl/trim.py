@@ -32,6 +32,10 @@ LOGS = {  # source file -> trimmed copy
 # flights.py's flight folder -> trimmed copy: flown over the terrain model, with the vehicle's terrain
 TERRAIN_LOGS = {"hillside-mission": "hillside-mission.trimmed.BIN", "hillside-stream": "hillside-stream.trimmed.BIN"}
 TERRAIN_TYPES = ("TERR",)  # the vehicle's terrain height under it (TerrH) and its database's state
+# The vehicle's own terrain database that fly filled (AP_Terrain's disk file, 2048-byte blocks), kept
+# as its written blocks only
+TERRAIN_DAT = ("hillside-mission", "S36E149.DAT", "hillside-mission.S36E149.trimmed.DAT")
+DAT_BLOCK = 2048
 DEFINITIONS = {"FMT", "FMTU", "UNIT", "MULT", "PARM"}  # kept from the whole log
 FLIGHT_PAD = 10.0  # s kept before take-off and after landing
 AIRBORNE = 1.0  # m above home: in flight
@@ -76,6 +80,13 @@ def trim_dataflash(src: Path, dst: Path, extra: tuple[str, ...] = ()) -> None:
     dst.write_bytes(bytes(out))
 
 
+def trim_terrain_dat(src: Path, dst: Path) -> None:
+    """The blocks of an AP_Terrain degree file that hold data (a non-zero bitmap), byte for byte."""
+    data = src.read_bytes()
+    blocks = (data[k : k + DAT_BLOCK] for k in range(0, len(data) - DAT_BLOCK + 1, DAT_BLOCK))
+    dst.write_bytes(b"".join(b for b in blocks if struct.unpack_from("<Q", b)[0]))
+
+
 def _packet_size(data: bytes, i: int) -> tuple[int, int]:
     """Length and message id of the MAVLink 1 or 2 packet at data[i]."""
     if data[i] == 0xFE:
@@ -113,6 +124,9 @@ def main(source: Path = SOURCE, flights: Path | None = None) -> None:
             src = max((flights / folder / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)
             trim_dataflash(src, HERE / trimmed, TERRAIN_TYPES)
             done.append((src, HERE / trimmed))
+        folder, name, trimmed = TERRAIN_DAT
+        trim_terrain_dat(flights / folder / "terrain" / name, HERE / trimmed)
+        done.append((flights / folder / "terrain" / name, HERE / trimmed))
     for src, dst in done:
         print(f"{dst}: {dst.stat().st_size} bytes (from {src.stat().st_size})")
 
