@@ -212,6 +212,15 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     return row
 
 
+# The failure a terrain model removes: flown west of CMAC at 15 m above the take-off point, planned
+# flat, it meets the rising ground 1.4 km out; `fly --terrain` must refuse it at preflight (exit 3).
+FLAT_WEST = """version: 2
+name: west flat
+origin: {lat: -35.363261, lon: 149.165230, alt: 585}
+keyframes:
+  - {position: [0, 0, 15], heading: 270}
+  - {position: [-1500, 0, 15], heading: 270, time: 135}
+"""
 TERRH_TOLERANCE_M = 3.0  # the vehicle's terrain heights against the model (whole metres every TERRAIN_SPACING)
 
 
@@ -263,6 +272,32 @@ def terrain_figures(shot: Path, log: Path) -> dict | None:
     return figures
 
 
+def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dict:
+    """FLAT_WEST planned without a model, then `fly --terrain` on a fresh SITL: the refusal (exit 3)
+    with the checks that failed."""
+    work = out / "west-flat-refused"
+    work.mkdir(parents=True, exist_ok=True)
+    shot, plan = work / "west.yaml", work / "west.plan.json"
+    shot.write_text(FLAT_WEST, encoding="utf-8")
+    row = {"flight": work.name, "shot": str(shot), "mode": "stream", "expected_exit": 3}
+    r = run([*WYFIWYG, "plan", shot, "--vehicle", "sitl-copter", "-o", plan], 600)
+    if r.returncode != 0:
+        return {**row, "error": (r.stderr.strip().splitlines() or ["?"])[-1]}
+    sitl = Sitl(sitl_dir, work, instance, (-35.363261, 149.165230, 585.0), {})
+    try:
+        r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", "stream", "--arm",
+                 "--yes", "--json", "--terrain", terrain, "--ready-timeout", "120", "--param-record",
+                 work / "params.json"], 300)
+    finally:
+        sitl.stop()
+    row["fly_exit"] = r.returncode
+    try:
+        row["failed"] = [f"{c['name']}: {c['detail']}" for c in json.loads(r.stdout)["checks"] if c["status"] == "fail"]
+    except (ValueError, KeyError):
+        row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
+    return row
+
+
 FIGURES = (("position_error_m", "pos m"), ("path_distance_m", "path m"), ("heading_error_deg", "head deg"),
            ("pitch_error_deg", "pitch deg"))
 
@@ -277,6 +312,8 @@ def table(rows: list[dict]) -> str:
             "predicted (mission)"]
     lines = [head]
     for row in rows:
+        if "expected_exit" in row:
+            continue  # a refusal: no flight to measure (_terrain_table says it)
         for source in ("dataflash", "tlog"):
             c = row.get(source, {})
             if "error" in c or "error" in row and source == "dataflash":
@@ -307,7 +344,10 @@ def _terrain_table(rows: list[dict]) -> str:
             lines.append([row["flight"], t.get("lowest_above_ground_m", "-"), t["clearance_m"],
                           t.get("lowest_at_s", "-"), t.get("climb_top_above_ground_m", "-"), err,
                           t.get("terr_samples", 0)])
-    return "" if len(lines) == 1 else "\n\nover the terrain model:\n" + _columns(lines)
+    refused = [f"{row['flight']}: fly --terrain exit {row.get('fly_exit')} (expected {row['expected_exit']}): "
+               + "; ".join(row.get("failed") or [row.get("error", "")]) for row in rows if "expected_exit" in row]
+    return ("" if len(lines) == 1 else "\n\nover the terrain model:\n" + _columns(lines)) + \
+        "".join(f"\n{line}" for line in refused)
 
 
 def main(argv=None) -> int:
@@ -343,10 +383,14 @@ def main(argv=None) -> int:
         print(f"[{k}/{len(flights)}] {shot.name} {mode}{' wind' if air else ''}", file=sys.stderr, flush=True)
         rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air, args.fence))
         print(table(rows[-1:]), file=sys.stderr, flush=True)
+    terrain = [shot for shot in args.shots if shot.stem == "hillside"]
+    if terrain:
+        print(f"[+] {FLAT_WEST.splitlines()[1]} planned flat, fly --terrain", file=sys.stderr, flush=True)
+        rows.append(flat_refused(sitl_dir, ROOT / "shots" / "terrain" / "S36E149.hgt.zip", args.out, args.instance))
     print(table(rows))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2))
-    return 0 if all(r.get("fly_exit") == 0 for r in rows) else 1
+    return 0 if all(r.get("fly_exit") == r.get("expected_exit", 0) for r in rows) else 1
 
 
 if __name__ == "__main__":
