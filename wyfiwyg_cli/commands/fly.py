@@ -79,7 +79,8 @@ def command(
     force_large: bool = force_large_option(),
 ):
     """Fly a plan over MAVLink, safely. Preflight checks run first (origin near home, altitude band,
-    fence, endurance with approach and end action, firmware speed limits; failures are exit 3). Then
+    fence, endurance with approach and end action, firmware speed limits; over a terrain model the
+    ground, and on ArduPilot the vehicle's terrain database filled from the model; failures are exit 3). Then
     --mode mission uploads the waypoint mission, reads it back and compares it item by item (with
     --arm, starts it and watches it to its last waypoint); --mode stream sends the timed trajectory
     as position+velocity+acceleration+yaw setpoints with gimbal commands.
