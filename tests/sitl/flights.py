@@ -50,11 +50,17 @@ def binary(sitl_dir: Path) -> Path:
 
 
 def shot_home(shot: Path) -> tuple[tuple[float, float, float], bool]:
-    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin)."""
+    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin). Over
+    a terrain model, at the model's ground there: SITL's own ground is its terrain database's
+    (SIM_TERRAIN 1), which fly fills from the model, moved to put home on its --home altitude."""
     from wyfiwyg_cli.shotfile.load import load_shot
 
-    o = load_shot(shot).origin
-    return ((o.lat, o.lon, o.alt), True) if o is not None else (DEFAULT_HOME, False)
+    s = load_shot(shot)
+    o = s.origin
+    if o is None:
+        return DEFAULT_HOME, False
+    alt = float(s.terrain.height(0.0, 0.0)) if s.terrain is not None else o.alt
+    return (o.lat, o.lon, alt), True
 
 
 class Sitl:
@@ -202,6 +208,93 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
     row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
     if log:
         row["flown_clearance"] = flown_clearance(shot, log, home)
+        row["terrain"] = terrain_figures(shot, log)
+    return row
+
+
+# The failure a terrain model removes: flown west of CMAC at 15 m above the take-off point, planned
+# flat, it meets the rising ground 1.4 km out; `fly --terrain` must refuse it at preflight (exit 3).
+FLAT_WEST = """version: 2
+name: west flat
+origin: {lat: -35.363261, lon: 149.165230, alt: 585}
+keyframes:
+  - {position: [0, 0, 15], heading: 270}
+  - {position: [-1500, 0, 15], heading: 270, time: 135}
+"""
+TERRH_TOLERANCE_M = 3.0  # the vehicle's terrain heights against the model (whole metres every TERRAIN_SPACING)
+
+
+TAKE_OFF_RADIUS_M = 5.0  # the take-off climb and a landing are straight up and down within this of home
+
+
+def terrain_figures(shot: Path, log: Path) -> dict | None:
+    """Over a terrain model, from the autopilot's DataFlash log: the lowest height above the model's
+    ground of the whole flight but the climb and a descent straight above the take-off point (more
+    than TAKE_OFF_RADIUS_M from it: the approach, the shot and the end), with the top of the climb,
+    and the vehicle's own terrain heights (TERR.TerrH, its database) against the model's ground under
+    the same points."""
+    import numpy as np
+    from pymavlink import DFReader
+
+    from wyfiwyg_cli.base.geo import geodetic_to_enu
+    from wyfiwyg_cli.shotfile.load import load_shot
+
+    s = load_shot(shot)
+    if s.terrain is None:
+        return None
+    rows: dict[str, list] = {"POS": [], "TERR": []}
+    reader = DFReader.DFReader_binary(str(log))
+    while (m := reader.recv_match(type=list(rows))) is not None:
+        if m.get_type() == "POS":
+            rows["POS"].append((m.TimeUS * 1e-6, m.Lat, m.Lng, m.Alt))
+        elif m.Status == 2:  # TerrainStatusOK: the vehicle has the ground under it
+            rows["TERR"].append((m.TimeUS * 1e-6, m.Lat, m.Lng, m.TerrH))
+    figures: dict = {"clearance_m": s.limits.ground_clearance}
+    pos = np.array(rows["POS"])
+    if len(pos):
+        enu = geodetic_to_enu(pos[:, 1], pos[:, 2], pos[:, 3], s.origin)
+        above = pos[:, 3] - s.terrain.height(enu[:, 0], enu[:, 1])
+        away = np.hypot(enu[:, 0], enu[:, 1]) > TAKE_OFF_RADIUS_M
+        if away.any():
+            first = int(np.argmax(away))
+            k = int(np.flatnonzero(away)[np.argmin(above[away])])
+            figures.update(lowest_above_ground_m=round(float(above[k]), 2),
+                           lowest_at_s=round(float(pos[k, 0] - pos[first, 0]), 1),
+                           lowest_at_en_m=[round(float(enu[k, 0]), 1), round(float(enu[k, 1]), 1)],
+                           climb_top_above_ground_m=round(float(np.max(above[:first + 1])), 2))
+    terr = np.array(rows["TERR"])
+    if len(terr):
+        enu = geodetic_to_enu(terr[:, 1], terr[:, 2], terr[:, 3], s.origin)
+        inside = s.terrain.covers(enu[:, 0], enu[:, 1])
+        diff = terr[inside, 3] - s.terrain.height(enu[inside, 0], enu[inside, 1])
+        figures.update(terr_samples=int(inside.sum()), terrh_minus_model_max_m=round(float(np.max(np.abs(diff))), 2),
+                       terrh_minus_model_rms_m=round(float(np.sqrt(np.mean(diff ** 2))), 2))
+    return figures
+
+
+def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dict:
+    """FLAT_WEST planned without a model, then `fly --terrain` on a fresh SITL: the refusal (exit 3)
+    with the checks that failed."""
+    work = out / "west-flat-refused"
+    work.mkdir(parents=True, exist_ok=True)
+    shot, plan = work / "west.yaml", work / "west.plan.json"
+    shot.write_text(FLAT_WEST, encoding="utf-8")
+    row = {"flight": work.name, "shot": str(shot), "mode": "stream", "expected_exit": 3}
+    r = run([*WYFIWYG, "plan", shot, "--vehicle", "sitl-copter", "-o", plan], 600)
+    if r.returncode != 0:
+        return {**row, "error": (r.stderr.strip().splitlines() or ["?"])[-1]}
+    sitl = Sitl(sitl_dir, work, instance, (-35.363261, 149.165230, 585.0), {})
+    try:
+        r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", "stream", "--arm",
+                 "--yes", "--json", "--terrain", terrain, "--ready-timeout", "120", "--param-record",
+                 work / "params.json"], 300)
+    finally:
+        sitl.stop()
+    row["fly_exit"] = r.returncode
+    try:
+        row["failed"] = [f"{c['name']}: {c['detail']}" for c in json.loads(r.stdout)["checks"] if c["status"] == "fail"]
+    except (ValueError, KeyError):
+        row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
     return row
 
 
@@ -219,6 +312,8 @@ def table(rows: list[dict]) -> str:
             "predicted (mission)"]
     lines = [head]
     for row in rows:
+        if "expected_exit" in row:
+            continue  # a refusal: no flight to measure (_terrain_table says it)
         for source in ("dataflash", "tlog"):
             c = row.get(source, {})
             if "error" in c or "error" in row and source == "dataflash":
@@ -229,8 +324,30 @@ def table(rows: list[dict]) -> str:
             pred = row.get("predicted")
             predicted = (f"{pred['position_rms_m']:.2f} m rms, {pred['duration_s']:.1f} s" if pred else "-")
             lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration, predicted])
-    widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
+    return _columns(lines) + _terrain_table(rows)
+
+
+def _columns(lines: list[list]) -> str:
+    widths = [max(len(str(r[i])) for r in lines) for i in range(len(lines[0]))]
     return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in lines)
+
+
+def _terrain_table(rows: list[dict]) -> str:
+    """The flights over a terrain model: the lowest height above its ground, and TerrH against it."""
+    lines = [["flight", "lowest above ground m", "clearance m", "at s (from leaving home)", "climb top m",
+              "TerrH - model max/rms m", "TERR samples"]]
+    for row in rows:
+        t = row.get("terrain")
+        if t:
+            err = (f"{t['terrh_minus_model_max_m']:.2f}/{t['terrh_minus_model_rms_m']:.2f}"
+                   if "terr_samples" in t else "no TERR")
+            lines.append([row["flight"], t.get("lowest_above_ground_m", "-"), t["clearance_m"],
+                          t.get("lowest_at_s", "-"), t.get("climb_top_above_ground_m", "-"), err,
+                          t.get("terr_samples", 0)])
+    refused = [f"{row['flight']}: fly --terrain exit {row.get('fly_exit')} (expected {row['expected_exit']}): "
+               + "; ".join(row.get("failed") or [row.get("error", "")]) for row in rows if "expected_exit" in row]
+    return ("" if len(lines) == 1 else "\n\nover the terrain model:\n" + _columns(lines)) + \
+        "".join(f"\n{line}" for line in refused)
 
 
 def main(argv=None) -> int:
@@ -266,10 +383,14 @@ def main(argv=None) -> int:
         print(f"[{k}/{len(flights)}] {shot.name} {mode}{' wind' if air else ''}", file=sys.stderr, flush=True)
         rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air, args.fence))
         print(table(rows[-1:]), file=sys.stderr, flush=True)
+    terrain = [shot for shot in args.shots if shot.stem == "hillside"]
+    if terrain:
+        print(f"[+] {FLAT_WEST.splitlines()[1]} planned flat, fly --terrain", file=sys.stderr, flush=True)
+        rows.append(flat_refused(sitl_dir, ROOT / "shots" / "terrain" / "S36E149.hgt.zip", args.out, args.instance))
     print(table(rows))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2))
-    return 0 if all(r.get("fly_exit") == 0 for r in rows) else 1
+    return 0 if all(r.get("fly_exit") == r.get("expected_exit", 0) for r in rows) else 1
 
 
 if __name__ == "__main__":
