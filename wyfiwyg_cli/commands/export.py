@@ -15,6 +15,7 @@ from wyfiwyg_cli.commands._common import (
     out_json,
     shown,
     take_stdout,
+    terrain_option,
     vehicle_option,
     warn,
     wrote,
@@ -53,6 +54,7 @@ def command(
     params: Path | None = typer.Option(None, "--params", help="ArduPilot parameter file (NAME VALUE lines) of "
                                        "the vehicle that will fly the mission, for the predicted flight "
                                        "(default: ArduCopter's default parameters)."),
+    terrain: str | None = terrain_option(),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     force_large: bool = force_large_option(),
 ):
@@ -79,7 +81,7 @@ def command(
     path = output or _default_output(source, fmt.suffix, fmt.name)
     check_outputs([(f"the {fmt.name} file", str(path))], [source] + ([params] if params else []))
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle,
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, terrain=terrain,
                                origin_for=f"{source}: --format {fmt.name}" if fmt.geographic else None)
     shot = result.shot
     for warning in result.warnings:
@@ -88,7 +90,7 @@ def command(
         note(source, text)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options,
-                                 keep_out(shot.scene))
+                                 keep_out(shot.scene), ground=shot)
     if exported.within_tolerance:
         # Written before the summary, which must not claim a file that a failed write never produced.
         write_atomic(path, exported.data)
@@ -115,7 +117,7 @@ def command(
 
 
 def _print_table(summary: dict) -> None:
-    rows = [("format", summary["format"]), ("file", summary["file"])]
+    rows = [("format", summary["format"]), ("file", summary["file"]), ("heights", summary["heights"])]
     if summary["waypoints"] is not None:
         rows += [
             ("waypoints", f"{summary['waypoints']}" + (f" (cap {summary['max_waypoints']})"

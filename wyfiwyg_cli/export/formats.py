@@ -14,6 +14,7 @@ import numpy as np
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import require_origin
 from wyfiwyg_cli.export import litchi
+from wyfiwyg_cli.export.heights import REFERENCES
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.shotfile.scene import closest_approach
@@ -72,6 +73,7 @@ class Export:
         plan = self.plan
         return {
             "format": self.format.name,
+            "heights": REFERENCES[self.format.name],
             "waypoints": plan.count if plan else None,
             "mission_items": self.mission_items,
             "max_deviation_m": plan.max_deviation_m if plan else 0.0,
@@ -147,9 +149,11 @@ def clearance_words(near, engine: bool) -> str:
 
 
 def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=None,
-                      options: ExportOptions | None = None, objects: list = ()) -> Export:
-    """Render `traj` in `fmt` (origin may be None only for non-geographic formats); a waypoint
-    mission's legs, and a MAVLink mission's take-off, keep clear of the keep-out `objects`."""
+                      options: ExportOptions | None = None, objects: list = (), ground=None) -> Export:
+    """Render `traj` in `fmt` (origin may be None only for non-geographic formats; its alt is the
+    take-off point's AMSL); a waypoint mission's legs, and a MAVLink mission's take-off, keep clear of
+    the keep-out `objects`. `ground` (the Shot: its terrain model and take-off height) gives CSV and
+    GeoJSON their heights above the ground, and routes the take-off over it."""
     from wyfiwyg_cli.export import dji_kmz, geojson, kml, mavlink_items, qgc_plan, trajectory_csv, wpl
     from wyfiwyg_cli.shotfile.scene import clips
 
@@ -214,9 +218,9 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     elif fmt.name == "kml":
         data = kml.kml_document(traj, origin, name)
     elif fmt.name == "geojson":
-        data = geojson.geojson_document(traj, plan, origin, name, limits)
+        data = geojson.geojson_document(traj, plan, origin, name, limits, ground)
     else:
-        data = trajectory_csv.trajectory_csv(traj, origin)
+        data = trajectory_csv.trajectory_csv(traj, origin, ground)
     # (The take-off's route keeps its own clearance: route.over, blocked when it cannot.)
     # Played on board, the mission flies the plan itself after its first waypoint.
     path = traj.position if script is not None else np.array([w.position for w in plan.waypoints]) \

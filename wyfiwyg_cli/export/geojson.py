@@ -5,7 +5,10 @@ a MultiLineString where it crosses the antimeridian), one `waypoint` Point per w
 leg speed, heading, gimbal pitch, hold), one `keyframe` Point per keyframe, and a `fence` Polygon
 (counter-clockwise, as RFC 7946 asks) for the fence and one for the max_distance circle (with
 `radius_m`), each with the altitude band.
-Heights are metres above mean sea level (the origin's alt plus up).
+Positions' heights are metres above mean sea level (the take-off point's alt plus up); every feature
+also carries `alt_amsl_m` and `above_ground_m` in its properties (lists along the trajectory): above
+the shot's terrain model, or without one above the flat ground at the take-off height the plan
+assumed (`up`).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import json
 import numpy as np
 
 from wyfiwyg_cli.base.geo import enu_to_geodetic, wrap_deg_360
+from wyfiwyg_cli.export.heights import above_ground
 from wyfiwyg_cli.export.waypoints import WaypointPlan
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
 
@@ -63,30 +67,37 @@ def _fences(limits, origin) -> list[dict]:
              "properties": {**band, **extra}} for ne, extra in rings]
 
 
-def _point(coords, props) -> dict:
-    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": coords}, "properties": props}
+def _point(coords, props, height: float) -> dict:
+    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": coords},
+            "properties": {**props, "alt_amsl_m": coords[2], "above_ground_m": round(float(height), 2)}}
 
 
-def geojson_document(traj: Trajectory, plan: WaypointPlan | None, origin, name: str, limits=None) -> str:
+def geojson_document(traj: Trajectory, plan: WaypointPlan | None, origin, name: str, limits=None,
+                     ground=None) -> str:
+    """`ground`: the shot (its terrain model and take-off height) the heights above the ground are on."""
+    coords = _positions(traj.position, origin)
     features = [{
         "type": "Feature",
-        "geometry": _line_geometry(_positions(traj.position, origin)),
+        "geometry": _line_geometry(coords),
         "properties": {"kind": "trajectory", "name": name, "duration_s": round(traj.duration, 4),
-                       "t_s": np.round(traj.t, 4).tolist()},
+                       "t_s": np.round(traj.t, 4).tolist(), "alt_amsl_m": [c[2] for c in coords],
+                       "above_ground_m": np.round(above_ground(traj.position, ground), 2).tolist()},
     }]
     if plan is not None:
-        coords = _positions([w.position for w in plan.waypoints], origin)
-        for i, (w, c) in enumerate(zip(plan.waypoints, coords, strict=True)):
+        enu = np.array([w.position for w in plan.waypoints], float)
+        coords = _positions(enu, origin)
+        for i, (w, c, h) in enumerate(zip(plan.waypoints, coords, above_ground(enu, ground), strict=True)):
             features.append(_point(c, {
                 "kind": "waypoint", "index": i, "t_s": round(w.t, 4), "speed_mps": round(w.speed, 3),
                 "heading_deg": round(float(wrap_deg_360(w.heading_deg)), 3),
                 "gimbal_pitch_deg": round(w.gimbal_pitch_deg, 3), "hold_s": round(w.hold_s, 3),
-            }))
+            }, h))
     if len(traj.keyframe_names):
         kp = traj.at_time(np.asarray(traj.keyframe_times, float)).position
         kc = _positions(kp, origin)
-        for kname, kt, c in zip(traj.keyframe_names, traj.keyframe_times, kc, strict=True):
-            features.append(_point(c, {"kind": "keyframe", "name": kname, "t_s": round(float(kt), 4)}))
+        for kname, kt, c, h in zip(traj.keyframe_names, traj.keyframe_times, kc, above_ground(kp, ground),
+                                   strict=True):
+            features.append(_point(c, {"kind": "keyframe", "name": kname, "t_s": round(float(kt), 4)}, h))
     if limits is not None:
         features += _fences(limits, origin)
     return json.dumps({"type": "FeatureCollection", "features": features}, allow_nan=False) + "\n"

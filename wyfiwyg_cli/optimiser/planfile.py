@@ -130,6 +130,19 @@ def _same_ground(data: dict, shot, file: str) -> None:
                          "on (its files changed since): plan the shot again")
 
 
+def _same_model(shot, terrain: str, path) -> None:
+    """--terrain given with a plan made over a model: the same model (by content), or exit 2."""
+    import copy
+
+    from wyfiwyg_cli.shotfile.load import attach_terrain
+
+    given = copy.copy(shot)
+    attach_terrain(given, terrain)
+    if given.terrain.sha256 != shot.terrain.sha256:
+        raise InputError(f"--terrain: {terrain} is not the terrain model the plan {path} was made on "
+                         f"({shot.terrain.source}): plan its shot again with --terrain, or leave the option out")
+
+
 def checked_plan_dict(result: PlanResult) -> dict:
     """The plan file of a fresh plan, verified as it will be read back (without re-planning; a value
     that is not finite here is a null there): values out of range come from the shot (exit 2), any
@@ -157,7 +170,8 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
     """A plan file is read; a shot is loaded and planned (for the profile `vehicle` when given). `origin`
     fills in a missing shot origin; `origin_for` (what needs it) makes a missing one an error before
     anything is planned. `terrain` plans a shot over that model; a plan made without one is checked over
-    it (its own model, if it has one, stays)."""
+    it; a plan made over a model is read over its own (refused when that is missing or changed), and
+    `terrain` must then be that same model."""
     from wyfiwyg_cli.base.geo import require_origin
     from wyfiwyg_cli.optimiser.planner import plan_shot
     from wyfiwyg_cli.shotfile.load import attach_terrain, load_shot
@@ -175,6 +189,8 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
         shot.origin = origin
     if terrain is not None and shot.terrain is None:
         attach_terrain(shot, terrain)
+    elif terrain is not None and plan_file:
+        _same_model(shot, terrain, path)
     if origin_for is not None:
         require_origin(shot.origin, origin_for)
     if not plan_file:

@@ -158,6 +158,9 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     elif terrain_path is not None and limits is not None:
         try:
             ground, ground_alt, warnings = _on_the_ground(terrain_path, origin, alt_given, limits, slots, problems)
+            # The take-off point's height AMSL is the model's where the file gives none: every altitude
+            # written AMSL (the exports, the plan file's origin) is then on the ground, not at sea level.
+            origin = Origin(origin.lat, origin.lon, ground_alt)
         except InputError as exc:
             if terrain is not None:  # --terrain: the option's own message
                 raise InputError(f"--terrain: {exc.message}") from None
