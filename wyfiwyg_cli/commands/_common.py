@@ -26,10 +26,10 @@ def vehicle_option():
                         "(`wyfiwyg profiles` lists them).")
 
 
-def terrain_option():
-    """--terrain, of every command that reads shots: one terrain model for many shots."""
-    return typer.Option(None, "--terrain", help="Terrain model (an SRTM .hgt or .hgt.zip tile, a GeoTIFF, or a "
-                        "folder of them) instead of the shot's own `terrain`.")
+def terrain_option(help_text: str = "Terrain model (an SRTM .hgt or .hgt.zip tile, a GeoTIFF, or a folder of "
+                                    "them) instead of the shot's own `terrain`."):
+    """--terrain, of every command that reads shots (one terrain model for many shots) or flights."""
+    return typer.Option(None, "--terrain", help=help_text)
 
 
 def _force_large(value: bool) -> bool:

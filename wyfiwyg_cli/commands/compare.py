@@ -14,6 +14,7 @@ from wyfiwyg_cli.commands._common import (
     out,
     out_json,
     shown,
+    terrain_option,
     warn,
 )
 
@@ -92,6 +93,8 @@ def command(
     pitch: float = typer.Option(0.0, "--pitch", help="Camera pitch in degrees where the log has no gimbal."),
     rate: float = typer.Option(10.0, "--rate", help="Comparisons per second of plan time.", min=0.1),
     plot_path: str = typer.Option(None, "--plot", help="Write the error over time to this PNG or SVG file."),
+    terrain: str | None = terrain_option("Terrain model to measure the flight's heights above the ground over "
+                                         "(default: the plan's own; a shot is planned over it)."),
     as_json: bool = typer.Option(False, "--json", help="Print the comparison as JSON."),
     force_large: bool = force_large_option(),
 ):
@@ -117,7 +120,7 @@ def command(
         check_outputs([("--plot", plot_path)], [plan, log])
     frame = geo.parse_origin_option(origin) if origin is not None else None
     try:
-        result = load_shot_or_plan(plan, origin=frame)
+        result = load_shot_or_plan(plan, origin=frame, terrain=terrain)
     except InputError:
         log_format = _log_format(plan)
         if log_format is None:
@@ -139,6 +142,16 @@ def command(
     start = None if offset is None else offset - rec.log_start
     dev = deviation(result.trajectory, rec, start, rate)
     s = {"plan": plan, **summary(dev, result.trajectory, rec)}
+    shot = result.shot
+    if shot.terrain is not None:
+        from wyfiwyg_cli.recordings.ground import over_ground
+
+        # Read again around the flight (the plan's model holds the shot, a flight may stray beyond it).
+        ground = over_ground(rec, shot.terrain.source, shot.origin, shot.ground_alt, shot.limits.ground_clearance)
+        s["ground"] = ground.summary()
+        note(log, f"heights: {ground.words()}")
+        if ground.warning():
+            warn(log, ground.warning())
     for text in rec.notes:
         note(log, text)
     if dev.coverage < MIN_COVERAGE:

@@ -2,7 +2,16 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.commands._common import handles_errors, note, out, out_json, take_stdout, warn, wrote
+from wyfiwyg_cli.commands._common import (
+    handles_errors,
+    note,
+    out,
+    out_json,
+    take_stdout,
+    terrain_option,
+    warn,
+    wrote,
+)
 
 
 @handles_errors
@@ -40,6 +49,8 @@ def command(
     ),
     vehicle: str = typer.Option("default", "--vehicle", help="Vehicle profile of the shot."),
     name: str = typer.Option(None, "--name", help="The shot's name (default: the log's file stem)."),
+    terrain: str = terrain_option("Terrain model (an SRTM .hgt or .hgt.zip tile, a GeoTIFF, or a folder of them) "
+                                  "to measure the flight's heights above the ground over."),
     as_json: bool = typer.Option(False, "--json", help="Print the import summary as JSON."),
 ):
     """Turn a recorded camera flight ("virtual flight") into a shot: keyframes sampled from the log,
@@ -73,6 +84,17 @@ def command(
     check_outputs([("the shot", str(target))], [log])
 
     rec = load_recording(log, fmt, origin=frame, start=start, end=end, pitch_deg=pitch)
+    ground = None
+    if terrain is not None:
+        from wyfiwyg_cli.recordings.ground import over_ground
+        from wyfiwyg_cli.shotfile.types import DEFAULT_GROUND_CLEARANCE
+
+        if rec.origin is None:
+            raise InputError(f"--terrain: {log} has no geographic origin to place it on the model: pass --origin")
+        try:
+            ground = over_ground(rec, terrain, rec.origin, rec.origin.alt, DEFAULT_GROUND_CLEARANCE)
+        except InputError as exc:
+            raise InputError(f"--terrain: {exc.message}") from None
     shot = recording_to_shot(rec, opts, output=str(target))
     precheck(load_shot(target, text=shot.text))  # the contract: what is written is a shot plan takes
     for text in rec.notes:
@@ -80,8 +102,12 @@ def command(
     note(log, f"camera angles from {rec.angle_source}")
     for w in shot.warnings:
         warn(log, w)
+    if ground is not None:
+        note(log, f"heights: {ground.words()}")
+        if ground.warning():
+            warn(log, ground.warning())
     wrote(write_atomic(target, shot.text))
-    s = shot.summary
+    s = shot.summary | ({"ground": ground.summary()} if ground is not None else {})
     if as_json:
         out_json(s)
     else:
