@@ -376,7 +376,9 @@ def inside_envelope(limits: Limits, p: np.ndarray) -> str | None:
     return None
 
 
-def read_scene(ch: Checker, value, version: int, clearance: float) -> list[SceneObject]:
+def read_scene(ch: Checker, value, version: int, clearance: float, terrain: bool = False) -> list[SceneObject]:
+    """The scene's objects; a box or cylinder standing on the ground (center [e, n], above_ground)
+    needs a terrain model (`terrain`), which places it when the shot is loaded."""
     if value is None:
         return []
     if not isinstance(value, list):
@@ -406,10 +408,11 @@ def read_scene(ch: Checker, value, version: int, clearance: float) -> list[Scene
             continue
         solid = {"clearance": own.get("clearance", clearance), "keep_out": version >= 2 and own.get("keep_out", True)}
         if kind == "box":
-            b = ch.mapping(path + ("box",), obj["box"], {"center", "size", "heading"}, required=("center", "size"))
+            b = ch.mapping(path + ("box",), obj["box"], {"center", "size", "heading", "above_ground"},
+                           required=("center", "size"))
             if b is None or "center" not in b or "size" not in b:
                 continue
-            c = ch.vector(path + ("box", "center"), b["center"], 3, "[east, north, up]", **COORD_LIMITS)
+            c, solid["above_ground"] = _centre(ch, path + ("box",), b, terrain)
             s = ch.vector(path + ("box", "size"), b["size"], 3, "[x, y, z] sizes", **COORD_LIMITS)
             heading = 0.0
             if "heading" in b and needs_version_2(ch, path + ("box", "heading"), version, "box heading"):
@@ -422,11 +425,11 @@ def read_scene(ch: Checker, value, version: int, clearance: float) -> list[Scene
         elif kind == "cylinder":
             if not needs_version_2(ch, path + ("cylinder",), version, "cylinder"):
                 continue
-            cy = ch.mapping(path + ("cylinder",), obj["cylinder"], {"center", "radius", "height"},
+            cy = ch.mapping(path + ("cylinder",), obj["cylinder"], {"center", "radius", "height", "above_ground"},
                             required=("center", "radius", "height"))
             if cy is None or not {"center", "radius", "height"} <= set(cy):
                 continue
-            c = ch.vector(path + ("cylinder", "center"), cy["center"], 3, "[east, north, up]", **COORD_LIMITS)
+            c, solid["above_ground"] = _centre(ch, path + ("cylinder",), cy, terrain)
             r = ch.number(path + ("cylinder", "radius"), cy["radius"], lo=0, lo_open=True, **COORD_LIMITS)
             h = ch.number(path + ("cylinder", "height"), cy["height"], lo=0, lo_open=True, **COORD_LIMITS)
             if c is not None and r is not None and h is not None:
@@ -445,6 +448,38 @@ def read_scene(ch: Checker, value, version: int, clearance: float) -> list[Scene
     return out
 
 
+def on_the_ground(ch: Checker, path: tuple, m: dict, key: str, what: str) -> tuple[np.ndarray | None, float | None]:
+    """`m[key]` as [east, north, up], or as [east, north] with `above_ground` beside it in `m` (NaN up:
+    the terrain model places it); the number of above_ground or None."""
+    raw = m[key]
+    if isinstance(raw, list) and len(raw) == 2 and "above_ground" in m:
+        v = ch.vector(path + (key,), raw, 2, "[east, north] in metres", **COORD_LIMITS)
+        above = ch.number(path + ("above_ground",), m["above_ground"], **COORD_LIMITS)
+        return (np.append(v, math.nan) if v is not None else None), above
+    if "above_ground" in m:
+        ch.p.add(path + ("above_ground",), f"expected {what} of two numbers [east, north] with above_ground, found "
+                 + (found_text(raw) if not isinstance(raw, list) else f"a list of {len(raw)} numbers"), key=True)
+    return ch.vector(path + (key,), raw, 3, "[east, north, up] in metres", **COORD_LIMITS), None
+
+
+def _centre(ch: Checker, path: tuple, body: dict, terrain: bool) -> tuple[np.ndarray | None, float | None]:
+    centre, above = on_the_ground(ch, path, body, "center", "a center")
+    if above is not None and not terrain:
+        ch.p.add(path + ("above_ground",), "above_ground needs a terrain model (terrain: PATH in the shot, or "
+                 "--terrain PATH)", key=True)
+    return centre, above
+
+
+def _look_at(ch: Checker, path: tuple, raw) -> tuple[np.ndarray | None, float | None]:
+    """look_at: [east, north, up], or {position: [east, north], above_ground: m} on the terrain model."""
+    if not isinstance(raw, dict):
+        return ch.vector(path, raw, 3, "[east, north, up] in metres", **COORD_LIMITS), None
+    m = ch.mapping(path, raw, {"position", "above_ground"}, required=("position", "above_ground"))
+    if m is None or not {"position", "above_ground"} <= set(m):
+        return None, None
+    return on_the_ground(ch, path, m, "position", "a position")
+
+
 def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
     """The keyframe with NaN in every number that failed (each failure reported); None when it is not
     a mapping."""
@@ -452,24 +487,12 @@ def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
     m = ch.mapping(path, raw, set(KEYFRAME_KEYS), required=("position",))
     if m is None:
         return None
-    raw_pos = m.get("position")
-    above_ground = None
-    if isinstance(raw_pos, list) and len(raw_pos) == 2 and "above_ground" in m:
-        pos = ch.vector(path + ("position",), raw_pos, 2, "[east, north] in metres", **COORD_LIMITS)
-        pos = np.append(pos, math.nan) if pos is not None else None
-        above_ground = ch.number(path + ("above_ground",), m["above_ground"], **COORD_LIMITS)
-    else:
-        if "above_ground" in m:
-            ch.p.add(path + ("above_ground",), "expected a position of two numbers [east, north] with "
-                     "above_ground, found " + (found_text(raw_pos) if not isinstance(raw_pos, list)
-                                               else f"a list of {len(raw_pos)} numbers"), key=True)
-        what = "[east, north, up] in metres"
-        pos = ch.vector(path + ("position",), raw_pos, 3, what, **COORD_LIMITS) if "position" in m else None
-    heading = pitch = look_at = None
+    pos, above_ground = on_the_ground(ch, path, m, "position", "a position") if "position" in m else (None, None)
+    heading = pitch = look_at = look_at_above = None
     if "look_at" in m:
         if "heading" in m or "pitch" in m:
             ch.p.add(path + ("look_at",), "expected either look_at or heading/pitch, found both")
-        look_at = ch.vector(path + ("look_at",), m["look_at"], 3, "[east, north, up] in metres", **COORD_LIMITS)
+        look_at, look_at_above = _look_at(ch, path + ("look_at",), m["look_at"])
     elif "heading" not in m:
         ch.p.add(path, "expected a heading (pitch is optional, 0 by default) or a look_at point, found neither")
     if "heading" in m:
@@ -493,7 +516,7 @@ def read_keyframe(ch: Checker, i: int, raw) -> Keyframe | None:
                     heading_rad=rad(heading), pitch_rad=rad(pitch), time=time if time is not None else math.nan,
                     time_given=time is not None, hold=hold if hold is not None else math.nan,
                     weight=weight if weight is not None else math.nan, turn=turn, look_at=look_at,
-                    above_ground=above_ground)
+                    above_ground=above_ground, look_at_above_ground=look_at_above)
 
 
 def check_times(kfs: list[Keyframe | None], gap: float | None, problems: Problems) -> None:

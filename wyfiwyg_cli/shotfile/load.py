@@ -139,7 +139,8 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
                 camera = Camera(math.radians(hfov) if hfov is not None else camera.hfov,
                                 aspect if aspect is not None else camera.aspect)
 
-    scene = read_scene(ch, top.get("scene"), version, limits.clearance if limits is not None else DEFAULT_CLEARANCE)
+    scene = read_scene(ch, top.get("scene"), version, limits.clearance if limits is not None else DEFAULT_CLEARANCE,
+                       terrain=terrain_path is not None)
 
     # One slot per keyframe in the file: None where it is not a mapping, NaN in what failed, so that the
     # checks across keyframes run on what is there (a shot with any problem is never built).
@@ -161,6 +162,8 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             # The take-off point's height AMSL is the model's where the file gives none: every altitude
             # written AMSL (the exports, the plan file's origin) is then on the ground, not at sea level.
             origin = Origin(origin.lat, origin.lon, ground_alt)
+            scene, placed = place_on_the_ground(scene, slots, ground, ground_alt)
+            warnings += placed
         except InputError as exc:
             if terrain is not None:  # --terrain: the option's own message
                 raise InputError(f"--terrain: {exc.message}") from None
@@ -168,10 +171,12 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
             problems.raise_if_any()
     else:
         warnings = _flat_ground_note(slots)
+        need = "above_ground needs a terrain model (terrain: PATH in the shot, or --terrain PATH)"
         for k in slots:
             if k is not None and k.above_ground is not None:
-                problems.add(("keyframes", k.index, "above_ground"), "above_ground needs a terrain model "
-                             "(terrain: PATH in the shot, or --terrain PATH)", key=True)
+                problems.add(("keyframes", k.index, "above_ground"), need, key=True)
+            if k is not None and k.look_at_above_ground is not None:
+                problems.add(("keyframes", k.index, "look_at", "above_ground"), need, key=True)
     for k in slots:
         if limits is not None and k is not None and np.all(np.isfinite(k.position)):
             why = inside_envelope(limits, k.position)
@@ -279,6 +284,36 @@ def _on_the_ground(path: str, origin: Origin, alt_given: bool, limits, slots, pr
             above = clearance
         k.above_ground = above
     return ground, ground_alt, warnings
+
+
+def place_on_the_ground(scene: list, slots, ground, ground_alt: float) -> tuple[list, list[str]]:
+    """Boxes and cylinders given a center [e, n] and above_ground, and look_at points given
+    {position: [e, n], above_ground}, placed on the terrain model (`up` from `ground_alt`); the flat
+    preview-only `ground` element left out (the model is the shot's ground). An object reaches from
+    its above_ground over the lowest ground under its footprint to its height over the highest: on a
+    slope it is kept out whole."""
+    import dataclasses
+
+    from wyfiwyg_cli.shotfile.scene import footprint_points
+
+    out, warnings = [], []
+    for o in scene:
+        if o.kind == "ground":
+            warnings.append(f"scene '{o.name}': the flat `ground` element is left out: the terrain model is the "
+                            "shot's ground")
+            continue
+        if o.above_ground is not None and np.all(np.isfinite(o.center[:2])) and math.isfinite(o.above_ground):
+            pts = footprint_points(o, float(ground.spacing))
+            h = ground.height(pts[:, 0], pts[:, 1]) - ground_alt
+            bottom, top = float(h.min()) + o.above_ground, float(h.max()) + o.above_ground + float(o.size[2])
+            o = dataclasses.replace(o, center=np.array([o.center[0], o.center[1], (bottom + top) / 2]),
+                                    size=np.array([o.size[0], o.size[1], top - bottom]))
+        out.append(o)
+    for k in slots:
+        if k is not None and k.look_at_above_ground is not None and k.look_at is not None \
+                and np.all(np.isfinite(k.look_at[:2])) and math.isfinite(k.look_at_above_ground):
+            k.look_at[2] = float(ground.height(k.look_at[0], k.look_at[1])) - ground_alt + k.look_at_above_ground
+    return out, warnings
 
 
 def look_at_angles(position: np.ndarray, target: np.ndarray) -> tuple[float | None, float]:

@@ -229,6 +229,21 @@ def box_corners(obj: SceneObject, grow: float = 0.0) -> np.ndarray:
     return np.concatenate([local[:, :2] @ _axes(obj) + obj.center[:2], local[:, 2:] + obj.center[2]], axis=1)
 
 
+def footprint_points(obj: SceneObject, step: float) -> np.ndarray:
+    """(P, 2) east/north points over a box's or cylinder's footprint: its outline and a lattice of
+    `step` inside it (where the ground under it is looked up)."""
+    ring = outline(obj)
+    lo, hi = ring.min(axis=0), ring.max(axis=0)
+    count = np.clip(np.ceil((hi - lo) / max(step, 1e-3)).astype(int) + 1, 2, 200)
+    ee, nn = np.meshgrid(np.linspace(lo[0], hi[0], count[0]), np.linspace(lo[1], hi[1], count[1]))
+    grid = np.column_stack([ee.ravel(), nn.ravel()])
+    mid = float(obj.center[2]) if np.isfinite(obj.center[2]) else 0.0
+    probe = SceneObject(obj.kind, obj.name, np.array([obj.center[0], obj.center[1], mid]),
+                        np.array([obj.size[0], obj.size[1], 1.0]), obj.heading_rad, obj.radius)
+    inside = signed_distance(np.column_stack([grid, np.full(len(grid), mid)]), [probe], grown=False)[:, 0] <= 0
+    return np.vstack([ring, grid[inside], obj.center[None, :2]])
+
+
 def outline(obj: SceneObject, grow: float = 0.0, arc_sides: int = 8) -> np.ndarray:
     """(P, 2) counter-clockwise east/north polygon holding the object's footprint grown by `grow`: a
     box's rectangle with rounded corners, a cylinder's circle, each arc of `arc_sides` sides per

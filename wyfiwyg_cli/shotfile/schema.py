@@ -20,6 +20,15 @@ def _vec(n: int, description: str, mag: float | None = None) -> dict:
     return {"type": "array", "items": items, "minItems": n, "maxItems": n, "description": description}
 
 
+def _on_ground_centre(mag: float) -> dict:
+    return {"oneOf": [_vec(3, "[east, north, up] of its centre", mag),
+                      _vec(2, "[east, north] of its centre, with above_ground: standing on the terrain model", mag)]}
+
+
+_ABOVE_GROUND = {**NUM, "description": "with a terrain model and a center [east, north]: metres from the ground "
+                 "to its base (0: standing on it; from the lowest ground under it, its height over the highest)"}
+
+
 _VEHICLE_DOC = {
     "mass": "kg", "max_horizontal_force": "N, bound on the horizontal force's magnitude",
     "max_thrust": "N, upper bound of the vertical force", "min_thrust": "N, lower bound of the vertical force",
@@ -55,7 +64,12 @@ def shot_schema() -> dict:
                              "above the model's ground there"},
             "heading": {**NUM, "description": "camera heading, degrees clockwise from north"},
             "pitch": {**NUM, "minimum": -90, "maximum": 90, "description": "camera pitch, degrees, negative down"},
-            "look_at": _vec(3, "[east, north, up] point centred at this keyframe (instead of heading/pitch)", m),
+            "look_at": {"oneOf": [
+                _vec(3, "[east, north, up] point centred at this keyframe (instead of heading/pitch)", m),
+                {"type": "object", "additionalProperties": False, "required": ["position", "above_ground"],
+                 "description": "with a terrain model: a point [east, north] above_ground metres over the ground",
+                 "properties": {"position": _vec(2, "[east, north] metres from the origin", m),
+                                "above_ground": NUM}}]},
             "time": {**NUM, "minimum": 0, "maximum": t_max,
                      "description": "seconds from the start; filled in when missing"},
             "turn": {"enum": ["cw", "ccw"], "description": "direction of the heading change from the previous one"},
@@ -129,14 +143,14 @@ def shot_schema() -> dict:
             "properties": {
                 "name": {"type": "string"},
                 "box": {"type": "object", "additionalProperties": False, "required": ["center", "size"],
-                        "properties": {"center": _vec(3, "[east, north, up]", m),
+                        "properties": {"center": _on_ground_centre(m), "above_ground": _ABOVE_GROUND,
                                        "size": {**_vec(3, "[x, y, z] metres", m), "items": POSITIVE},
                                        "heading": {**NUM, "description": "version 2: the box's y axis, degrees "
                                                    "clockwise from north"}}},
                 "cylinder": {"type": "object", "additionalProperties": False,
                              "required": ["center", "radius", "height"],
                              "description": "version 2: a vertical cylinder",
-                             "properties": {"center": _vec(3, "[east, north, up] of its centre", m),
+                             "properties": {"center": _on_ground_centre(m), "above_ground": _ABOVE_GROUND,
                                             "radius": POSITIVE, "height": POSITIVE}},
                 "point": _vec(3, "[east, north, up]"),
                 "ground": {"type": ["object", "null"], "properties": {"size": NUM}},

@@ -108,6 +108,7 @@ class SceneObject:
     radius: float = 0.0  # m, a cylinder's
     clearance: float = 0.0  # m, the object's own or the shot's (limits.clearance)
     keep_out: bool = False  # resolved: a version 2 box or cylinder that did not opt out
+    above_ground: float | None = None  # m from the terrain model's ground to its base: as given (center [e, n])
 
     @property
     def solid(self) -> bool:
@@ -128,6 +129,7 @@ class Keyframe:
     turn: str | None = None
     look_at: np.ndarray | None = None
     above_ground: float | None = None  # m over the terrain model's ground: as given, then as resolved
+    look_at_above_ground: float | None = None  # the look_at point's, as given ({position: [e, n], above_ground})
 
     @property
     def label(self) -> str:
