@@ -21,6 +21,7 @@ from tests.export.test_export_common import ORIGIN, arc_trajectory
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
 from wyfiwyg_cli.export.heights import REFERENCES
 from wyfiwyg_cli.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION
+from wyfiwyg_cli.shotfile.types import Limits
 from wyfiwyg_cli.terrain.model import Terrain
 
 TILE = ROOT / "shots" / "terrain" / "S36E149.hgt.zip"
@@ -37,7 +38,7 @@ def slope() -> Terrain:
     return Terrain.from_grid(ORIGIN.alt + 0.2 * ee, 10.0, e[0], n[0])
 
 
-GROUND = SimpleNamespace(terrain=slope(), ground_alt=ORIGIN.alt)
+GROUND = SimpleNamespace(terrain=slope(), ground_alt=ORIGIN.alt, limits=Limits(ground_clearance=10.0))
 
 
 @pytest.fixture(scope="module")

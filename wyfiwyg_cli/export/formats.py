@@ -194,12 +194,13 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
                        np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s]
                                  for w in plan.waypoints]), origin if fmt.geographic else None)
     if mavlink:
-        # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first waypoint.
+        # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first
+        # waypoint, and over the ground between them.
         from wyfiwyg_cli.mission.route import route_to
 
         route = route_to(np.zeros(3), plan.waypoints[0].position, list(objects),
                          limits.max_altitude if limits is not None else math.inf,
-                         limits.halfplanes() if limits is not None else None)
+                         limits.halfplanes() if limits is not None else None, ground)
         if route.blocked:
             problems += (route.blocked,)
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video,

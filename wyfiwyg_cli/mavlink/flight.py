@@ -116,7 +116,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     start = info.position_enu if info is not None and info.position_enu is not None else np.zeros(3)
     yaw_now = float(traj.body_heading_rad[0])
     objects = keep_out(shot.scene)
-    route = approach_route(start, traj, shot.limits, objects)
+    route = approach_route(start, traj, shot.limits, objects, shot)
     setpoints = flight_setpoints(approach_vehicle(shot.vehicle, info), yaw_now, traj, options.rate_hz, route)
     wp = items = prediction = tuned = clearance = script = onboard = None
     params: dict[str, float] = {}
@@ -294,7 +294,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     try:
         with holds_on_failure(link, on_hold):
             report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
-                                stream_options, progress, on_tick, keep_out(shot.scene))
+                                stream_options, progress, on_tick, keep_out(shot.scene), shot)
     finally:
         # GUIDED has stopped streaming (ended, or told to hold): the gains may go back now.
         if changed:

@@ -200,11 +200,12 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
     raise LinkError(f"no answer to {what} after {retries + 1} attempts")
 
 
-def approach_route(start: np.ndarray, traj, limits, objects: list):
-    """The approach from `start` (shot ENU) to the plan's first pose, over the keep-out `objects`."""
+def approach_route(start: np.ndarray, traj, limits, objects: list, ground=None):
+    """The approach from `start` (shot ENU) to the plan's first pose, over the keep-out `objects` and
+    the `ground` (the shot, with its terrain model)."""
     from wyfiwyg_cli.mission.route import route_to
 
-    return route_to(start, traj.position[0], objects, limits.max_altitude, limits.halfplanes())
+    return route_to(start, traj.position[0], objects, limits.max_altitude, limits.halfplanes(), ground)
 
 
 def flight_setpoints(vehicle, start_yaw: float, traj, rate_hz: float, route) -> legs.Setpoints:
@@ -219,9 +220,10 @@ def takeoff_altitude(traj, limits) -> float:
 
 
 def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOptions, progress=None,
-               on_tick=None, objects: list = ()) -> StreamReport:
+               on_tick=None, objects: list = (), ground=None) -> StreamReport:
     """The whole streamed flight after preflight: mode, optional arm and take-off, approach (over the
-    keep-out `objects`), plan, end action. The caller wraps it in `abort.holds_on_failure`."""
+    keep-out `objects` and the `ground`), plan, end action. The caller wraps it in
+    `abort.holds_on_failure`."""
     frame = info.frame
     if frame is None or info.position_enu is None:
         raise LinkError("the vehicle reports neither its EKF origin nor its home and position: cannot place "
@@ -252,7 +254,7 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
             _take_off(link, altitude, vehicle.max_ascent_speed)
             climbed = current_position(link, frame)
             start = climbed if climbed is not None else np.array([start[0], start[1], altitude])
-    route = approach_route(start, traj, limits, list(objects))
+    route = approach_route(start, traj, limits, list(objects), ground)
     if route.blocked:
         # Preflight found a route from the ground; from where the take-off ended there is none.
         raise LinkError(f"after the take-off: {route.blocked}")

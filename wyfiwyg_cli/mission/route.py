@@ -9,6 +9,12 @@ low wall, around a tall tower. Both ends are points the vehicle is at anyway: wh
 inside an object's clearance (a take-off beside a wall), the route keeps from that object the distance
 it has there instead.
 
+Over a terrain model (`ground`: the shot) the crossing is also at least `limits.ground_clearance`
+above the model's highest ground under its level legs (sampled every half grid step): the climb and
+the descent are vertical, at the take-off point and over the first pose, which the plan keeps above
+the clearance, so the level legs are what the ground can meet. Raising the crossing can bring
+objects into its way, so the ground's floor is taken again for the corners it then turns round.
+
 ArduCopter's RTL (ModeRTL::compute_return_target) climbs where it is to max(RTL_ALT, its altitude),
 capped near home by RTL_CONE_SLOPE (default 3: at most 3 m up per metre from home, never below the
 altitude it is at), flies straight home at that altitude and descends there.
@@ -135,26 +141,64 @@ def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplan
     return np.array(path[::-1]).reshape(-1, 2)
 
 
-def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=None) -> Route:
+def ground_floor(level: np.ndarray, ground) -> float:
+    """The lowest altitude (`up`) at which straight level legs through the (C, 2) east/north points
+    keep `ground.limits.ground_clearance` above `ground.terrain` (-inf without a model)."""
+    terrain = getattr(ground, "terrain", None)
+    if terrain is None:
+        return -math.inf
+    a, b = level[:-1], level[1:]
+    longest = float(np.max(np.linalg.norm(b - a, axis=1), initial=0.0))
+    s = np.linspace(0.0, 1.0, max(2, math.ceil(2 * longest / float(terrain.spacing)) + 1))
+    pts = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
+    return float(np.max(terrain.height(pts[..., 0], pts[..., 1]))) - ground.ground_alt + ground.limits.ground_clearance
+
+
+def _over_ground(start, end, objects, keep, cruise: float, halfplanes, ground):
+    """(cruise, corners) of the crossing at `cruise` or higher that keeps the ground clearance
+    (corners None: no way round the objects at that altitude)."""
+    for _ in range(4):  # a higher crossing meets other objects: their corners, then the ground under them
+        corners = _around(start, end, objects, keep, cruise, halfplanes) if objects else np.zeros((0, 2))
+        if corners is None:
+            return cruise, None
+        floor = ground_floor(np.vstack([start[:2], corners, end[:2]]), ground)
+        if floor <= cruise + CLEAR_M:
+            return cruise, corners
+        cruise = floor
+    return cruise, corners
+
+
+def _ground_words(cruise: float, ceiling: float) -> str:
+    return (f"the approach must cross at {cruise:.1f} m to keep limits.ground_clearance above the terrain model's "
+            f"ground, above max_altitude {ceiling:g} m")
+
+
+def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=None, ground=None) -> Route:
     """The approach from `start` to `end` past the keep-out `objects` (but those holding the start): at
     the lowest cost (length) of the crossing altitudes (the end's, and each object's grown top) below
     `ceiling`, over the objects in the way and around the others, inside `halfplanes` ((G, h):
-    G @ [e, n] <= h, the fence)."""
+    G @ [e, n] <= h, the fence), and over `ground` (the shot, with its terrain model) by its clearance."""
     start, end = np.asarray(start, float), np.asarray(end, float)
     base = float(end[2])
     inside = holding(objects, start)
     objects = [o for o in objects if all(o is not i for i in inside)]
     if not objects:
-        return Route(_vertices(start, end, base), base, inside=inside)
+        cruise, _ = _over_ground(start, end, [], None, base, halfplanes, ground)
+        return Route(_vertices(start, end, cruise), cruise,
+                     _ground_words(cruise, ceiling) if cruise > ceiling + CLEAR_M else None, inside=inside)
     keep = np.min(keeps(objects, np.array([start, end])), axis=0)
     tops = np.array([scene.vertical_range(o, max(k, 0.0))[1] for o, k in zip(objects, keep, strict=True)])
     candidates = [base] + sorted(float(t) for t in set(tops.tolist()) if t > base)
     straight = _margins(_vertices(start, end, base), objects, keep)
     in_way = [j for j, m in enumerate(straight) if m < -CLEAR_M]
     best = None
-    for cruise in (c for c in candidates if c <= ceiling + CLEAR_M):
-        corners = _around(start, end, objects, keep, cruise, halfplanes)
+    lowest = None  # the lowest crossing over the ground, where every one is above the ceiling
+    for candidate in (c for c in candidates if c <= ceiling + CLEAR_M):
+        cruise, corners = _over_ground(start, end, objects, keep, candidate, halfplanes, ground)
         if corners is None:
+            continue
+        if cruise > ceiling + CLEAR_M:
+            lowest = cruise if lowest is None else min(lowest, cruise)
             continue
         points = _vertices(start, end, cruise, corners)
         if np.any(_margins(points, objects, keep) < -CLEAR_M):
@@ -167,6 +211,8 @@ def route_to(start, end, objects: list, ceiling: float = math.inf, halfplanes=No
         under = [j for j in in_way if tops[j] <= cruise + CLEAR_M]
         return Route(points, cruise, None, tuple(objects[j] for j in under),
                      tuple(objects[j] for j in in_way if j not in under), inside)
+    if lowest is not None:
+        return Route(_vertices(start, end, lowest), lowest, _ground_words(lowest, ceiling), (), (), inside)
     # None below the ceiling: say what the crossing over them would need.
     above = over_start(objects, start)
     if above:

@@ -1,0 +1,99 @@
+"""The approach over the ground (mission/route.py, legs.py, and the MAVLink missions' take-off): with
+a terrain model its level legs keep limits.ground_clearance above the model, over a ridge between the
+take-off point and the first pose, where the flat-ground route flies into it."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from tests.export.test_export_common import ORIGIN, arc_trajectory
+from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
+from wyfiwyg_cli.mission import legs
+from wyfiwyg_cli.mission.route import ground_floor, route_to
+from wyfiwyg_cli.optimiser.ground import height_above
+from wyfiwyg_cli.shotfile.types import Limits, SceneObject
+from wyfiwyg_cli.shotfile.vehicle import profile
+from wyfiwyg_cli.terrain.model import Terrain
+
+CLEARANCE = 10.0
+RIDGE_M = 40.0  # above the take-off point, 150 m east of it
+
+
+def ridge(top: float = RIDGE_M) -> Terrain:
+    """Flat at the take-off height but for a north-south ridge at east 150 m (hillside-like)."""
+    e = np.arange(-200.0, 500.01, 5.0)
+    n = np.arange(-300.0, 300.01, 5.0)
+    ee, _ = np.meshgrid(e, n)
+    return Terrain.from_grid(ORIGIN.alt + top * np.exp(-((ee - 150.0) ** 2) / (2 * 25.0 ** 2)), 5.0, e[0], n[0])
+
+
+def ground(top: float = RIDGE_M, **limits):
+    return SimpleNamespace(terrain=ridge(top), ground_alt=ORIGIN.alt,
+                           limits=Limits(ground_clearance=CLEARANCE, **limits))
+
+
+def _level(route) -> np.ndarray:
+    """Points along the route's level legs (from the top of the climb to above the end), 1 m apart."""
+    pts = route.points[1:-1]
+    out = [np.linspace(a, b, max(2, int(np.linalg.norm(b - a)) + 1)) for a, b in zip(pts, pts[1:], strict=False)]
+    return np.vstack(out)
+
+
+def test_the_route_crosses_the_ridge_by_the_clearance_where_the_flat_one_flies_into_it():
+    start, end = np.zeros(3), np.array([300.0, 0.0, 20.0])
+    g = ground()
+    flat = route_to(start, end, [])
+    assert flat.cruise == 20.0 and height_above(g, _level(flat)).min() < 0  # into the ridge
+    over = route_to(start, end, [], ground=g)
+    assert over.blocked is None
+    assert over.cruise == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
+    assert height_above(g, _level(over)).min() >= CLEARANCE - 0.05
+    assert ground_floor(np.array([[0.0, 0.0], [300.0, 0.0]]), None) == -math.inf
+
+
+def test_no_ground_to_cross_leaves_the_route_as_it_was():
+    flat = route_to(np.zeros(3), np.array([100.0, 0.0, 20.0]), [], ground=ground(top=0.0))
+    assert flat.cruise == 20.0 and flat.blocked is None
+
+
+def test_a_crossing_above_the_ceiling_is_blocked_saying_why():
+    route = route_to(np.zeros(3), np.array([300.0, 0.0, 20.0]), [], ceiling=30.0, ground=ground())
+    assert route.blocked and "ground_clearance" in route.blocked and "max_altitude 30" in route.blocked
+
+
+def test_a_way_round_an_object_is_raised_over_the_ground_too():
+    wall = SceneObject("box", "wall", np.array([80.0, 0.0, 30.0]), np.array([4.0, 400.0, 60.0]), clearance=2.0,
+                       keep_out=True)
+    g = ground()
+    route = route_to(np.zeros(3), np.array([300.0, 0.0, 20.0]), [wall], ground=g)
+    assert route.blocked is None and route.cruise >= RIDGE_M + CLEARANCE - 0.05
+    assert height_above(g, _level(route)).min() >= CLEARANCE - 0.05
+
+
+def test_the_streamed_approach_keeps_the_clearance_off_the_climb():
+    traj = arc_trajectory()
+    traj = dataclasses.replace(traj, position=traj.position + np.array([300.0, 0.0, 0.0]))
+    g = ground()
+    route = route_to(np.zeros(3), traj.position[0], [], ground=g)
+    sp = legs.approach(profile("default"), np.zeros(3), 0.0, traj, 10.0, route)
+    climbing = np.array([sp.phase_at(float(t)) == "climb" for t in sp.t])
+    above = height_above(g, sp.position)
+    assert above[~climbing].min() >= CLEARANCE - 0.05
+    assert sp.position[:, 2].max() == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
+
+
+def test_a_mavlink_missions_take_off_climbs_over_the_ridge():
+    traj = arc_trajectory()
+    traj = dataclasses.replace(traj, position=traj.position + np.array([300.0, 0.0, 0.0]))
+    exported = export_trajectory(traj, FORMATS["qgc-plan"], ORIGIN, "ridge", None, ExportOptions(), ground=ground())
+    items = json.loads(exported.data)["mission"]["items"]
+    takeoff = next(it for it in items if it["command"] == 22)
+    assert takeoff["params"][6] == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
+    flat = export_trajectory(traj, FORMATS["qgc-plan"], ORIGIN, "ridge", None, ExportOptions())
+    assert next(it for it in json.loads(flat.data)["mission"]["items"] if it["command"] == 22)["params"][6] == 20.0
