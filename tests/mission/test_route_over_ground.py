@@ -97,3 +97,31 @@ def test_a_mavlink_missions_take_off_climbs_over_the_ridge():
     assert takeoff["params"][6] == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
     flat = export_trajectory(traj, FORMATS["qgc-plan"], ORIGIN, "ridge", None, ExportOptions())
     assert next(it for it in json.loads(flat.data)["mission"]["items"] if it["command"] == 22)["params"][6] == 20.0
+
+
+def test_a_dji_missions_safe_take_off_height_crosses_the_ridge():
+    import io
+    import zipfile
+
+    traj = arc_trajectory()
+    traj = dataclasses.replace(traj, position=traj.position + np.array([300.0, 0.0, 0.0]))
+    heights = {}
+    for key, g in (("over", ground()), ("flat", None)):
+        data = export_trajectory(traj, FORMATS["dji-kmz"], ORIGIN, "ridge", None, ExportOptions(), ground=g).data
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            text = zf.read("wpmz/waylines.wpml").decode()
+        heights[key] = float(text.split("<wpml:takeOffSecurityHeight>")[1].split("<")[0])
+    assert heights == pytest.approx({"over": RIDGE_M + CLEARANCE, "flat": 20.0}, abs=0.05)
+
+
+@pytest.mark.parametrize("name", ["qgc-plan", "litchi", "dji-kmz", "ardupilot-onboard"])
+def test_a_missions_legs_are_measured_over_the_ground(name):
+    traj = arc_trajectory()
+    traj = dataclasses.replace(traj, position=traj.position + np.array([300.0, 0.0, 0.0]))
+    summary = export_trajectory(traj, FORMATS[name], ORIGIN, "ridge", None, ExportOptions(),
+                                ground=ground()).summary()
+    # the arc flies 20 m over flat ground; a MAVLink or DJI take-off's crossing over the ridge keeps its
+    # clearance (Litchi flies from wherever it is: its waypoints only)
+    assert summary["mission_min_above_ground_m"] == pytest.approx(20.0 if name == "litchi" else 10.0, abs=0.1)
+    assert "mission_min_above_ground_m" not in export_trajectory(traj, FORMATS[name], ORIGIN, "ridge", None,
+                                                                 ExportOptions()).summary()

@@ -131,6 +131,9 @@ def _print_table(summary: dict) -> None:
         flown = "the plan" if (summary.get("predicted") or {}).get("onboard") else "the mission's straight legs"
         rows.append(("clearance", f"{summary['min_clearance_m']:.2f} m from {summary['clearance_object']} at the "
                                   f"closest ({flown})"))
+    if "mission_min_above_ground_m" in summary:
+        rows.append(("over the ground", f"{summary['mission_min_above_ground_m']:.1f} m above the terrain model's "
+                                        "ground at the lowest (the mission's straight legs)"))
     p = summary.get("predicted")
     if p is not None and p.get("onboard"):
         rows.append(("predicted flight", f"played on board: {p['duration_s']:.1f} s, on the plan's clock (copy the "

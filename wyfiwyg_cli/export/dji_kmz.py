@@ -4,7 +4,10 @@ Straight legs (`useStraightLine` 1) passing through each waypoint; the heading m
 the waypoints' angles the short way (`smoothTransition`, `followBadArc`), the gimbal pitch evenly
 along each leg (`gimbalEvenlyRotate` between adjacent points), so the engine model of the waypoint
 chooser holds. A waypoint's `waypointSpeed` is the speed of the leg leaving it. Heights are
-relative to the take-off point. The zip's timestamps are fixed so that equal missions give equal files.
+relative to the take-off point (`relativeToStartPoint`). `flyToWaylineMode` "safely" climbs to
+`takeOffSecurityHeight` (or the first waypoint's height, if higher) and flies level to the first
+waypoint: over a terrain model that height crosses the ground by its clearance. The zip's timestamps
+are fixed so that equal missions give equal files.
 """
 
 from __future__ import annotations
@@ -124,14 +127,16 @@ def _document(body: str) -> str:
 
 
 def wpml_files(
-    plan: WaypointPlan, origin, name: str, end: str = "hold", video: bool = True
+    plan: WaypointPlan, origin, name: str, end: str = "hold", video: bool = True, crossing: float | None = None
 ) -> dict[str, str]:
-    """The KMZ's members: archive path -> XML text."""
+    """The KMZ's members: archive path -> XML text. `crossing` (m above the take-off point): the height
+    the flight to the first waypoint must cross at (over the ground), its safe take-off height."""
     wps = plan.waypoints
     legs = [w.speed for w in wps[1:]] or [0.0]
     auto_speed = float(np.mean(legs))
     transit = max(max(legs), 1.0)
-    config = _mission_config(FINISH_ACTIONS[end], max(float(wps[0].position[2]), MIN_SAFE_HEIGHT_M), transit)
+    safe = max(float(wps[0].position[2]), MIN_SAFE_HEIGHT_M, crossing if crossing is not None else -np.inf)
+    config = _mission_config(FINISH_ACTIONS[end], safe, transit)
     distance = float(sum(np.linalg.norm(b.position - a.position) for a, b in zip(wps, wps[1:], strict=False)))
     duration = wps[-1].t + wps[-1].hold_s - wps[0].t
     template = _document("\n".join([
@@ -163,10 +168,11 @@ def wpml_files(
     return {"wpmz/template.kml": template, "wpmz/waylines.wpml": waylines}
 
 
-def dji_kmz(plan: WaypointPlan, origin, name: str, end: str = "hold", video: bool = True) -> bytes:
+def dji_kmz(plan: WaypointPlan, origin, name: str, end: str = "hold", video: bool = True,
+            crossing: float | None = None) -> bytes:
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for path, text in wpml_files(plan, origin, name, end, video).items():
+        for path, text in wpml_files(plan, origin, name, end, video, crossing).items():
             info = zipfile.ZipInfo(path, date_time=_ZIP_TIME)
             info.compress_type = zipfile.ZIP_DEFLATED
             zf.writestr(info, text.encode("utf-8"))

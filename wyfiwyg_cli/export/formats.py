@@ -14,7 +14,7 @@ import numpy as np
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import require_origin
 from wyfiwyg_cli.export import litchi
-from wyfiwyg_cli.export.heights import REFERENCES
+from wyfiwyg_cli.export.heights import REFERENCES, lowest_over_ground
 from wyfiwyg_cli.export.waypoints import WaypointPlan, choose_waypoints, mission_engine
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.shotfile.scene import closest_approach
@@ -64,6 +64,7 @@ class Export:
     prediction: object = None  # ardupilot_mission.Prediction: how ArduCopter's AUTO will fly it
     suggested_params: dict | None = None  # what would let it keep the plan's pace (fly sets these itself)
     clearance: object = None  # scene.Approach: the mission's straight legs' closest to a keep-out object
+    over_ground: tuple | None = None  # (m, (3,) ENU): the mission's legs' lowest above the terrain model, where
 
     @property
     def within_tolerance(self) -> bool:
@@ -85,6 +86,9 @@ class Export:
             "limit_problems": list(self.limit_problems),
             **({"min_clearance_m": round(self.clearance.distance, 3), "clearance_object": self.clearance.object.name}
                if self.clearance is not None else {}),
+            **({"mission_min_above_ground_m": round(self.over_ground[0], 3),
+                "mission_min_above_ground_at_m": [round(float(x), 1) for x in self.over_ground[1]]}
+               if self.over_ground is not None else {}),
             **({"predicted": self.prediction.as_dict(), "suggested_params": self.suggested_params}
                if self.prediction is not None else {}),
         }
@@ -193,16 +197,19 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         require_finite(name, "waypoint", [w.t for w in plan.waypoints],
                        np.array([[*w.position, w.speed, w.heading_deg, w.gimbal_pitch_deg, w.hold_s]
                                  for w in plan.waypoints]), origin if fmt.geographic else None)
-    if mavlink:
+    route = None
+    if mavlink or (fmt.name == "dji-kmz" and getattr(ground, "terrain", None) is not None):
         # The take-off at the origin (the vehicle's home) climbs over what stands between it and the first
-        # waypoint, and over the ground between them.
+        # waypoint, and over the ground between them (DJI: over the ground only, at its safe take-off
+        # height: flyToWaylineMode "safely" climbs to it and crosses there, it has no corners).
         from wyfiwyg_cli.mission.route import route_to
 
-        route = route_to(np.zeros(3), plan.waypoints[0].position, list(objects),
+        route = route_to(np.zeros(3), plan.waypoints[0].position, list(objects) if mavlink else [],
                          limits.max_altitude if limits is not None else math.inf,
                          limits.halfplanes() if limits is not None else None, ground)
         if route.blocked:
             problems += (route.blocked,)
+    if mavlink:
         items = mavlink_items.mission_items(plan, origin, opts.firmware, opts.gimbal, opts.end, opts.video,
                                             route=route, script=script)
     if fmt.name == "qgc-plan":
@@ -215,7 +222,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     elif fmt.name == "litchi":
         data = litchi.litchi_csv(plan, origin, opts.video)
     elif fmt.name == "dji-kmz":
-        data = dji_kmz.dji_kmz(plan, origin, name, opts.end, opts.video)
+        data = dji_kmz.dji_kmz(plan, origin, name, opts.end, opts.video, route.cruise if route is not None else None)
     elif fmt.name == "kml":
         data = kml.kml_document(traj, origin, name)
     elif fmt.name == "geojson":
@@ -229,5 +236,8 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
     clearance = mission_clearance(path, objects, tuned) if path is not None else None
     if clips(clearance):
         problems += (clearance_words(clearance, tuned is not None),)
+    # Over the ground: the mission's legs from the top of the take-off's climb (its crossing, the shot).
+    over = lowest_over_ground(np.vstack([route.points[1:-1], path]) if route is not None else path, ground) \
+        if path is not None else None
     return Export(fmt, data, plan, len(items) if items is not None else None, cap if fmt.waypoints else None,
-                  problems, prediction, suggested, clearance)
+                  problems, prediction, suggested, clearance, over)

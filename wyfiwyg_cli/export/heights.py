@@ -41,3 +41,17 @@ def above_ground(enu, ground=None) -> np.ndarray:
     from wyfiwyg_cli.optimiser.ground import height_above
 
     return height_above(ground, p)
+
+
+def lowest_over_ground(path: np.ndarray, ground) -> tuple[float, np.ndarray] | None:
+    """The lowest height above `ground`'s terrain model of the straight legs between the (K, 3) ENU
+    points of a mission's `path`, and where (None without a model)."""
+    if ground is None or getattr(ground, "terrain", None) is None or len(path) == 0:
+        return None
+    from wyfiwyg_cli.mission.route import along_legs
+    from wyfiwyg_cli.optimiser.ground import height_above
+
+    pts = along_legs(path, float(ground.terrain.spacing) / 2) if len(path) > 1 else np.asarray(path, float)
+    above = height_above(ground, pts)
+    k = int(np.argmin(above))
+    return float(above[k]), pts[k]

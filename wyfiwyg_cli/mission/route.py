@@ -141,17 +141,24 @@ def _around(start, end, objects: list, keep: np.ndarray, cruise: float, halfplan
     return np.array(path[::-1]).reshape(-1, 2)
 
 
+def along_legs(points: np.ndarray, step: float) -> np.ndarray:
+    """(M, d) points along the straight legs between consecutive (K, d) `points`, at most `step` apart
+    horizontally (where a terrain model is looked up: half its grid step)."""
+    p = np.asarray(points, float)
+    a, b = p[:-1], p[1:]
+    longest = float(np.max(np.linalg.norm(b[:, :2] - a[:, :2], axis=1), initial=0.0))
+    s = np.linspace(0.0, 1.0, max(2, math.ceil(longest / step) + 1))
+    return (a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]).reshape(-1, p.shape[1])
+
+
 def ground_floor(level: np.ndarray, ground) -> float:
     """The lowest altitude (`up`) at which straight level legs through the (C, 2) east/north points
     keep `ground.limits.ground_clearance` above `ground.terrain` (-inf without a model)."""
     terrain = getattr(ground, "terrain", None)
     if terrain is None:
         return -math.inf
-    a, b = level[:-1], level[1:]
-    longest = float(np.max(np.linalg.norm(b - a, axis=1), initial=0.0))
-    s = np.linspace(0.0, 1.0, max(2, math.ceil(2 * longest / float(terrain.spacing)) + 1))
-    pts = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
-    return float(np.max(terrain.height(pts[..., 0], pts[..., 1]))) - ground.ground_alt + ground.limits.ground_clearance
+    pts = along_legs(level, float(terrain.spacing) / 2)
+    return float(np.max(terrain.height(pts[:, 0], pts[:, 1]))) - ground.ground_alt + ground.limits.ground_clearance
 
 
 def _over_ground(start, end, objects, keep, cruise: float, halfplanes, ground):
