@@ -125,3 +125,27 @@ def test_a_missions_legs_are_measured_over_the_ground(name):
     assert summary["mission_min_above_ground_m"] == pytest.approx(20.0 if name == "litchi" else 10.0, abs=0.1)
     assert "mission_min_above_ground_m" not in export_trajectory(traj, FORMATS[name], ORIGIN, "ridge", None,
                                                                  ExportOptions()).summary()
+
+
+@pytest.mark.parametrize("mode", ["stream", "mission"])
+def test_fly_routes_its_approach_over_the_ridge_and_passes_the_ground_check(mode):
+    from wyfiwyg_cli.base.geo import Origin
+    from wyfiwyg_cli.mavlink.flight import FlyOptions, prepare
+    from wyfiwyg_cli.optimiser.planner import plan_shot
+    from wyfiwyg_cli.shotfile.load import parse_shot
+    from wyfiwyg_cli.shotfile.yamlmarks import Marks
+
+    shot = parse_shot({"version": 2, "keyframes": [{"position": [300, 0, 20], "heading": 90},
+                                                   {"position": [400, 0, 20], "heading": 90, "time": 15}]},
+                      Marks(file="<ridge>"))
+    g = ground()
+    shot.origin = Origin(ORIGIN.lat, ORIGIN.lon, ORIGIN.alt)
+    shot.terrain, shot.ground_alt = g.terrain, g.ground_alt
+    shot.limits = dataclasses.replace(shot.limits, ground_clearance=CLEARANCE, min_altitude=-1e4, max_altitude=1e4)
+    prepared = prepare(plan_shot(shot), FlyOptions(mode=mode, accept_timing=True), "ardupilot")
+    assert prepared.route.cruise == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
+    check = next(c for c in prepared.checks if c.name == "ground clearance")
+    assert check.status == "pass", check.detail
+    if mode == "mission":
+        takeoff = next(it for it in prepared.items if it.command == 22)
+        assert takeoff.z == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)

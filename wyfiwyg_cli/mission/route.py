@@ -10,7 +10,8 @@ inside an object's clearance (a take-off beside a wall), the route keeps from th
 it has there instead.
 
 Over a terrain model (`ground`: the shot) the crossing is also at least `limits.ground_clearance`
-above the model's highest ground under its level legs (sampled every half grid step): the climb and
+above the model's highest ground under its level legs (the highest node of each grid cell they
+cross, so at most the slope times a grid step too high): the climb and
 the descent are vertical, at the take-off point and over the first pose, which the plan keeps above
 the clearance, so the level legs are what the ground can meet. Raising the crossing can bring
 objects into its way, so the ground's floor is taken again for the corners it then turns round.
@@ -157,8 +158,16 @@ def ground_floor(level: np.ndarray, ground) -> float:
     terrain = getattr(ground, "terrain", None)
     if terrain is None:
         return -math.inf
-    pts = along_legs(level, float(terrain.spacing) / 2)
-    return float(np.max(terrain.height(pts[:, 0], pts[:, 1]))) - ground.ground_alt + ground.limits.ground_clearance
+    step = float(terrain.spacing)
+    pts = along_legs(level, step / 2)
+    # The nodes of the grid cells under the legs: the bilinear ground of a cell is never above its highest
+    # node, where samples along a leg could pass beside a peak.
+    g = terrain.grid_extent
+    i = np.floor((pts[:, 0] - terrain.east0) / step)[:, None] + np.array([0, 1, 0, 1])
+    j = np.floor((pts[:, 1] - terrain.north0) / step)[:, None] + np.array([0, 0, 1, 1])
+    e = np.clip(terrain.east0 + step * i, g.east_min, g.east_max)
+    n = np.clip(terrain.north0 + step * j, g.north_min, g.north_max)
+    return float(np.max(terrain.height(e, n))) - ground.ground_alt + ground.limits.ground_clearance
 
 
 def _over_ground(start, end, objects, keep, cruise: float, halfplanes, ground):
