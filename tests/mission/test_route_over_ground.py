@@ -11,6 +11,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tests.export.test_export_common import ORIGIN, arc_trajectory
 from wyfiwyg_cli.export.formats import FORMATS, ExportOptions, export_trajectory
@@ -149,3 +151,13 @@ def test_fly_routes_its_approach_over_the_ridge_and_passes_the_ground_check(mode
     if mode == "mission":
         takeoff = next(it for it in prepared.items if it.command == 22)
         assert takeoff.z == pytest.approx(RIDGE_M + CLEARANCE, abs=0.05)
+
+
+@settings(max_examples=25, deadline=None)
+@given(top=st.floats(0.0, 80.0), east=st.floats(-50.0, 350.0), north=st.floats(-150.0, 150.0),
+       up=st.floats(5.0, 60.0))
+def test_no_ridge_brings_the_routes_level_legs_below_the_clearance(top, east, north, up):
+    g = ground(top)
+    route = route_to(np.zeros(3), np.array([east, north, up]), [], ground=g)
+    assert route.blocked is None and route.cruise >= up
+    assert height_above(g, _level(route)).min() >= CLEARANCE - 1e-6

@@ -99,3 +99,19 @@ def test_the_schema_takes_the_on_the_ground_forms(tmp_path):
                         {"name": "mast", "cylinder": {"center": [-200, -60], "radius": 2, "height": 25,
                                                        "above_ground": 1}}])
     jsonschema.validate(data, shot_schema())
+
+
+def test_a_plan_keeps_clear_of_a_barn_standing_on_the_hillside(tmp_path, cwd):
+    data = {"version": 2, "origin": CMAC, "terrain": str(TILE), "limits": {"ground_clearance": 10},
+            "keyframes": [{"position": [-150, 0], "above_ground": 25, "heading": 270},
+                          {"position": [-450, 0], "above_ground": 25, "heading": 270, "time": 40}],
+            "scene": [{"name": "barn", "box": {"center": [-300, 0], "size": [30, 30, 20], "above_ground": 0},
+                       "clearance": 3}]}
+    result = run_cli("plan", _write(tmp_path, data), "-o", "barn.plan.json", "--json")
+    assert result.exit_code == 0, result.stderr
+    s = json.loads(result.stdout)  # the plan's summary
+    assert s["clearance_object"] == "barn" and s["min_clearance_m"] >= 3.0 - 0.06
+    assert s["min_ground_clearance_m"] >= 10.0 - 0.06
+    plan = json.loads((cwd / "barn.plan.json").read_text())
+    barn = plan["shot"]["scene"][0]["box"]
+    assert len(barn["center"]) == 3 and barn["size"][2] >= 20.0
