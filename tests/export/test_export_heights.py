@@ -158,3 +158,16 @@ def test_export_takes_terrain_and_refuses_a_plan_over_another_model(tmp_path, cw
     assert not (cwd / "x.csv").exists()
     same = run_cli("export", "up.plan.json", "--format", "csv", "--terrain", TILE, "-o", "y.csv")
     assert same.exit_code == 0, same.stderr
+
+
+def test_export_and_compare_refuse_a_plan_whose_model_is_gone(tmp_path, cwd):
+    tile = tmp_path / "gone" / "S36E149.hgt.zip"
+    tile.parent.mkdir()
+    tile.write_bytes(TILE.read_bytes())
+    assert run_cli("plan", _shot(tmp_path, str(tile), alt=585.0), "-o", "up.plan.json").exit_code == 0
+    assert run_cli("export", "up.plan.json", "--format", "csv", "-o", "up.csv").exit_code == 0
+    tile.unlink()
+    for args in (("export", "up.plan.json", "--format", "csv", "-o", "x.csv"), ("compare", "up.plan.json", "up.csv")):
+        refused = run_cli(*args)
+        assert refused.exit_code == 2 and "terrain" in refused.stderr, refused.stderr
+    assert not (cwd / "x.csv").exists()
