@@ -17,6 +17,7 @@ from wyfiwyg_cli.commands._common import (
     shown,
     shows_progress,
     take_stdout,
+    terrain_option,
     vehicle_option,
     warn,
     wrote,
@@ -57,6 +58,7 @@ def command(
     params: Path | None = typer.Option(None, "--params", help="ArduPilot parameter file (NAME VALUE lines) of "
                                        "the vehicle that will fly the mission, for the predicted flight "
                                        "(default: ArduCopter's default parameters)."),
+    terrain: str | None = terrain_option(),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     force_large: bool = force_large_option(),
 ):
@@ -83,7 +85,7 @@ def command(
     path = output or _default_output(source, fmt.suffix, fmt.name)
     check_outputs([(f"the {fmt.name} file", str(path))], [source] + ([params] if params else []))
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle,
+    result = load_shot_or_plan(source, origin=origin_opt, vehicle=vehicle, terrain=terrain,
                                origin_for=f"{source}: --format {fmt.name}" if fmt.geographic else None)
     shot = result.shot
     for warning in result.warnings:
@@ -92,7 +94,7 @@ def command(
         note(source, text)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options,
-                                 keep_out(shot.scene))
+                                 keep_out(shot.scene), ground=shot)
     if exported.within_tolerance:
         # Written before the summary, which must not claim a file that a failed write never produced.
         write_atomic(path, exported.data)
@@ -119,7 +121,7 @@ def command(
 
 
 def _print_table(summary: dict) -> None:
-    rows = [("format", summary["format"]), ("file", summary["file"])]
+    rows = [("format", summary["format"]), ("file", summary["file"]), ("heights", summary["heights"])]
     if summary["waypoints"] is not None:
         rows += [
             ("waypoints", f"{summary['waypoints']}" + (f" (cap {summary['max_waypoints']})"
@@ -133,6 +135,9 @@ def _print_table(summary: dict) -> None:
         flown = "the plan" if (summary.get("predicted") or {}).get("onboard") else "the mission's straight legs"
         rows.append(("clearance", f"{summary['min_clearance_m']:.2f} m from {summary['clearance_object']} at the "
                                   f"closest ({flown})"))
+    if "mission_min_above_ground_m" in summary:
+        rows.append(("over the ground", f"{summary['mission_min_above_ground_m']:.1f} m above the terrain model's "
+                                        "ground at the lowest (the mission's straight legs)"))
     p = summary.get("predicted")
     if p is not None and p.get("onboard"):
         rows.append(("predicted flight", f"played on board: {p['duration_s']:.1f} s, on the plan's clock (copy the "
