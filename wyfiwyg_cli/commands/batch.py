@@ -73,7 +73,7 @@ def run_job(job: PlanJob) -> dict:
         if job.strict:
             missed = missed_keyframes(result, job.tolerance_m, job.tolerance_deg)
             if missed:
-                raise ResultError(f"{job.shot}: --strict: {', '.join(missed)} missed beyond the tolerance "
+                raise ResultError(f"{job.shot}: --strict: {', '.join(m.label for m in missed)} missed beyond the tolerance "
                                   f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
         return {"ok": True, "summary": summary, "notes": notes}
     except WyfiwygError as exc:

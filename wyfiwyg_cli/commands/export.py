@@ -53,13 +53,22 @@ def command(
     params: Path | None = typer.Option(None, "--params", help="ArduPilot parameter file (NAME VALUE lines) of "
                                        "the vehicle that will fly the mission, for the predicted flight "
                                        "(default: ArduCopter's default parameters)."),
+    widen_tolerance: bool = typer.Option(False, "--widen-tolerance", help="ArduPilot missions (qgc-plan, wpl): "
+                                         "also try the waypoints of coarser multiples of the tolerances (2, 3, 5, "
+                                         "8 times), keeping the one predicted to fly closest to the plan's "
+                                         "timing; the tolerance kept is reported."),
+    accept_timing: bool = typer.Option(False, "--accept-timing", help="ArduPilot missions: write the mission even "
+                                       "when ArduCopter's waypoint engine is predicted to miss the plan's timing "
+                                       "(duration off by more than 5%, or more than 1 m rms from the plan at "
+                                       "equal time), as fly --accept-timing flies it."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
     force_large: bool = force_large_option(),
 ):
     """Export a plan as a mission (QGC .plan, WPL, Litchi CSV, DJI KMZ), a KML camera tour, a trajectory
     CSV or GeoJSON. Waypoint missions are chosen so that the flight a waypoint engine makes from them
     stays within --tolerance-m / --tolerance-deg of the plan; the largest deviation is reported, and a
-    tolerance the format's limits cannot meet is exit 3 with nothing written."""
+    tolerance the format's limits cannot meet is exit 3 with nothing written. An ArduPilot waypoint
+    mission predicted to miss the plan's timing is exit 3 with nothing written, unless --accept-timing."""
     from wyfiwyg_cli.base.errors import ResultError
     from wyfiwyg_cli.base.fileio import check_outputs, write_atomic
     from wyfiwyg_cli.base.geo import parse_origin_option
@@ -86,14 +95,16 @@ def command(
         warn(source, warning)
     for text in result.notes:
         note(source, text)
-    options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params)
+    options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params,
+                            widen_tolerance)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options,
                                  keep_out(shot.scene))
-    if exported.within_tolerance:
+    late = _timing_missed(exported, tolerance_m)  # what ArduCopter's engine is predicted to lose of the plan's pace
+    writes = exported.within_tolerance and (late is None or accept_timing)
+    if writes:
         # Written before the summary, which must not claim a file that a failed write never produced.
         write_atomic(path, exported.data)
-    summary = {"source": str(source), "file": str(path), "written": exported.within_tolerance,
-               **exported.summary()}
+    summary = {"source": str(source), "file": str(path), "written": writes, **exported.summary()}
     if json_out:
         out_json(summary)
     else:
@@ -109,9 +120,40 @@ def command(
             f"{exported.max_waypoints}), beyond the tolerance of {tolerance_m:g} m and "
             f"{tolerance_deg:g} deg; "
             "raise --tolerance-m/--tolerance-deg or --max-waypoints, or choose a format without a cap"
+            + (", or pass --widen-tolerance to also try coarser waypoints" if _tuned(exported) and not widen_tolerance
+               else "")
         )
+    if exported.plan is not None and exported.plan.tolerance_m > tolerance_m * (1 + 1e-9):
+        note(source, f"--widen-tolerance: the waypoints kept are those of {exported.plan.tolerance_m:g} m and "
+                     f"{exported.plan.tolerance_deg:g} deg, {exported.plan.tolerance_m / tolerance_m:g} times the "
+                     "tolerance asked: ArduCopter's engine is predicted to keep the plan's pace better with them")
+    if late is not None:
+        fix = (f"{late}: ArduCopter's waypoint engine does not keep the plan's timing with this mission; "
+               f"`--format ardupilot-onboard` plays the plan on board on its own clock (ArduPilot with "
+               f"SCR_ENABLE 1; fly does so by itself)"
+               + ("" if widen_tolerance else ", --widen-tolerance tries coarser waypoints that may keep the pace")
+               + ", and fly --mode stream keeps it too")
+        if not accept_timing:
+            raise ResultError(f"{path}: not written: {fix}; or pass --accept-timing to write it as it is")
+        warn(source, f"{fix}; written as it is (--accept-timing)")
     wrote(path)
     return 0
+
+
+def _tuned(exported) -> bool:
+    """An ArduPilot waypoint mission, whose waypoints and leg speeds are fitted to its engine."""
+    return exported.prediction is not None and not exported.prediction.onboard
+
+
+def _timing_missed(exported, tolerance_m: float) -> str | None:
+    """Why an ArduPilot waypoint mission is predicted to miss the plan's timing, or None (judged as fly's
+    preflight judges it, against the tolerance asked)."""
+    if not _tuned(exported):
+        return None
+    from wyfiwyg_cli.export.ardupilot_mission import timing_verdict
+
+    ok, detail = timing_verdict(exported.prediction, tolerance_m)
+    return None if ok else detail
 
 
 def _print_table(summary: dict) -> None:

@@ -65,6 +65,9 @@ def command(
     accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
                                        "waypoint engine is predicted to miss the plan's timing (duration "
                                        "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
+    accept_missed: bool = typer.Option(False, "--accept-missed", help="Fly a plan even when it misses keyframes "
+                                       "beyond the tolerance it was planned with (0.5 m, 3 deg unless planned "
+                                       "with others): the flight is then not the shot asked."),
     onboard: bool = typer.Option(True, "--onboard/--waypoints", help="ArduPilot mission on a vehicle that runs "
                                  "Lua scripts (SCR_ENABLE 1): the vehicle plays the plan's setpoints on board, "
                                  "on the plan's clock (one NAV_SCRIPT_TIME item; the script and setpoints go "
@@ -90,7 +93,7 @@ def command(
     from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
 
     options = FlyOptions(mode, end, fence, arm, rate, corridor, link_timeout, max_home_distance, tolerance_m,
-                         tolerance_deg, gimbal, video, param_record, accept_timing, onboard)
+                         tolerance_deg, gimbal, video, param_record, accept_timing, onboard, accept_missed)
     options.check()
     if not (math.isfinite(ready_timeout) and ready_timeout > 0):
         raise InputError(f"--ready-timeout: expected a positive number of seconds, found {ready_timeout:g}")

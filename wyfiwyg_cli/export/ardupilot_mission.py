@@ -237,12 +237,13 @@ def _clearance(flight, objects: list):
 
 def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoints: int | None = None,
          vehicle_params: dict[str, float] | None = None, raise_limits: bool = True,
-         angle_max_rad: float = math.radians(30.0), objects: list = ()) -> TunedMission:
+         angle_max_rad: float = math.radians(30.0), objects: list = (), widen: bool = True) -> TunedMission:
     """The waypoints, leg speeds and holds whose engine flight comes closest to the plan's goals, the
     parameters to raise (unless `raise_limits` is off: an exported mission flies with the vehicle's
     parameters as they are), and the prediction. The engine slows for every waypoint it passes, so
-    the waypoints of the tolerances are only where the search starts: coarser ones (LADDER times the
-    tolerances) often keep the plan's pace far better, and the one that scores best is kept."""
+    with `widen` the waypoints of the tolerances are only where the search starts: coarser ones (LADDER
+    times the tolerances) often keep the plan's pace far better, and the one that scores best is kept;
+    without it, the tolerances asked are the tolerances kept."""
     from wyfiwyg_cli.shotfile.scene import clips
 
     params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
@@ -254,7 +255,7 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     screened, seen = [], set()
     # A long mission cannot afford the ladder's flights (each a flight of the whole mission): its own
     # waypoints only, as fitted before.
-    ladder = LADDER if traj.duration * (len(LADDER) + FINALISTS) <= LADDER_BUDGET_S else (1.0,)
+    ladder = LADDER if widen and traj.duration * (len(LADDER) + FINALISTS) <= LADDER_BUDGET_S else (1.0,)
     for factor in ladder:
         plan = choose_waypoints(traj, factor * tolerance_m, factor * tolerance_deg, max_waypoints,
                                 mission_engine("ardupilot"), objects)
@@ -276,3 +277,16 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
         if best is None or (clips(clearance), score(prediction)) < (clips(best.clearance), score(best.prediction)):
             best = TunedMission(fitted, engine, params, prediction, factor, clearance)
     return best
+
+
+def timing_verdict(prediction: Prediction, tolerance_m: float) -> tuple[bool, str]:
+    """Whether a mission keeps the plan's timing as ArduCopter's engine is predicted to fly it (the
+    duration within GOAL_DURATION, and the position at equal time within GOAL_RMS_M rms, or the mission
+    tolerance when that is larger), and the figures that say so: `fly`'s preflight and `export` alike."""
+    limit = max(GOAL_RMS_M, tolerance_m)
+    p = prediction
+    ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
+    return ok, (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
+                f"({100 * p.duration_error:+.0f}%, limit {100 * GOAL_DURATION:g}%), {p.position_rms_m:.2f} m rms and "
+                f"{p.position_max_m:.2f} m at most from the plan at equal time (limit {limit:g} m rms), heading "
+                f"{p.heading_rms_deg:.1f} deg rms")

@@ -50,6 +50,7 @@ class ExportOptions:
     end: str = "hold"
     video: bool = True
     vehicle_params: dict | None = None  # ArduPilot parameters the mission flies with (None: the defaults)
+    widen_tolerance: bool = False  # ArduPilot missions: also try coarser multiples of the tolerances
 
 
 @dataclass(frozen=True)
@@ -177,7 +178,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         from wyfiwyg_cli.export.ardupilot_mission import flight_params, tune
 
         tuned = tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, raise_limits=False,
-                     objects=objects)
+                     objects=objects, widen=opts.widen_tolerance)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
     elif fmt.waypoints:

@@ -46,6 +46,7 @@ class FlyOptions:
     param_record: Path | None = None  # where changed parameters are recorded (None: the default place)
     accept_timing: bool = False  # fly a mission whose predicted timing misses the plan's
     onboard: bool = True  # ArduPilot with scripting: the mission plays the plan's setpoints on board
+    accept_missed: bool = False  # fly a plan that misses keyframes beyond its own tolerance
 
     def check(self) -> None:
         """Exit 2 for options that make no sense, before anything is planned or opened."""
@@ -160,7 +161,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
                                   clearance, onboard=onboard is not None)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
-                           prediction, options.accept_timing, options.tolerance_m)
+                           prediction, options.accept_timing, options.tolerance_m, result, options.accept_missed)
     prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
     if options.fence and objects:
         from wyfiwyg_cli.mavlink.fence import exclusions

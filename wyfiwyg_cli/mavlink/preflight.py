@@ -55,11 +55,15 @@ def failures(checks: list[Check]) -> list[Check]:
 
 def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
         waypoint_plan=None, params: dict[str, float] | None = None, prediction=None,
-        accept_timing: bool = False, tolerance_m: float | None = None) -> list[Check]:
+        accept_timing: bool = False, tolerance_m: float | None = None, plan=None,
+        accept_missed: bool = False) -> list[Check]:
     """All checks; `info` is the vehicle's VehicleInfo (None in a dry run), `params` what fly sets for
     the flight (raw ArduPilot units), so that the vehicle is judged as it will fly; `tolerance_m` the
-    mission tolerance asked for (ArduPilot's waypoints may be chosen at a multiple of it)."""
+    mission tolerance asked for (ArduPilot's waypoints may be chosen at a multiple of it); `plan` the
+    PlanResult, whose keyframes are checked against the tolerance it was made with."""
     checks = [_origin(shot), _home(shot, info, max_home_distance_m)]
+    if plan is not None:
+        checks.append(_keyframes(plan, accept_missed))
     checks += [_band(shot, flight.setpoints), _fence(shot, flight.setpoints)]
     checks.append(_endurance(shot, flight, info))
     checks.append(_end_action(shot, flight.end, info))
@@ -394,24 +398,38 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
 def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
     """What a mission keeps of the plan's timing as ArduCopter's engine is predicted to fly it: the
     duration, and the position at equal time (the mission tolerance, when that is larger)."""
-    from wyfiwyg_cli.export.ardupilot_mission import GOAL_DURATION, GOAL_RMS_M
+    from wyfiwyg_cli.export.ardupilot_mission import timing_verdict
     from wyfiwyg_cli.export.ardupilot_script import SCRIPT_WORDS
 
     p = prediction
     if p.onboard:
         return Check("mission timing", PASS, f"the vehicle plays the plan's setpoints on board ({SCRIPT_WORDS}): "
                                              f"{p.duration_s:.1f} s, on the plan's clock")
-    limit = max(GOAL_RMS_M, tolerance_m)
-    ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
-    detail = (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
-              f"({100 * p.duration_error:+.0f}%, limit 5%), {p.position_rms_m:.2f} m rms and {p.position_max_m:.2f} m "
-              f"at most from the plan at equal time (limit {limit:g} m rms), heading {p.heading_rms_deg:.1f} deg rms")
+    ok, detail = timing_verdict(p, tolerance_m)
     if ok:
         return Check("mission timing", PASS, detail)
     if accept:
         return Check("mission timing", PASS, detail + "; accepted (--accept-timing)")
     return Check("mission timing", FAIL, detail + "; fly --mode stream keeps the plan's timing, or pass "
                                                   "--accept-timing")
+
+
+def _keyframes(plan, accept: bool) -> Check:
+    """The plan is what the shot asked: every keyframe within the tolerance the plan was made with (not
+    --tolerance-m, which bounds the waypoint engine's flight from the plan)."""
+    from wyfiwyg_cli.optimiser.planner import keyframe_tolerance, missed_keyframes
+
+    tol_m, tol_deg = keyframe_tolerance(plan.summary)
+    missed = missed_keyframes(plan)
+    tolerance = f"the plan's tolerance {tol_m:g} m, {tol_deg:g} deg"
+    if not missed:
+        return Check("keyframes", PASS, f"all {len(plan.shot.keyframes)} within {tolerance}")
+    detail = "; ".join(m.words() for m in missed) + f" ({tolerance})"
+    if accept:
+        return Check("keyframes", PASS, detail + "; accepted (--accept-missed)")
+    return Check("keyframes", FAIL, detail + f": the plan is not the shot asked; `wyfiwyg plan "
+                                             f"{plan.shot.file} --fit-timing` plans at a timing that reaches them, "
+                                             "or pass --accept-missed to fly it as planned")
 
 
 def _waypoints(wp) -> Check:

@@ -350,6 +350,9 @@ def check_summary(summary: dict, traj, shot) -> None:
     for key in ("file", "name"):
         if key in summary and not isinstance(summary[key], str):
             raise PlanDamage(f"summary.{key}: expected text, found {summary[key]!r:.60}")
+    for key in ("keyframe_tolerance_m", "keyframe_tolerance_deg"):  # what fly judges missed keyframes by
+        if key in summary and not (_is_number(summary[key]) and 0 <= summary[key] < math.inf):
+            raise PlanDamage(f"summary.{key}: expected a number >= 0, found {summary[key]!r:.60}")
     clearance = keepout.summary_figures(traj, shot)  # what a reader of the summary trusts most
     if "clearance_object" in summary and summary["clearance_object"] != clearance["clearance_object"]:
         raise PlanDamage(f"summary.clearance_object: {summary['clearance_object']!r:.60}, but the samples pass "

@@ -12,7 +12,7 @@ import numpy as np
 from wyfiwyg_cli.base import __version__
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
-from wyfiwyg_cli.optimiser.planner import PlanResult
+from wyfiwyg_cli.optimiser.planner import PlanResult, keyframe_tolerance, missed_keyframes
 from wyfiwyg_cli.shotfile.checks import found_text
 from wyfiwyg_cli.shotfile.load import parse_shot
 from wyfiwyg_cli.shotfile.yamlmarks import Marks
@@ -89,7 +89,12 @@ def load_plan(path: str | Path) -> PlanResult:
         raise InputError(f"{file}: format: expected \"{FORMAT}\", found {found_text(data.get('format'))}")
     if data.get("version") != 1:
         raise InputError(f"{file}: version: expected 1, found {found_text(data.get('version'))}")
-    return _read_plan(data, file)
+    result = _read_plan(data, file)
+    # What the plan misses is said again wherever it is used (its other warnings were said when it was planned).
+    tol_m, tol_deg = keyframe_tolerance(result.summary)
+    result.warnings = [f"{m.words()} (the plan's tolerance {tol_m:g} m, {tol_deg:g} deg)"
+                       for m in missed_keyframes(result)]
+    return result
 
 
 def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResult:
@@ -114,7 +119,7 @@ def _read_plan(data: dict, file: str, replan: bool = True, qp=None) -> PlanResul
     except (ValueError, TypeError, AttributeError, IndexError, KeyError, OverflowError) as exc:
         # What no check above foresaw is still the file's damage, not a crash.
         raise InputError(f"{file}: a damaged plan file: {type(exc).__name__}: {exc}") from None
-    # Its warnings were reported when it was planned; the summary keeps them. This run has none.
+    # Its warnings were reported when it was planned; the summary keeps them.
     return PlanResult(shot=shot, trajectory=traj, summary=summary, notes=notes)
 
 

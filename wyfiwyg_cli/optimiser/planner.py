@@ -18,6 +18,8 @@ from wyfiwyg_cli.optimiser.solver import PiqpSolver, Solution, Solver
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.shotfile.types import Shot
 
+DEFAULT_TOLERANCE_M, DEFAULT_TOLERANCE_DEG = 0.5, 3.0  # what counts as a keyframe missed, unless asked otherwise
+
 BOUND_TOLERANCE = 1e-3  # of each bound's range, on the forward-simulated states (CLI contract)
 _NOT_LIMITS = ("dynamics", "rest and holds")
 
@@ -133,8 +135,7 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         hint = "" if k.index in held else _time_hint(shot, k, bounds, tol_deg)  # (no timing reaches it)
         warnings.append(
-            f"{k.label} missed by {pos_err:.2f} m, heading {h_err:.1f} deg, pitch {p_err:.1f} deg "
-            f"(tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
+            f"{Missed(k.index, k.label, pos_err, h_err, p_err).words()} (tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
         )
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:
@@ -316,7 +317,8 @@ def solve_qp(qp: QP, shot: Shot, times, backend: str = "auto", previous: Solved 
     return Solved(qp, sol, traj, slack, build_time, solver, fallbacks + 1)
 
 
-def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, backend: str = "auto") -> PlanResult:
+def plan_shot(shot: Shot, tolerance_m: float = DEFAULT_TOLERANCE_M, tolerance_deg: float = DEFAULT_TOLERANCE_DEG,
+              backend: str = "auto") -> PlanResult:
     from wyfiwyg_cli.optimiser import ground, keepout
 
     precheck(shot)
@@ -339,6 +341,8 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
         "dt_s": qp.dt,
         "stages": qp.layout.stages,
         "keyframe_times_s": [float(t) for t in shot.times],
+        "keyframe_tolerance_m": tolerance_m,
+        "keyframe_tolerance_deg": tolerance_deg,
         **metrics.summary_figures(traj, shot),
         **keepout.summary_figures(traj, shot),
         **ground.summary_figures(traj, shot),
@@ -350,9 +354,40 @@ def plan_shot(shot: Shot, tolerance_m: float = 0.5, tolerance_deg: float = 3.0, 
     return PlanResult(shot=shot, trajectory=traj, summary=summary, warnings=warnings, qp=qp, solution=sol)
 
 
-def missed_keyframes(result: PlanResult, tolerance_m: float, tolerance_deg: float) -> list[str]:
-    missed = missed_mask(metrics.keyframe_errors(result.trajectory, result.shot), tolerance_m, tolerance_deg)
-    return [k.label for k in result.shot.keyframes if missed[k.index]]
+@dataclass(frozen=True)
+class Missed:
+    """A keyframe the plan misses beyond its tolerance, and by how much."""
+
+    index: int
+    label: str  # keyframes[i] (name)
+    position_m: float
+    heading_deg: float
+    pitch_deg: float
+
+    def words(self) -> str:
+        return (f"{self.label} missed by {self.position_m:.2f} m, heading {self.heading_deg:.1f} deg, "
+                f"pitch {self.pitch_deg:.1f} deg")
+
+
+def keyframe_tolerance(summary: dict) -> tuple[float, float]:
+    """The tolerance a plan was made with (m, deg): its summary's, or the defaults for a plan file
+    written before plans recorded it."""
+    return (float(summary.get("keyframe_tolerance_m", DEFAULT_TOLERANCE_M)),
+            float(summary.get("keyframe_tolerance_deg", DEFAULT_TOLERANCE_DEG)))
+
+
+def missed_keyframes(result: PlanResult, tolerance_m: float | None = None,
+                     tolerance_deg: float | None = None) -> list[Missed]:
+    """The keyframes `result` misses beyond a tolerance, by default the one the plan was made with
+    (the one its warnings and `plan --strict` judged it by)."""
+    own_m, own_deg = keyframe_tolerance(result.summary)
+    tol_m = own_m if tolerance_m is None else tolerance_m
+    tol_deg = own_deg if tolerance_deg is None else tolerance_deg
+    errs = metrics.keyframe_errors(result.trajectory, result.shot)
+    missed = missed_mask(errs, tol_m, tol_deg)
+    return [Missed(k.index, k.label, float(errs["position_m"][k.index]), math.degrees(errs["heading_rad"][k.index]),
+                   math.degrees(errs["pitch_rad"][k.index]))
+            for k in result.shot.keyframes if missed[k.index]]
 
 
 def missed_mask(errs: dict, tol_m: float, tol_deg: float) -> np.ndarray:

@@ -37,12 +37,14 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
     import matplotlib
 
     from wyfiwyg_cli.optimiser.metrics import keyframe_errors
-    from wyfiwyg_cli.preview.plots import RC, new_figure
+    from wyfiwyg_cli.optimiser.planner import missed_keyframes
+    from wyfiwyg_cli.preview.plots import MISSED_COLOUR, RC, new_figure
     from wyfiwyg_cli.preview.series import compass_text
 
     frames = render_keyframes(result, width)
     shot, traj = result.shot, result.trajectory
     errs = keyframe_errors(traj, shot, traj.keyframe_times)
+    missed = {m.index for m in missed_keyframes(result)}  # beyond the tolerance the plan was made with
     pairs = 1 if len(frames) <= 3 else 2
     rows = math.ceil(len(frames) / pairs)
     h, w = frames[0][0].shape[:2]
@@ -62,9 +64,10 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
             a_ax.set_title(f"{k.name} asked: heading {compass_text(math.degrees(k.heading_rad))}°, "
                            f"pitch {math.degrees(k.pitch_rad):.0f}°\nat {_xyz(k.position)}", fontsize=8)
             d_ax.set_title(f"delivered at t = {traj.keyframe_times[i]:.2f} s\n"
-                           f"off by {errs['position_m'][i]:.2f} m, "
+                           f"{'missed by' if i in missed else 'off by'} {errs['position_m'][i]:.2f} m, "
                            f"heading {math.degrees(errs['heading_rad'][i]):.1f}°, "
-                           f"pitch {math.degrees(errs['pitch_rad'][i]):.1f}°", fontsize=8)
+                           f"pitch {math.degrees(errs['pitch_rad'][i]):.1f}°", fontsize=8,
+                           color=MISSED_COLOUR if i in missed else None)
         fig.suptitle(f"{shot.name}: keyframes asked (left) and delivered (right)", fontsize=10)
     return fig
 

@@ -21,6 +21,7 @@ RC = {"svg.hashsalt": "wyfiwyg", "svg.fonttype": "path", "font.size": 9, "axes.t
 PLAN_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 LIMIT = {"color": "#b22222", "linestyle": "--", "linewidth": 1.0}
 VERTICAL_LIMIT = {**LIMIT, "linestyle": "-."}  # beside a horizontal one in the same panel
+MISSED_COLOUR = "#c62828"  # a keyframe the plan misses beyond the tolerance it was made with
 SHEET_SIZE_IN = (18.0, 11.0)
 # No timestamps in the files: the same input gives the same bytes.
 _METADATA = {"png": {"Software": None}, "svg": {"Date": None}, "pdf": {"CreationDate": None, "ModDate": None}}
@@ -158,7 +159,12 @@ def _map(ax, r, colour, vmax: float, first: bool):
             half = obj.size[0] / 2
             ax.add_artist(Rectangle((-half, -half), 2 * half, 2 * half, fill=False, linestyle=":",
                                    edgecolor="#556b2f", zorder=0))
-    drawn += [(_map_label(ax, f"{k.name} ({k.time:.1f} s)", k.position, zorder=7,
+    from wyfiwyg_cli.optimiser.planner import missed_keyframes
+
+    missed = {m.index: m for m in missed_keyframes(r)}  # named as missed, in red
+    drawn += [(_map_label(ax, f"{k.name} ({k.time:.1f} s)" + (f", missed by {missed[k.index].position_m:.1f} m"
+                                                             if k.index in missed else ""), k.position, zorder=7,
+                          color=MISSED_COLOUR if k.index in missed else "black",
                           bbox={"boxstyle": "round,pad=0.2", "fc": "white", "alpha": 0.7}),
                labels.around(centred=False)) for k in shot.keyframes]
     _limits_on_map(ax, shot.limits, Polygon)
