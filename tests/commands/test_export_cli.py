@@ -42,8 +42,8 @@ def files(tmp_path_factory):
 
 def test_shot_and_plan_give_the_same_mission(files):
     a, b = files["dir"] / "a.waypoints", files["dir"] / "b.waypoints"
-    ra = run(files["shot"], "--format", "wpl", "-o", a, "--json")
-    rb = run(files["plan"], "--format", "wpl", "-o", b, "--json")
+    ra = run(files["shot"], "--format", "wpl", "-o", a, "--json", "--accept-timing")
+    rb = run(files["plan"], "--format", "wpl", "-o", b, "--json", "--accept-timing")
     assert ra.exit_code == 0 and rb.exit_code == 0, ra.stderr + rb.stderr
     sa, sb = json.loads(ra.stdout), json.loads(rb.stdout)
     assert sa["waypoints"] == sb["waypoints"] >= 3
@@ -61,7 +61,7 @@ def test_shot_and_plan_give_the_same_mission(files):
                                         ("kml", ".kml"), ("geojson", ".geojson"), ("csv", ".csv")])
 def test_every_format_writes_its_default_name(files, fmt, suffix, monkeypatch):
     monkeypatch.chdir(files["dir"])
-    r = run(files["plan"], "--format", fmt)
+    r = run(files["plan"], "--format", fmt, "--accept-timing")
     assert r.exit_code == 0, r.stderr
     assert (files["dir"] / f"reveal{suffix}").stat().st_size > 200
 
@@ -125,7 +125,7 @@ def test_ardupilot_export_predicts_the_flight_for_the_given_parameters(tmp_path)
     from tests.conftest import SHOTS_DIR
 
     shot = SHOTS_DIR / "orbit.yaml"
-    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json")
+    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json", "--accept-timing")
     assert r.exit_code == 0, r.stderr
     slow = json.loads(r.stdout)
     missed = slow["predicted"]
@@ -133,7 +133,8 @@ def test_ardupilot_export_predicts_the_flight_for_the_given_parameters(tmp_path)
     assert slow["suggested_params"]["WPNAV_JERK"] == 10.0
     parm = tmp_path / "fast.parm"
     parm.write_text("# as fly sets them\n" + "\n".join(f"{k},{v}" for k, v in slow["suggested_params"].items()))
-    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json", "--params", parm)
+    r = run(shot, "--vehicle", "sitl-copter", "--format", "qgc-plan", "-o", orbit, "--json", "--params", parm,
+            "--accept-timing")
     fast = json.loads(r.stdout)
     assert abs(fast["predicted"]["duration_error"]) < 0.05 and fast["predicted"]["position_rms_m"] < 1.5
     assert fast["suggested_params"] == {}

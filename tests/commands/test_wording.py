@@ -64,7 +64,7 @@ def test_mission_headings_are_wrapped_and_rounded(cwd):
 
     assert float(wrap_deg_360(-1e-14)) == 0.0
     (cwd / "edge.yaml").write_text(EDGE, encoding="utf-8")
-    assert run_cli("export", "edge.yaml", "--format", "qgc-plan", "-o", "edge.plan").exit_code == 0
+    assert run_cli("export", "edge.yaml", "--format", "qgc-plan", "-o", "edge.plan", "--accept-timing").exit_code == 0
     items = json.loads((cwd / "edge.plan").read_text())["mission"]["items"]
     headings = [it["params"][3] for it in items if it["command"] in (16, 22)]  # NAV_WAYPOINT, NAV_TAKEOFF
     headings += [it["params"][0] for it in items if it["command"] == 115]  # CONDITION_YAW

@@ -105,7 +105,7 @@ def test_every_waypoint_export_reports_and_keeps_the_clearance(tower_plan, fmt):
 
 
 def test_a_mavlink_missions_take_off_climbs_over_the_wall(tower_plan):
-    r, summary = export(tower_plan, "wpl")  # ArduPilot: judged by its engine's flight
+    r, summary = export(tower_plan, "wpl", "--accept-timing")  # ArduPilot: judged by its engine's flight
     assert r.exit_code == 0, r.stderr
     assert summary["clearance_object"] == "tower" and summary["min_clearance_m"] >= 2.9 - 0.05
     lines = (tower_plan.parent / "out.wpl").read_text().splitlines()[1:]

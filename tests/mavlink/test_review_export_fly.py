@@ -160,7 +160,7 @@ def test_px4_storage_peer_passes_ordinary_headings(arc):
 
 
 def _fake_result(shot_file, traj):
-    return SimpleNamespace(shot=load_shot(shot_file), trajectory=traj)
+    return SimpleNamespace(shot=load_shot(shot_file), trajectory=traj, summary={})
 
 
 def test_mission_altitudes_account_for_a_home_higher_than_the_origin(shot_file, arc):
@@ -284,7 +284,7 @@ def test_litchi_rows_follow_the_header_and_record_once(arc):
 
 def test_export_json_is_the_only_stdout_and_names_deviation(shot_file, tmp_path):
     target = tmp_path / "out.plan"
-    r = run_cli("export", shot_file, "--format", "qgc-plan", "-o", target, "--json")
+    r = run_cli("export", shot_file, "--format", "qgc-plan", "-o", target, "--json", "--accept-timing")
     assert r.exit_code == 0, r.stderr
     summary = json.loads(r.stdout)
     assert any("deviation" in k for k in summary)
@@ -302,7 +302,8 @@ def test_export_into_a_directory_is_a_usage_error_without_traceback(shot_file, t
 
 def test_export_that_cannot_write_does_not_report_written(shot_file, tmp_path):
     (tmp_path / "a-file").write_text("")
-    r = run_cli("export", shot_file, "--format", "wpl", "-o", tmp_path / "a-file" / "x.wpl", "--json")
+    r = run_cli("export", shot_file, "--format", "wpl", "-o", tmp_path / "a-file" / "x.wpl", "--json",
+                "--accept-timing")
     assert r.exit_code == 1
     assert r.stdout == "" or json.loads(r.stdout)["written"] is False
 

@@ -53,7 +53,7 @@ def test_export_to_stdout_reads_a_plan_from_stdin(cwd):
 
     from wyfiwyg_cli.cli import app
 
-    r = CliRunner().invoke(app, ["export", "-", "--format", "wpl", "-o", "-"], input=plan)
+    r = CliRunner().invoke(app, ["export", "-", "--format", "wpl", "-o", "-", "--accept-timing"], input=plan)
     assert r.exit_code == 0, r.stderr
     assert r.stdout.startswith("QGC WPL 110") and list(cwd.iterdir()) == []
 

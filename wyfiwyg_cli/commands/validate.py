@@ -36,10 +36,17 @@ def command(
     shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
     terrain: str | None = terrain_option(),
+    strict: bool = typer.Option(False, "--strict", help="Exit 3 when a keyframe is certain to be missed (as "
+                                "plan --strict, without solving)."),
+    tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="What counts as missed, m (as for plan)."),
+    tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="What counts as missed, deg."),
 ):
-    """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
+    """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what. Keyframes
+    that no plan can reach (a pitch beyond the gimbal, a segment asked faster than the vehicle flies)
+    are warnings, exit 3 with --strict."""
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
     from wyfiwyg_cli.optimiser.plannable import precheck
+    from wyfiwyg_cli.optimiser.reach import reach_warnings
     from wyfiwyg_cli.shotfile.load import load_shot
 
     codes, results = [], []
@@ -53,14 +60,15 @@ def command(
             lines = exc.lines() if isinstance(exc, WyfiwygError) else [f"internal error: {type(exc).__name__}: {exc}"]
             results.append({"file": path, "valid": False, "exit_code": code, "problems": lines})
             continue
-        codes.append(0)
-        for text in shot.warnings:
+        missed = reach_warnings(shot, tolerance_m, tolerance_deg)
+        codes.append(3 if strict and missed else 0)
+        for text in shot.warnings + missed:
             warn(path, text)
         for where, text in heading_notes(shot):
             note(where, text)
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
-                        "duration_s": shot.duration, "keyframe_times_s": times})
+                        "duration_s": shot.duration, "keyframe_times_s": times, "warnings": shot.warnings + missed})
         heights = ""
         if shot.terrain is not None:
             results[-1]["keyframe_above_ground_m"] = [round(k.above_ground, 2) for k in shot.keyframes]

@@ -32,14 +32,13 @@ from wyfiwyg_cli.optimiser.plannable import precheck
 from wyfiwyg_cli.optimiser.planner import (
     PlanResult,
     Solved,
-    beyond_gimbal,
     binding_limits,
     bound_excess,
     missed_mask,
     plan_shot,
     solve_checked,
 )
-from wyfiwyg_cli.optimiser.reach import segment_bounds
+from wyfiwyg_cli.optimiser.reach import segment_bounds, unreachable_words
 from wyfiwyg_cli.optimiser.timing import TIME_DECIMALS, piqp_plans
 from wyfiwyg_cli.shotfile.types import Shot
 
@@ -102,16 +101,7 @@ class FitResult:
 
 def unreachable(shot: Shot, tolerance_m: float, tolerance_deg: float) -> None:
     """InputError naming each keyframe that no timing can reach, and the limit or the object."""
-    from wyfiwyg_cli.optimiser import keepout
-
-    lo, hi = shot.vehicle.gimbal_pitch_range
-    bad = [f"{k.label}: pitch {math.degrees(k.pitch_rad):g} deg is beyond the gimbal's range "
-           f"(vehicle.gimbal_pitch_range {math.degrees(lo):g}..{math.degrees(hi):g} deg)"
-           for k in shot.keyframes if beyond_gimbal(shot, k, tolerance_deg)]
-    bad += [f"{k.label}: {d:.2f} m from scene {o.kind} '{o.name}' (scene[{shot.scene.index(o)}]), "
-            f"{o.clearance - d:.2f} m inside its {o.clearance:g} m clearance, which every plan keeps: more than "
-            f"the {tolerance_m:g} m tolerance (move the keyframe or lower the clearance)"
-            for k, o, d in keepout.unreachable_keyframes(shot, tolerance_m)]
+    bad = unreachable_words(shot, tolerance_m, tolerance_deg)
     if bad:
         raise InputError(f"{shot.file}: no timing reaches every keyframe: {'; '.join(bad)}")
 

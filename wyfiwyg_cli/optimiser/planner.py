@@ -13,7 +13,7 @@ from wyfiwyg_cli.base.errors import InfeasibleError, SolverError
 from wyfiwyg_cli.optimiser import metrics, model
 from wyfiwyg_cli.optimiser.plannable import precheck
 from wyfiwyg_cli.optimiser.qp import QP, build_qp
-from wyfiwyg_cli.optimiser.reach import segment_bounds
+from wyfiwyg_cli.optimiser.reach import beyond_gimbal, segment_bounds
 from wyfiwyg_cli.optimiser.solver import PiqpSolver, Solution, Solver
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
 from wyfiwyg_cli.shotfile.types import Shot
@@ -170,12 +170,6 @@ def _time_hint(shot: Shot, k, bounds: list[tuple[float, str]], tol_deg: float) -
     if not longer:
         return f"; a longer time may reach it: {fix}"
     return f"; {' and '.join(longer)} would reach it: {fix}"
-
-
-def beyond_gimbal(shot: Shot, k, tol_deg: float) -> bool:
-    """A keyframe pitch outside the gimbal's range by more than the tolerance: no timing reaches it."""
-    lo, hi = shot.vehicle.gimbal_pitch_range
-    return not lo - math.radians(tol_deg) <= k.pitch_rad <= hi + math.radians(tol_deg)
 
 
 def episodes(times: np.ndarray, dt: float) -> list[tuple[float, float]]:

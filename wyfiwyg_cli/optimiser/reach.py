@@ -12,6 +12,7 @@ is a jerk that costs more than half a metre of keyframe error). tests/test_fit_t
 from __future__ import annotations
 
 import math
+import shlex
 
 import numpy as np
 
@@ -64,3 +65,64 @@ def segment_bounds(shot: Shot) -> list[tuple[float, str]]:
         time, why = max(candidates, key=lambda c: c[0])
         out.append((MARGIN * time, why))
     return out
+
+
+def beyond_gimbal(shot: Shot, k, tol_deg: float) -> bool:
+    """A keyframe pitch outside the gimbal's range by more than the tolerance: no timing reaches it."""
+    lo, hi = shot.vehicle.gimbal_pitch_range
+    return not lo - math.radians(tol_deg) <= k.pitch_rad <= hi + math.radians(tol_deg)
+
+
+def unreachable_words(shot: Shot, tolerance_m: float, tolerance_deg: float) -> list[str]:
+    """Each keyframe that no timing can reach, with the limit or the object that holds it off."""
+    from wyfiwyg_cli.optimiser import keepout
+
+    lo, hi = shot.vehicle.gimbal_pitch_range
+    bad = [f"{k.label}: pitch {math.degrees(k.pitch_rad):g} deg is beyond the gimbal's range "
+           f"(vehicle.gimbal_pitch_range {math.degrees(lo):g}..{math.degrees(hi):g} deg)"
+           for k in shot.keyframes if beyond_gimbal(shot, k, tolerance_deg)]
+    bad += [f"{k.label}: {d:.2f} m from scene {o.kind} '{o.name}' (scene[{shot.scene.index(o)}]), "
+            f"{o.clearance - d:.2f} m inside its {o.clearance:g} m clearance, which every plan keeps: more than "
+            f"the {tolerance_m:g} m tolerance (move the keyframe or lower the clearance)"
+            for k, o, d in keepout.unreachable_keyframes(shot, tolerance_m)]
+    return bad
+
+
+def segment_minimums(shot: Shot) -> list[tuple[float, str]]:
+    """Per segment: a time it cannot be flown in less than, whatever the rest of the shot does (its
+    horizontal and vertical distance at the vehicle's top speeds, its pitch change at the gimbal's
+    rate), and the limit that sets it. Less time than this certainly misses a keyframe."""
+    veh = shot.vehicle
+    out = []
+    for a, b in zip(shot.keyframes, shot.keyframes[1:], strict=False):
+        step = b.position - a.position
+        rise = float(step[2])
+        climb = veh.max_ascent_speed if rise > 0 else veh.max_descent_speed
+        candidates = [
+            (float(np.hypot(step[0], step[1])) / veh.max_horizontal_speed, "horizontal speed"),
+            (abs(rise) / climb if climb > 0 else 0.0, "vertical speed"),
+        ]
+        if veh.gimbal_pitch_rate > 0:
+            candidates.append((abs(b.pitch_rad - a.pitch_rad) / veh.gimbal_pitch_rate, "gimbal pitch rate"))
+        out.append(max(candidates, key=lambda c: c[0]))
+    return out
+
+
+def reach_warnings(shot: Shot, tolerance_m: float, tolerance_deg: float) -> list[str]:
+    """What `validate` says without solving of keyframes the plan will miss: those no timing reaches,
+    and each segment asked in less time than it can be flown in, with a time that reaches its end
+    (the stop-to-stop time, segment_bounds) and the command that fits the timing."""
+    warnings = [f"{text}: no timing reaches it" for text in unreachable_words(shot, tolerance_m, tolerance_deg)]
+    times, holds, keyframes = shot.times, shot.holds, shot.keyframes
+    bounds = segment_bounds(shot)
+    for i, (least, why) in enumerate(segment_minimums(shot)):
+        asked = times[i + 1] - times[i] - holds[i]
+        if least > asked * (1 + 1e-9):
+            enough = bounds[i][0]
+            reach = f"; {math.ceil(enough * 10) / 10:.1f} s stop to stop would reach it" if math.isfinite(enough) else ""
+            warnings.append(f"{keyframes[i].label} -> {keyframes[i + 1].name} is asked in {asked:.2f} s but needs at "
+                            f"least {least:.2f} s at the vehicle's {why}, so the plan will miss one of them at "
+                            f"least{reach} "
+                            f"(`wyfiwyg plan {shlex.quote(shot.file)} --fit-timing` plans at the nearest timing that "
+                            "reaches every keyframe)")
+    return warnings
