@@ -177,7 +177,7 @@ def test_the_stop_to_stop_bound_reaches_the_missed_keyframes(text):
     """What plan's warning quotes: the segments beside a missed keyframe at their stop-to-stop bound
     reach it, the rest of the shot as asked."""
     shot = load_shot("s.yaml", text)
-    missed = {k.index for k in shot.keyframes if k.label in missed_keyframes(plan_shot(shot), *TOLERANCE)}
+    missed = {m.index for m in missed_keyframes(plan_shot(shot), *TOLERANCE)}
     d = _durations(shot)
     for i, (bound, _) in enumerate(segment_bounds(shot)):
         if {i, i + 1} & missed:

@@ -209,7 +209,7 @@ EDITS = {
 COMMANDS = {
     "fly-stream": lambda p, d: ["fly", p, "--dry-run", "--mode", "stream"],
     "fly-mission": lambda p, d: ["fly", p, "--dry-run", "--mode", "mission", "--accept-timing"],
-    "export": lambda p, d: ["export", p, "-f", "qgc-plan", "-o", d / "out.plan"],
+    "export": lambda p, d: ["export", p, "-f", "qgc-plan", "-o", d / "out.plan", "--accept-timing"],
     "preview": lambda p, d: ["preview", p, "--out-dir", d / "preview"],
 }
 

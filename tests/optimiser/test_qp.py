@@ -128,7 +128,7 @@ def test_keyframe_missed_for_a_speed_limit_names_the_limit(stress):
     far = next(w for w in missed if w.startswith("keyframes[1] (far) missed by"))
     assert "held back by the horizontal speed limit" in far
     assert "tolerance 0.5 m, 3 deg" in far
-    assert missed_keyframes(result, 0.5, 3.0) == ["keyframes[0] (k1)", "keyframes[1] (far)"]
+    assert [m.label for m in missed_keyframes(result, 0.5, 3.0)] == ["keyframes[0] (k1)", "keyframes[1] (far)"]
     # 60 m in 6 s from rest to rest at 5 m/s: the vehicle gets no farther than 5 m/s x 6 s
     span = np.linalg.norm(result.trajectory.position[-1] - result.trajectory.position[0])
     assert span < 30

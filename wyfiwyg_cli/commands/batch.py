@@ -43,12 +43,14 @@ def run_job(job: PlanJob) -> dict:
     from wyfiwyg_cli.base.fileio import write_json_atomic
     from wyfiwyg_cli.optimiser.planfile import checked_plan_dict
     from wyfiwyg_cli.optimiser.planner import missed_keyframes, plan_shot
+    from wyfiwyg_cli.shotfile.hints import angle_notes
     from wyfiwyg_cli.shotfile.load import load_shot
 
     summary = None
     notes = []
     try:
         shot = load_shot(job.shot, vehicle=job.vehicle, terrain=job.terrain)
+        notes += [f"{text} ({where})" for where, text in angle_notes(shot)]
         if job.optimize_time:
             from wyfiwyg_cli.optimiser.timing import optimize_untimed
 

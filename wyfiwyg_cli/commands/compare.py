@@ -69,13 +69,14 @@ def format_table(s: dict) -> str:
 
 
 def _log_format(path: str) -> str | None:
-    """The flight-log format of `path`, or None when it is not one."""
+    """The flight-log format of `path`, or None when it is not one (a plan, even a damaged one, is a plan)."""
     from wyfiwyg_cli.recordings import detect_format
 
     try:
-        return detect_format(path)
+        found = detect_format(path)
     except InputError:
         return None
+    return None if found == "plan" else found
 
 
 @handles_errors

@@ -10,7 +10,8 @@ def command(
     log: str = typer.Argument(
         ...,
         help="Recorded flight: tlog, DataFlash .bin/.log, ULog, Earth Studio JSON, "
-        "Litchi CSV or plain CSV (t,east,north,up,heading,pitch).",
+        "Litchi CSV, plain CSV (t,east,north,up,heading,pitch) or a plan file (its shot's version, vehicle "
+        "and scene kept).",
         metavar="LOG",
     ),
     output: str = typer.Option(None, "-o", "--out", help="Shot file to write (- for stdout). Default "
@@ -19,7 +20,7 @@ def command(
         None,
         "--format",
         help="The log's format (default: detected from the content): "
-        "ulog, dataflash, dataflash-text, tlog, earth-studio, litchi, csv.",
+        "ulog, dataflash, dataflash-text, tlog, earth-studio, litchi, csv, plan.",
     ),
     interval: float = typer.Option(
         1.0,
@@ -38,7 +39,8 @@ def command(
     tight: bool = typer.Option(
         False, "--tight", help="Weigh keyframe positions 10x, to follow the recording closely."
     ),
-    vehicle: str = typer.Option("default", "--vehicle", help="Vehicle profile of the shot."),
+    vehicle: str = typer.Option(None, "--vehicle", help="Vehicle profile of the shot (default: a plan's own "
+                                "vehicle, or `default`)."),
     name: str = typer.Option(None, "--name", help="The shot's name (default: the log's file stem)."),
     as_json: bool = typer.Option(False, "--json", help="Print the import summary as JSON."),
 ):

@@ -100,6 +100,12 @@ def command(
 
         raise InputError("--optimize-time and --fit-timing: give one or the other")
     take_stdout(output, as_json)
+    from wyfiwyg_cli.optimiser.planfile import is_plan_file
+    from wyfiwyg_cli.shotfile.load import load_shot
+
+    for s in shots:
+        if is_plan_file(s):
+            load_shot(s)  # says it is a plan, and which commands take one (before its name collides with its plan's)
     paths = output_paths(shots, output, out_dir)
     job_list = [PlanJob(s, p, strict, tolerance_m, tolerance_deg, optimize_time, vehicle, fit_timing, terrain)
                 for s, p in zip(shots, paths, strict=True)]

@@ -14,23 +14,6 @@ from wyfiwyg_cli.commands._common import (
     warn,
 )
 
-# A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
-# (720 for 72) than meant: validate says so, and accepts it.
-LIKELY_TYPO_DEG = 360.0
-
-
-def heading_notes(shot) -> list[tuple[str, str]]:
-    """(where, text) for each keyframe heading the file gives outside [-360, 360]."""
-    notes = []
-    for k, raw in zip(shot.keyframes, shot.raw.get("keyframes", []), strict=True):
-        h = raw.get("heading")
-        if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > LIKELY_TYPO_DEG:
-            notes.append((shot.marks.where(("keyframes", k.index, "heading")),
-                          f"{k.label}.heading: {h:g} is more than a full turn, read as {h % 360:g} "
-                          "(modulo 360): a typo?"))
-    return notes
-
-
 @handles_errors
 def command(
     shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),
@@ -47,6 +30,7 @@ def command(
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
     from wyfiwyg_cli.optimiser.plannable import precheck
     from wyfiwyg_cli.optimiser.reach import reach_warnings
+    from wyfiwyg_cli.shotfile.hints import angle_notes
     from wyfiwyg_cli.shotfile.load import load_shot
 
     codes, results = [], []
@@ -64,7 +48,7 @@ def command(
         codes.append(3 if strict and missed else 0)
         for text in shot.warnings + missed:
             warn(path, text)
-        for where, text in heading_notes(shot):
+        for where, text in angle_notes(shot):
             note(where, text)
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),

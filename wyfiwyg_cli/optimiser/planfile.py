@@ -14,10 +14,10 @@ from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.optimiser.planner import PlanResult, keyframe_tolerance, missed_keyframes
 from wyfiwyg_cli.shotfile.checks import found_text
-from wyfiwyg_cli.shotfile.load import parse_shot
+from wyfiwyg_cli.shotfile.load import PLAN_FORMAT, parse_shot
 from wyfiwyg_cli.shotfile.yamlmarks import Marks
 
-FORMAT = "wyfiwyg-plan"
+FORMAT = PLAN_FORMAT
 
 
 def plan_to_dict(result: PlanResult) -> dict:
@@ -176,7 +176,11 @@ def load_shot_or_plan(path: str | Path, origin: Origin | None = None, tolerance_
         shot = result.shot
     else:
         shot = load_shot(path, vehicle=vehicle, terrain=terrain)
-    if origin is not None and shot.origin is None:
+    if origin is not None and shot.origin is not None:
+        o = shot.origin
+        raise InputError(f"{path}: --origin: the {'plan' if plan_file else 'shot'} has its own origin ({o.lat:.7f}, "
+                         f"{o.lon:.7f}, {o.alt:g} m), which would win: drop --origin, or change the shot's origin")
+    if origin is not None:
         shot.origin = origin
     if terrain is not None and shot.terrain is None:
         attach_terrain(shot, terrain)

@@ -67,7 +67,7 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
                            f"{'missed by' if i in missed else 'off by'} {errs['position_m'][i]:.2f} m, "
                            f"heading {math.degrees(errs['heading_rad'][i]):.1f}°, "
                            f"pitch {math.degrees(errs['pitch_rad'][i]):.1f}°", fontsize=8,
-                           color=MISSED_COLOUR if i in missed else None)
+                           **({"color": MISSED_COLOUR} if i in missed else {}))
         fig.suptitle(f"{shot.name}: keyframes asked (left) and delivered (right)", fontsize=10)
     return fig
 

@@ -18,6 +18,7 @@ FORMATS = {
     "earth-studio": "Google Earth Studio 3D-tracking JSON",
     "litchi": "Litchi mission CSV (waypoints, no times)",
     "csv": "plain CSV t,east,north,up,heading[,pitch] in the shot format's conventions",
+    "plan": "wyfiwyg plan file (*.plan.json)",
 }
 
 __all__ = ["FORMATS", "Recording", "Track", "detect_format", "load_recording", "read_track"]
@@ -27,9 +28,13 @@ def detect_format(path: str) -> str:
     from wyfiwyg_cli.base.fileio import read_input
     from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, tlog, ulog
 
+    from wyfiwyg_cli.optimiser.planfile import is_plan_file
+
     head = read_input(path, "a flight log", limit=4096)
     if not head:
         raise InputError(f"{path}: the file is empty: expected a flight log")
+    if is_plan_file(path):
+        return "plan"
     if ulog.looks_like(head):
         return "ulog"
     if dataflash.looks_like_binary(head):
@@ -53,7 +58,7 @@ def detect_format(path: str) -> str:
 
 def read_track(path: str, fmt: str | None = None, pitch_deg: float = 0.0) -> Track:
     """The raw samples of a log, in its format (detected when `fmt` is None)."""
-    from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, tlog, ulog
+    from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, plan_track, tlog, ulog
 
     path = str(path)
     if fmt is None:
@@ -72,6 +77,7 @@ def read_track(path: str, fmt: str | None = None, pitch_deg: float = 0.0) -> Tra
         "earth-studio": earth_studio.read,
         "litchi": litchi.read,
         "csv": plain_csv.read,
+        "plan": plan_track.read,
         "dataflash-text": lambda p, d: dataflash.read(p, d, text=True),
     }
     return readers[fmt](path, pitch)

@@ -157,6 +157,7 @@ def prepare(
         gaps=gaps,
         on_ground=on_ground,
         notes=notes,
+        shot=track.shot,
     )
 
 

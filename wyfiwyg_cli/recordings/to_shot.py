@@ -49,7 +49,7 @@ class ImportOptions:
     interval: float = 1.0  # s
     adaptive: bool = False
     tight: bool = False
-    vehicle: str = "default"
+    vehicle: str | None = None  # a profile name; None: a plan's own vehicle, or "default"
     name: str | None = None
 
 
@@ -67,7 +67,7 @@ def check_options(opts: ImportOptions) -> None:
             f"--interval: expected at least {gap:g} s (the shot format's minimum gap between "
             f"keyframe times), found {opts.interval:g}"
         )
-    if opts.vehicle not in PROFILES:
+    if opts.vehicle is not None and opts.vehicle not in PROFILES:
         raise InputError(
             f"--vehicle: expected a profile name ({', '.join(PROFILES)}), found {opts.vehicle!r}"
         )
@@ -200,7 +200,8 @@ def _num(x: float, digits: int) -> str:
 
 def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = None) -> ImportedShot:
     check_options(opts)
-    vehicle = PROFILES[opts.vehicle]
+    like = rec.shot  # a plan's shot: its version, vehicle and scene are kept
+    vehicle = PROFILES[opts.vehicle or "default"] if opts.vehicle is not None or like is None else like.vehicle
     warnings: list[str] = []
     dt = plan_dt(rec)
     gap = Timing(dt=dt).min_gap + TIME_ROUNDING
@@ -273,13 +274,13 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
 
     if rec.gaps:
         warnings.append(f"{len(rec.gaps)} gap(s) in the log: keyframes at their edges, the plan bridges them")
-    name = opts.name or Path(rec.file).stem
+    name = opts.name or (like.name if like is not None else Path(rec.file).stem)
     lines = _provenance(rec, opts, len(pos), warnings)
-    lines += ["version: 1", f"name: {_yaml_string(name)}"]
+    lines += [f"version: {like.version if like is not None else 1}", f"name: {_yaml_string(name)}"]
     if rec.origin is not None:
         o = rec.origin
         lines.append(f"origin: {{lat: {_num(o.lat, 9)}, lon: {_num(o.lon, 9)}, alt: {_num(o.alt, 3)}}}")
-    lines.append(f"vehicle: {vehicle.name}")
+    lines.append(f"vehicle: {_vehicle_text(vehicle)}")
     lines.append("limits: {" + ", ".join(f"{k}: {_num(v, 3)}" for k, v in limits.items()) + "}")
     if timing:
         lines.append("timing: {" + ", ".join(f"{k}: {v}" for k, v in timing.items()) + "}")
@@ -298,6 +299,10 @@ def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = 
         if holds[i] > 0:
             items.append(f"hold: {_num(holds[i], 3)}")
         lines.append("  - {" + ", ".join(items) + "}")
+    if like is not None and like.scene:
+        scene = like.to_dict()["scene"]
+        lines.append("scene:")
+        lines += [f"  - {_flow(o)}" for o in scene]
     summary = {
         "file": rec.file,
         "output": output,
@@ -344,6 +349,21 @@ def _provenance(rec: Recording, opts: ImportOptions, count: int, warnings: list[
         lines.append(f"--tight: keyframe positions weigh {TIGHT_FACTOR:g} times the default.")
     # A line break in a file name or note would end the comment.
     return [f"# {' '.join(ln.splitlines())}" for ln in lines]
+
+
+def _vehicle_text(vehicle) -> str:
+    """A profile by its name, a vehicle of its own (a plan's) as its mapping."""
+    if vehicle.name in PROFILES and PROFILES[vehicle.name].to_file_dict() == vehicle.to_file_dict():
+        return vehicle.name
+    return _flow(vehicle.to_file_dict())
+
+
+def _flow(value) -> str:
+    """`value` as one line of flow-style YAML."""
+    import yaml
+
+    return yaml.safe_dump(value, default_flow_style=True, sort_keys=False, allow_unicode=True,
+                          width=math.inf).rstrip("\n")
 
 
 def _yaml_string(text: str) -> str:

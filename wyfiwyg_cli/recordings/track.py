@@ -32,6 +32,7 @@ class Track:
     sensed: bool = True  # positions measured (GPS, estimators: they glitch), False for a rendered camera
     holds: np.ndarray | None = None  # (M,) s to stay at each waypoint (missions)
     notes: list[str] = field(default_factory=list)
+    shot: object = None  # a plan file's Shot: the imported shot keeps its version, vehicle and scene
 
 
 @dataclass
@@ -53,6 +54,7 @@ class Recording:
     gaps: list[tuple[float, float]] = field(default_factory=list)  # (start, end) s, recording time
     on_ground: tuple[bool, bool] = (False, False)  # a vehicle log's kept part starts / ends on the ground
     notes: list[str] = field(default_factory=list)  # what was cleaned, and other facts worth telling
+    shot: object = None  # Track.shot
 
     @property
     def duration(self) -> float:

@@ -364,6 +364,9 @@ def fill_times(shot: Shot) -> None:
         kfs[j].time = kfs[j - 1].time + kfs[j - 1].hold + nominal[j - 1]
 
 
+PLAN_FORMAT = "wyfiwyg-plan"  # a plan file's "format" (optimiser.planfile writes them)
+
+
 def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = None,
               terrain: str | None = None) -> Shot:
     """Read, validate and resolve a shot file; `vehicle` names a profile to plan it for instead of the
@@ -374,4 +377,9 @@ def load_shot(path: str | Path, text: str | None = None, vehicle: str | None = N
     if not text.strip():
         raise InputError(f"{file}:1:1: the file is empty: expected a shot mapping with version and keyframes")
     data, marks = load_yaml(text, file)
+    if isinstance(data, dict) and data.get("format") == PLAN_FORMAT:
+        where = data.get("summary", {}).get("file") if isinstance(data.get("summary"), dict) else None
+        raise InputError(f"{file}: a plan file (\"format\": \"{PLAN_FORMAT}\"), not a shot: validate, plan, "
+                         "optimize-time and watch read shot files" + (f" (this plan's is {where})" if where else "")
+                         + "; preview, export, fly and compare take a plan file as it is")
     return parse_shot(data, marks, vehicle=vehicle, terrain=terrain)
