@@ -63,7 +63,7 @@ def test_map_labels_overlap_nothing_and_stay_on_the_map(sheets, results, name):
     renderer = fig.canvas.get_renderer()
     boxes = {t.get_text(): t.get_window_extent(renderer) for t in ax_map.texts}
     keyframes = [f"{k.name} ({k.time:.1f} s)" for k in results[name].shot.keyframes]
-    assert set(keyframes) <= set(boxes)
+    assert set(keyframes) <= {text.split(", missed by")[0] for text in boxes}  # (a missed one says so)
     for (a, box_a), (b, box_b) in combinations(boxes.items(), 2):
         assert not box_a.overlaps(box_b), (a, b)
     bar = colour_bar(ax_map).get_window_extent(renderer)

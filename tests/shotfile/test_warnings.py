@@ -43,11 +43,13 @@ def test_plan_export_and_preview_word_warnings_alike(slow):
     assert f"{slow}: note: no origin" in previewed.stderr
 
 
-def test_a_plan_file_does_not_repeat_the_warnings_of_its_planning(slow):
-    assert run_cli("plan", slow).exit_code == 0
+def test_a_plan_file_repeats_only_the_keyframes_it_misses(slow):
+    planned = _warnings(run_cli("plan", slow).stderr)
     exported = run_cli("export", "slow.plan.json", "--format", "csv")
     assert exported.exit_code == 0
-    assert _warnings(exported.stderr) == []
+    again = _warnings(exported.stderr)
+    missed = [w.split(" (tolerance")[0] for _, w in planned if " missed by " in w]
+    assert missed and [w.split(" (the plan's tolerance")[0] for _, w in again] == missed
 
 
 def test_a_missing_origin_fails_before_the_shot_is_planned(slow):

@@ -75,8 +75,9 @@ def run_job(job: PlanJob) -> dict:
         if job.strict:
             missed = missed_keyframes(result, job.tolerance_m, job.tolerance_deg)
             if missed:
-                raise ResultError(f"{job.shot}: --strict: {', '.join(m.label for m in missed)} missed beyond the tolerance "
-                                  f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
+                raise ResultError(f"{job.shot}: --strict: {', '.join(m.label for m in missed)} missed beyond the "
+                                  f"tolerance ({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to "
+                                  f"{job.out}")
         return {"ok": True, "summary": summary, "notes": notes}
     except WyfiwygError as exc:
         return {"ok": False, "file": job.shot, "error": exc.lines(), "exit_code": exc.exit_code,

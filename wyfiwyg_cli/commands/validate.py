@@ -14,6 +14,7 @@ from wyfiwyg_cli.commands._common import (
     warn,
 )
 
+
 @handles_errors
 def command(
     shots: list[str] = typer.Argument(..., help="Shot files to check.", metavar="SHOT..."),

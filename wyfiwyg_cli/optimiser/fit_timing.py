@@ -20,7 +20,6 @@ altitude band or the distance limit is refused when the file is read).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 

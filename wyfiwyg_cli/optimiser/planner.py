@@ -135,7 +135,8 @@ def _limit_warnings(qp: QP, sol: Solution, traj: Trajectory, shot: Shot, errs, t
             why = "no limit is active: the smoothness weight outweighs it (raise its weight)"
         hint = "" if k.index in held else _time_hint(shot, k, bounds, tol_deg)  # (no timing reaches it)
         warnings.append(
-            f"{Missed(k.index, k.label, pos_err, h_err, p_err).words()} (tolerance {tol_m:g} m, {tol_deg:g} deg): {why}{hint}"
+            f"{Missed(k.index, k.label, pos_err, h_err, p_err).words()} (tolerance {tol_m:g} m, {tol_deg:g} deg): "
+            f"{why}{hint}"
         )
     for gi, name in enumerate(qp.groups):
         if name in _NOT_LIMITS:

@@ -119,7 +119,8 @@ def reach_warnings(shot: Shot, tolerance_m: float, tolerance_deg: float) -> list
         asked = times[i + 1] - times[i] - holds[i]
         if least > asked * (1 + 1e-9):
             enough = bounds[i][0]
-            reach = f"; {math.ceil(enough * 10) / 10:.1f} s stop to stop would reach it" if math.isfinite(enough) else ""
+            reach = f"; {math.ceil(enough * 10) / 10:.1f} s stop to stop would reach it" \
+                if math.isfinite(enough) else ""
             warnings.append(f"{keyframes[i].label} -> {keyframes[i + 1].name} is asked in {asked:.2f} s but needs at "
                             f"least {least:.2f} s at the vehicle's {why}, so the plan will miss one of them at "
                             f"least{reach} "

@@ -26,9 +26,8 @@ __all__ = ["FORMATS", "Recording", "Track", "detect_format", "load_recording", "
 
 def detect_format(path: str) -> str:
     from wyfiwyg_cli.base.fileio import read_input
-    from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, tlog, ulog
-
     from wyfiwyg_cli.optimiser.planfile import is_plan_file
+    from wyfiwyg_cli.recordings import dataflash, earth_studio, litchi, plain_csv, tlog, ulog
 
     head = read_input(path, "a flight log", limit=4096)
     if not head:
