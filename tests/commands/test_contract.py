@@ -214,7 +214,7 @@ def test_validate_names_a_pitch_beyond_the_gimbal(tmp_path):
 def test_validate_names_each_segment_asked_faster_than_the_vehicle_flies(chase):
     r = run_cli("validate", chase["shot"])
     assert r.exit_code == 0, r.stderr
-    assert "keyframes[0] (start) -> bend is asked in 4.00 s but needs at least 8.33 s at the vehicle's horizontal " \
+    assert "keyframes[0] (start) -> bend is asked in 4.00 s but needs at least 8.25 s at the vehicle's horizontal " \
            "speed" in r.stderr
     assert "keyframes[2] (over trees) -> straight is asked in 3.00 s" in r.stderr
     assert "stop to stop would reach it" in r.stderr and "--fit-timing" in r.stderr

@@ -123,7 +123,7 @@ def command(
             + (", or pass --widen-tolerance to also try coarser waypoints" if _tuned(exported) and not widen_tolerance
                else "")
         )
-    if exported.plan is not None and exported.plan.tolerance_m > tolerance_m * (1 + 1e-9):
+    if _tuned(exported) and exported.plan.tolerance_m > tolerance_m * (1 + 1e-9):
         note(source, f"--widen-tolerance: the waypoints kept are those of {exported.plan.tolerance_m:g} m and "
                      f"{exported.plan.tolerance_deg:g} deg, {exported.plan.tolerance_m / tolerance_m:g} times the "
                      "tolerance asked: ArduCopter's engine is predicted to keep the plan's pace better with them")

@@ -88,22 +88,25 @@ def unreachable_words(shot: Shot, tolerance_m: float, tolerance_deg: float) -> l
     return bad
 
 
-def segment_minimums(shot: Shot) -> list[tuple[float, str]]:
-    """Per segment: a time it cannot be flown in less than, whatever the rest of the shot does (its
-    horizontal and vertical distance at the vehicle's top speeds, its pitch change at the gimbal's
-    rate), and the limit that sets it. Less time than this certainly misses a keyframe."""
+def segment_minimums(shot: Shot, tolerance_m: float, tolerance_deg: float) -> list[tuple[float, str]]:
+    """Per segment: a time in less than which no plan reaches both its keyframes within the tolerance,
+    whatever the rest of the shot does (its horizontal and vertical distance, less the tolerance at
+    either end, at the vehicle's top speeds, which the plan's inscribed 16-gon never exceeds; its pitch
+    change, less the tolerance, at the gimbal's rate), and the limit that sets it."""
     veh = shot.vehicle
+    slack_m, slack_rad = 2 * tolerance_m, 2 * math.radians(tolerance_deg)
     out = []
     for a, b in zip(shot.keyframes, shot.keyframes[1:], strict=False):
         step = b.position - a.position
         rise = float(step[2])
         climb = veh.max_ascent_speed if rise > 0 else veh.max_descent_speed
         candidates = [
-            (float(np.hypot(step[0], step[1])) / veh.max_horizontal_speed, "horizontal speed"),
-            (abs(rise) / climb if climb > 0 else 0.0, "vertical speed"),
+            (max(0.0, float(np.hypot(step[0], step[1])) - slack_m) / veh.max_horizontal_speed, "horizontal speed"),
+            (max(0.0, abs(rise) - slack_m) / climb if climb > 0 else 0.0, "vertical speed"),
         ]
         if veh.gimbal_pitch_rate > 0:
-            candidates.append((abs(b.pitch_rad - a.pitch_rad) / veh.gimbal_pitch_rate, "gimbal pitch rate"))
+            candidates.append((max(0.0, abs(b.pitch_rad - a.pitch_rad) - slack_rad) / veh.gimbal_pitch_rate,
+                               "gimbal pitch rate"))
         out.append(max(candidates, key=lambda c: c[0]))
     return out
 
@@ -115,7 +118,7 @@ def reach_warnings(shot: Shot, tolerance_m: float, tolerance_deg: float) -> list
     warnings = [f"{text}: no timing reaches it" for text in unreachable_words(shot, tolerance_m, tolerance_deg)]
     times, holds, keyframes = shot.times, shot.holds, shot.keyframes
     bounds = segment_bounds(shot)
-    for i, (least, why) in enumerate(segment_minimums(shot)):
+    for i, (least, why) in enumerate(segment_minimums(shot, tolerance_m, tolerance_deg)):
         asked = times[i + 1] - times[i] - holds[i]
         if least > asked * (1 + 1e-9):
             enough = bounds[i][0]
