@@ -277,6 +277,18 @@ def test_import_flight_of_a_version_2_plan_keeps_its_version_vehicle_and_scene(t
     assert load_shot(out).vehicle.name == "mavic3"
 
 
+def test_import_flight_of_a_plan_keeps_a_vehicle_of_its_own(tmp_path):
+    from wyfiwyg_cli.shotfile.load import load_shot
+
+    own = V2.replace("vehicle: inspire3", "vehicle: {base: mavic3, max_horizontal_speed: 8}")
+    (tmp_path / "own.yaml").write_text(own)
+    plan = tmp_path / "own.plan.json"
+    assert run_cli("plan", tmp_path / "own.yaml", "-o", plan).exit_code == 0
+    out = tmp_path / "imported.yaml"
+    assert run_cli("import-flight", plan, "-o", out).exit_code == 0
+    assert load_shot(out).vehicle.to_file_dict() == load_shot(tmp_path / "own.yaml").vehicle.to_file_dict()
+
+
 # --------------------------------------------------------------------------------- 8. radians
 
 

@@ -201,7 +201,7 @@ def _num(x: float, digits: int) -> str:
 def recording_to_shot(rec: Recording, opts: ImportOptions, output: str | None = None) -> ImportedShot:
     check_options(opts)
     like = rec.shot  # a plan's shot: its version, vehicle and scene are kept
-    vehicle = PROFILES[opts.vehicle or "default"] if opts.vehicle is not None or like is None else like.vehicle
+    vehicle = like.vehicle if like is not None and opts.vehicle is None else PROFILES[opts.vehicle or "default"]
     warnings: list[str] = []
     dt = plan_dt(rec)
     gap = Timing(dt=dt).min_gap + TIME_ROUNDING
