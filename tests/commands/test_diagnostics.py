@@ -50,7 +50,8 @@ def test_a_yaml_error_and_a_note_are_coded_too(tmp_path):
     typo = tmp_path / "typo.yaml"
     typo.write_text(FAST.replace("heading: 90, time: 0", "heading: 720, time: 0"))
     d = json.loads(run_cli("validate", typo, "--json").stdout)["diagnostics"]
-    assert [(x["code"], x["severity"], x["line"]) for x in d] == [("heading-turns", "note", 4)]
+    assert [(x["code"], x["severity"], x["line"]) for x in d] == [("keyframe-unreachable", "warning", 5),
+                                                                    ("heading-turns", "note", 4)]
 
 
 def test_validate_format_github_annotates_the_lines(tmp_path):

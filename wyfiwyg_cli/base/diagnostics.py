@@ -45,6 +45,9 @@ CODES = {
     "origin-altitude": ("warning", "origin.alt far from the terrain model's ground at the origin"),
     "flat-ground": ("warning", "a wide shot without a terrain model, whose ground is taken as flat"),
     "fence-simplified": ("warning", "a fence simplified into the polygon the plan keeps"),
+    "keyframe-unreachable": ("warning", "validate: a keyframe no plan can reach at the times asked, and the time "
+                             "that would"),
+    "angle-radians": ("note", "every heading and pitch given looks like radians, where degrees are read"),
     "heading-turns": ("note", "a heading of more than a full turn (a typo?), read modulo 360"),
     "retimed": ("note", "what --optimize-time or --fit-timing changed"),
 }

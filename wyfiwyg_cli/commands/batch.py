@@ -46,12 +46,14 @@ def run_job(job: PlanJob) -> dict:
     from wyfiwyg_cli.optimiser.planfile import checked_plan_dict
     from wyfiwyg_cli.optimiser.planner import missed_keyframes, plan_shot
     from wyfiwyg_cli.shotfile.checks import shot_diagnostics
+    from wyfiwyg_cli.shotfile.hints import angle_notes
     from wyfiwyg_cli.shotfile.load import load_shot
 
     summary = None
     notes, found = [], []
     try:
         shot = load_shot(job.shot, vehicle=job.vehicle, terrain=job.terrain)
+        notes += [Coded(n.code, f"{n} ({shot.marks.where(n.path)})", n.path) for n in angle_notes(shot)]
         if job.optimize_time:
             from wyfiwyg_cli.optimiser.timing import optimize_untimed
 
@@ -77,7 +79,7 @@ def run_job(job: PlanJob) -> dict:
         if job.strict:
             missed = missed_keyframes(result, job.tolerance_m, job.tolerance_deg)
             if missed:
-                message = (f"{job.shot}: --strict: {', '.join(missed)} missed beyond the tolerance "
+                message = (f"{job.shot}: --strict: {', '.join(m.label for m in missed)} missed beyond the tolerance "
                            f"({job.tolerance_m:g} m, {job.tolerance_deg:g} deg); plan written to {job.out}")
                 raise ResultError(message, diagnostics=[Diagnostic("keyframe-missed-strict", "error", message)])
         return {"ok": True, "summary": summary, "notes": notes, "diagnostics": [d.to_dict() for d in found]}

@@ -2,7 +2,6 @@ from __future__ import annotations
 
 import typer
 
-from wyfiwyg_cli.base.diagnostics import Coded
 from wyfiwyg_cli.commands._common import (
     annotations,
     complete_shot,
@@ -19,21 +18,6 @@ from wyfiwyg_cli.commands._common import (
     warn,
 )
 
-# A heading beyond a full turn either way is read modulo 360 like any other, but is more likely a typo
-# (720 for 72) than meant: validate says so, and accepts it.
-LIKELY_TYPO_DEG = 360.0
-
-
-def heading_notes(shot) -> list[Coded]:
-    """A note for each keyframe heading the file gives outside [-360, 360]."""
-    notes = []
-    for k, raw in zip(shot.keyframes, shot.raw.get("keyframes", []), strict=True):
-        h = raw.get("heading")
-        if isinstance(h, (int, float)) and not isinstance(h, bool) and abs(h) > LIKELY_TYPO_DEG:
-            notes.append(Coded("heading-turns", f"{k.label}.heading: {h:g} is more than a full turn, read as "
-                               f"{h % 360:g} (modulo 360): a typo?", ("keyframes", k.index, "heading")))
-    return notes
-
 
 @handles_errors
 def command(
@@ -42,12 +26,20 @@ def command(
     as_json: bool = typer.Option(False, "--json", help="Print one result object per shot."),
     terrain: str | None = terrain_option(),
     fmt: str = format_option("validate"),
+    strict: bool = typer.Option(False, "--strict", help="Exit 3 when a keyframe is certain to be missed (as "
+                                "plan --strict, without solving)."),
+    tolerance_m: float = typer.Option(0.5, "--tolerance-m", help="What counts as missed, m (as for plan)."),
+    tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="What counts as missed, deg."),
 ):
-    """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what."""
+    """Parse and check shot files without solving: every problem as FILE:LINE:COL: key: what. Keyframes
+    that no plan can reach (a pitch beyond the gimbal, a segment asked faster than the vehicle flies)
+    are warnings, exit 3 with --strict."""
     from wyfiwyg_cli.base.diagnostics import of_error
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
     from wyfiwyg_cli.optimiser.plannable import precheck
+    from wyfiwyg_cli.optimiser.reach import reach_warnings
     from wyfiwyg_cli.shotfile.checks import shot_diagnostics
+    from wyfiwyg_cli.shotfile.hints import angle_notes
     from wyfiwyg_cli.shotfile.load import load_shot
 
     github = annotations(fmt, as_json)
@@ -65,17 +57,18 @@ def command(
             results.append({"file": path, "valid": False, "exit_code": code, "problems": lines,
                             "diagnostics": [d.to_dict() for d in found]})
             continue
-        codes.append(0)
-        for text in shot.warnings:
+        missed = reach_warnings(shot, tolerance_m, tolerance_deg)
+        codes.append(3 if strict and missed else 0)
+        for text in shot.warnings + missed:
             warn(path, text)
-        notes = heading_notes(shot)
+        notes = angle_notes(shot)
         for text in notes:
             note(shot.marks.where(text.path), text)
-        found = shot_diagnostics(shot, shot.warnings) + shot_diagnostics(shot, notes)
+        found = shot_diagnostics(shot, shot.warnings + missed) + shot_diagnostics(shot, notes)
         diagnostics += found
         times = [round(t, 3) for t in shot.times]
         results.append({"file": path, "valid": True, "name": shot.name, "keyframes": len(shot.keyframes),
-                        "duration_s": shot.duration, "keyframe_times_s": times,
+                        "duration_s": shot.duration, "keyframe_times_s": times, "warnings": shot.warnings + missed,
                         "diagnostics": [d.to_dict() for d in found]})
         heights = ""
         if shot.terrain is not None:
