@@ -284,6 +284,12 @@ def file_stem(path: str | os.PathLike) -> str:
     return Path(path).stem
 
 
+def output_path(folder: str | os.PathLike, stem: str, ending: str) -> Path:
+    """The one naming rule for what is made from a shot or plan: its stem (`file_stem`) then the ending,
+    appended, never replacing a suffix (`a.retimed` + `.mp4` is `a.retimed.mp4`, not `a.mp4`)."""
+    return Path(folder) / f"{stem}{ending}"
+
+
 def dumps_strict_json(obj, indent: int | None = None) -> str:
     """Strict JSON (no NaN/Infinity tokens): non-finite floats become null."""
     return json.dumps(_finite(obj), indent=indent, allow_nan=False)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from wyfiwyg_cli.base.fileio import check_out_dir, check_outputs, file_stem
+from wyfiwyg_cli.base.fileio import check_out_dir, check_outputs, file_stem, output_path
 from wyfiwyg_cli.commands._common import (
     err,
     force_large_option,
@@ -32,10 +32,11 @@ def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | No
             raise InputError(f"{path} and {seen[stem]} would both be previewed as {out_dir / stem}.*: "
                              "rename one or preview them separately")
         seen[stem] = path
-    per_input = [{"contact": out_dir / f"{s}.contact.{fmt}", "kml": out_dir / f"{s}.tour.kml",
-                  "video": out_dir / s if video_fmt else None} for s in stems]
-    sheet = out_dir / f"{'+'.join(stems)}.sheet.{fmt}"
-    videos = [f["video"].with_suffix(f".{ext}") for f in per_input if f["video"] for ext in ("mp4", "gif")]
+    per_input = [{"contact": output_path(out_dir, s, f".contact.{fmt}"), "kml": output_path(out_dir, s, ".tour.kml"),
+                  "video": output_path(out_dir, s, "") if video_fmt else None} for s in stems]
+    sheet = output_path(out_dir, "+".join(stems), f".sheet.{fmt}")
+    videos = [output_path(out_dir, f["video"].name, f".{ext}") for f in per_input if f["video"]
+              for ext in ("mp4", "gif")]
     check_outputs([(str(p), str(p)) for p in [sheet, *videos] + [f[k] for f in per_input for k in ("contact", "kml")]],
                   inputs)
     return {"sheet": sheet, "inputs": per_input}

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from wyfiwyg_cli.base.errors import OutputError
-from wyfiwyg_cli.base.fileio import write_atomic
+from wyfiwyg_cli.base.fileio import output_path, write_atomic
 from wyfiwyg_cli.preview.camera import SceneRenderer, View, font
 
 VIDEO_WIDTH = 640
@@ -59,19 +59,19 @@ def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]
 
 def write_video(result, stem: Path, fps: float = 15.0, width: int = VIDEO_WIDTH, fmt: str = "mp4",
                 on_frame: Callable[[int], None] | None = None) -> VideoResult:
-    """Render and encode to `stem`.mp4 (or .gif); falls back to GIF, with a warning, when the
+    """Render and encode to `stem`.mp4 (or .gif; appended to the stem, as every output is named); falls back to GIF, with a warning, when the
     bundled ffmpeg is missing or fails. `on_frame(i)` is called after each frame (progress)."""
     count = frame_count(result.trajectory, fps)
     if fmt == "mp4":
         try:
             data = _encode_mp4(_counted(frames(result, fps, width), on_frame), fps)
-            return VideoResult(write_atomic(stem.with_suffix(".mp4"), data), count, fps)
+            return VideoResult(write_atomic(output_path(stem.parent, stem.name, ".mp4"), data), count, fps)
         except _EncoderMissing as exc:
             warning = f"no MP4 encoder ({exc}); wrote a GIF instead"
     else:
         warning = None
     data = _encode_gif(_counted(frames(result, fps, width), on_frame), fps)
-    return VideoResult(write_atomic(stem.with_suffix(".gif"), data), count, fps, warning)
+    return VideoResult(write_atomic(output_path(stem.parent, stem.name, ".gif"), data), count, fps, warning)
 
 
 class _EncoderMissing(Exception):
