@@ -4,7 +4,8 @@ one (the least covered one when none is free). Measured with the figure's render
 
 from __future__ import annotations
 
-RINGS_PT = (6.0, 15.0, 26.0)  # distances tried from the anchor, points
+RINGS_PT = (6.0, 15.0, 26.0, 42.0, 60.0)  # distances tried from the anchor, points
+LEADER_PT = 30.0  # a label placed farther than this from its anchor gets a thin line to it
 # Up-right first (where a label is read as belonging to its point), then the other diagonals, the sides.
 _DIRECTIONS = ((1, 1), (1, -1), (-1, 1), (-1, -1), (1, 0), (-1, 0), (0, 1), (0, -1))
 _H_ALIGN = {1: "left", 0: "center", -1: "right"}
@@ -12,6 +13,8 @@ _V_ALIGN = {1: "bottom", 0: "center", -1: "top"}
 PAD_PT = 2.0  # free space kept around a label (its rounded box reaches 0.2 em beyond the text)
 MARKER_PT = 4.0  # half-size of the square a marker is kept clear of
 _OUTSIDE_WEIGHT = 10.0  # a label reaching out of its area is worse than one covering another
+_SOFT_WEIGHT = 0.5  # a label over a soft obstacle (a line) is worse than a free one, better than over a label
+_FAR_WEIGHT = 0.002  # of a label's area per point of distance: a near free place before a far one
 
 
 def around(centred: bool) -> list[tuple[tuple[float, float], str, str]]:
@@ -29,38 +32,61 @@ def above(rows: int, row_pt: float) -> list[tuple[tuple[float, float], str, str]
     return [((0.0, PAD_PT + row * row_pt), ha, "bottom") for ha in ("left", "right") for row in range(rows)]
 
 
-def marker_boxes(ax, points) -> list:
-    """Display boxes around data points (N, 2) of `ax` that labels keep clear of."""
+def marker_boxes(ax, points, half_pt: float = MARKER_PT) -> list:
+    """Display boxes (`half_pt` points a side from the centre) around data points (N, 2) of `ax` that
+    labels keep clear of."""
     import numpy as np
     from matplotlib.transforms import Bbox
 
-    half = MARKER_PT * ax.figure.dpi / 72
+    half = half_pt * ax.figure.dpi / 72
     xy = ax.transData.transform(np.asarray(points, float).reshape(-1, 2))
     return [Bbox([[x - half, y - half], [x + half, y + half]]) for x, y in xy]
 
 
-def place(fig, labels, obstacles=(), area=None) -> None:
+def place(fig, labels, obstacles=(), area=None, soft=()) -> list:
     """Move each annotation of `labels` ((annotation, candidate positions) pairs, most important first;
     offsets in points from the anchor) to its first position clear of the labels placed before it and
-    of the display boxes `obstacles`, inside the display box `area` (by default the annotation's axes).
-    The axes' transforms must be final (aspect applied)."""
+    of the display boxes `obstacles`, inside the display box `area` (by default the annotation's axes);
+    covering a box of `soft` (points along a line) is allowed where nothing better is free. A label
+    put far from its anchor gets a leader line. The axes' transforms must be final (aspect applied).
+    Returns the boxes of the labels placed."""
     renderer = fig.canvas.get_renderer()
     pad = PAD_PT * fig.dpi / 72
-    taken = list(obstacles)
+    taken, placed = list(obstacles), []
     for ann, options in labels:
         inside = area if area is not None else ann.axes.get_window_extent(renderer)
         best = None
         for offset, ha, va in options:
             _move(ann, offset, ha, va)
             box = ann.get_window_extent(renderer).padded(pad)
-            cost = _OUTSIDE_WEIGHT * (_area(box) - _overlap(box, inside)) + sum(_overlap(box, b) for b in taken)
+            cost = (_OUTSIDE_WEIGHT * (_area(box) - overlap(box, inside)) + sum(overlap(box, b) for b in taken)
+                    + _SOFT_WEIGHT * sum(overlap(box, b) for b in soft))
+            if cost > 0:  # once anything is covered, a nearer place is worth a little of it
+                cost += _FAR_WEIGHT * _area(box) * max(abs(offset[0]), abs(offset[1]))
             if best is None or cost < best[0]:
                 best = (cost, offset, ha, va, box)
             if cost == 0:
                 break
         _, offset, ha, va, box = best
         _move(ann, offset, ha, va)
+        if max(abs(offset[0]), abs(offset[1])) > LEADER_PT and ann.xycoords == "data":
+            _leader(ann, offset)
         taken.append(box)
+        placed.append(box)
+    return placed
+
+
+def _leader(ann, offset) -> None:
+    """A thin line from a label's anchor to the label (an artist, not a text or a data line: nothing
+    else measures or scales to it)."""
+    from matplotlib.lines import Line2D
+
+    ax = ann.axes
+    start = ax.transData.transform(ann.xy)
+    end = ax.transData.inverted().transform([start[0] + offset[0] * ax.figure.dpi / 72,
+                                            start[1] + offset[1] * ax.figure.dpi / 72])
+    ax.add_artist(Line2D([ann.xy[0], end[0]], [ann.xy[1], end[1]], color="0.35", linewidth=0.6,
+                         zorder=ann.get_zorder() - 0.5))
 
 
 def _move(ann, offset, ha: str, va: str) -> None:
@@ -73,7 +99,8 @@ def _area(b) -> float:
     return max(b.width, 0.0) * max(b.height, 0.0)
 
 
-def _overlap(a, b) -> float:
+def overlap(a, b) -> float:
+    """The area two display boxes share."""
     w = min(a.x1, b.x1) - max(a.x0, b.x0)
     h = min(a.y1, b.y1) - max(a.y0, b.y0)
     return w * h if w > 0 and h > 0 else 0.0
