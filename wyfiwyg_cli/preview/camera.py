@@ -182,8 +182,16 @@ class Marker:
 class SceneRenderer:
     """The shot's scene prepared once, rendered from any view (one call per frame)."""
 
-    def __init__(self, scene, intr: Intrinsics, ground_size: float, supersample: int = 2):
+    def __init__(self, scene, intr: Intrinsics, ground_size: float, supersample: int = 2, terrain=None,
+                 ground_alt: float = 0.0):
+        """`terrain` (a terrain model, with `ground_alt` the take-off point's height AMSL) replaces the
+        flat ground and its grid by the model's shaded surface."""
         self.intr = intr
+        self.mesh = None
+        if terrain is not None:
+            from wyfiwyg_cli.preview.ground_mesh import GroundMesh
+
+            self.mesh = GroundMesh.of(terrain, ground_alt, SUN)
         self.supersample = max(1, int(supersample))
         self.draw_intr = Intrinsics(intr.width * self.supersample, intr.height * self.supersample, intr.hfov)
         self.solids: list[Solid] = []
@@ -209,9 +217,12 @@ class SceneRenderer:
     @classmethod
     def for_shot(cls, shot, width: int, extent: float = 0.0, **kwargs) -> SceneRenderer:
         """Renderer of `shot`'s scene with its camera; without a `ground` object the grid covers
-        `extent` (say, the path's) with a margin, so motion stays visible over empty scenes."""
+        `extent` (say, the path's) with a margin, so motion stays visible over empty scenes. With a
+        terrain model, its surface is the ground."""
         intr = Intrinsics.for_camera(shot.camera.hfov, shot.camera.aspect, width)
         ground = max(200.0, 2 * extent + 100.0)
+        if shot.terrain is not None:
+            kwargs = {"terrain": shot.terrain, "ground_alt": shot.ground_alt, **kwargs}
         return cls(shot.scene, intr, ground, **kwargs)
 
     @classmethod
@@ -229,14 +240,16 @@ class SceneRenderer:
         intr = self.draw_intr
         img = Image.fromarray(self._background(view, intr))
         draw = ImageDraw.Draw(img)
-        self._draw_ground(draw, view, intr)
         items = self._solid_items(view) + self._point_items(view, self.points)
+        if self.mesh is None:
+            self._draw_ground(draw, view, intr)
+        else:
+            items += self._terrain_items(view)
         items.sort(key=lambda it: -it[0])
         for _, kind, payload in items:
             if kind == "poly":
-                pts, colour = payload
-                edge = tuple(int(c * 0.6) for c in colour)
-                draw.polygon([tuple(p) for p in pts], fill=colour, outline=edge)
+                pts, colour, edge = payload
+                draw.polygon(pts.ravel().tolist(), fill=colour, outline=edge)
             else:
                 self._draw_point(draw, *payload)
         for _, _, payload in self._point_items(view, markers):
@@ -278,7 +291,28 @@ class SceneRenderer:
                 if len(poly) < 3:
                     continue
                 colour = tuple(int(c) for c in np.clip(solid.colour * shade[f], 0, 255))
-                items.append((depth, "poly", (_pixels(poly, self.draw_intr), colour)))
+                edge = tuple(int(c * 0.6) for c in colour)
+                items.append((depth, "poly", (_pixels(poly, self.draw_intr), colour, edge)))
+        return items
+
+    def _terrain_items(self, view: View) -> list:
+        """The terrain mesh's quads in view, with their distances, for the painter's sort."""
+        intr, mesh = self.draw_intr, self.mesh
+        cam = to_camera(mesh.vertices, view)
+        px = _pixels(cam, intr)
+        seen, partly, depth, colours = mesh.in_view(view.position, cam, px, intr.width, intr.height, NEAR)
+        edges = (colours * 0.9).astype(int)
+        # An edge is drawn whole by Pillow, even where it runs far off the image: a quad much larger than the
+        # image (under the camera) is filled without its outline.
+        corners = px[mesh.quads[seen]]
+        small = (np.ptp(corners, axis=1) < 4 * max(intr.width, intr.height)).all(axis=1)
+        items = [(depth[q], "poly", (px[mesh.quads[q]], tuple(colours[q].tolist()),
+                                     tuple(edges[q].tolist()) if ok else None))
+                 for q, ok in zip(seen, small, strict=True)]
+        for q in partly:
+            poly = clip_near(cam[mesh.quads[q]])
+            if len(poly) >= 3:
+                items.append((depth[q], "poly", (_pixels(poly, intr), tuple(colours[q].tolist()), None)))
         return items
 
     def _point_items(self, view: View, markers) -> list:

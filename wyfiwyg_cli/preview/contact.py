@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from wyfiwyg_cli.preview import profile
 from wyfiwyg_cli.preview.camera import TARGET, Marker, SceneRenderer, View
 
 FRAME_WIDTH = 480  # px per rendered frame
@@ -52,7 +53,8 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
         axes = fig.subplots(rows, 2 * pairs, squeeze=False)
         for ax in axes.ravel():
             ax.set_axis_off()
-        for i, ((asked, delivered), k) in enumerate(zip(frames, shot.keyframes, strict=True)):
+        above = profile.side_view(result).keyframe_above_ground if shot.terrain is not None else [None] * len(frames)
+        for i, ((asked, delivered), k, agl) in enumerate(zip(frames, shot.keyframes, above, strict=True)):
             row, col = divmod(i, pairs)
             a_ax, d_ax = axes[row, 2 * col], axes[row, 2 * col + 1]
             for ax, image in ((a_ax, asked), (d_ax, delivered)):
@@ -60,7 +62,8 @@ def contact_sheet(result, width: int = FRAME_WIDTH, dpi: float = 100):
                 # The optical axis, to compare framing where no look_at target is marked.
                 ax.plot([w / 2 - 0.5], [h / 2 - 0.5], marker="+", markersize=14, color="white", mew=1.2)
             a_ax.set_title(f"{k.name} asked: heading {compass_text(math.degrees(k.heading_rad))}°, "
-                           f"pitch {math.degrees(k.pitch_rad):.0f}°\nat {_xyz(k.position)}", fontsize=8)
+                           f"pitch {math.degrees(k.pitch_rad):.0f}°\nat {_xyz(k.position)}"
+                           + (f", {agl:.0f} m above ground" if agl is not None else ""), fontsize=8)
             d_ax.set_title(f"delivered at t = {traj.keyframe_times[i]:.2f} s\n"
                            f"off by {errs['position_m'][i]:.2f} m, "
                            f"heading {math.degrees(errs['heading_rad'][i]):.1f}°, "

@@ -60,7 +60,8 @@ def frames(result, fps: float, width: int = VIDEO_WIDTH) -> Iterator[np.ndarray]
 def write_video(result, stem: Path, fps: float = 15.0, width: int = VIDEO_WIDTH, fmt: str = "mp4",
                 on_frame: Callable[[int], None] | None = None) -> VideoResult:
     """Render and encode to `stem`.mp4 (or .gif; appended to the stem, as every output is named); falls
-    back to GIF, with a warning, when the bundled ffmpeg is missing or fails. `on_frame(i)` is called after each frame (progress)."""
+    back to GIF, with a warning, when the bundled ffmpeg is missing or fails. `on_frame(i)` is called
+    after each frame (progress)."""
     count = frame_count(result.trajectory, fps)
     if fmt == "mp4":
         try:
