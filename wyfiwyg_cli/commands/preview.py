@@ -17,6 +17,7 @@ from wyfiwyg_cli.commands._common import (
     origin_option,
     out_json,
     report_error,
+    terrain_option,
     warn,
 )
 
@@ -42,7 +43,7 @@ def output_names(inputs: list[str], out_dir: Path, fmt: str, video_fmt: str | No
     return {"sheet": sheet, "inputs": per_input}
 
 
-def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: float) -> list:
+def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: float, terrain: str | None) -> list:
     """Every input, or exit with the worst code after reporting each failure (no partial overlay)."""
     from wyfiwyg_cli.base.errors import WyfiwygError, worst_exit_code
     from wyfiwyg_cli.optimiser.planfile import load_shot_or_plan
@@ -51,7 +52,7 @@ def _load_all(inputs: list[str], origin, tolerance_m: float, tolerance_deg: floa
     for path in inputs:
         try:
             results.append(load_shot_or_plan(path, origin=origin, tolerance_m=tolerance_m,
-                                             tolerance_deg=tolerance_deg))
+                                             tolerance_deg=tolerance_deg, terrain=terrain))
         except WyfiwygError as exc:
             codes.append(report_error(exc))
     if codes:
@@ -86,9 +87,11 @@ def command(
                                         min=0),
     as_json: bool = typer.Option(False, "--json", help="Print the files written as JSON."),
     force_large: bool = force_large_option(),
+    terrain: str | None = terrain_option(),
 ):
-    """Pictures of a shot before it is flown: a shot sheet (map coloured by speed, altitude, progress
-    curves, speeds, angles and force use against their limits), a keyframe contact sheet (the frame
+    """Pictures of a shot before it is flown: a shot sheet (map coloured by speed over the terrain
+    model's relief, a side view over the ground, altitude, progress curves, speeds, angles and force use
+    against their limits), a keyframe contact sheet (the frame
     asked for beside the frame delivered), a Google Earth tour (KML) when the shot has an origin, and
     with --video an MP4 of the camera's view. Several inputs are overlaid on one sheet."""
     from wyfiwyg_cli.base.errors import InputError
@@ -104,7 +107,7 @@ def command(
     check_out_dir(out_dir)
     names = output_names(inputs, out_dir, fmt, video_fmt if video else None)
     origin_opt = parse_origin_option(origin) if origin is not None else None
-    results = _load_all(inputs, origin_opt, tolerance_m, tolerance_deg)
+    results = _load_all(inputs, origin_opt, tolerance_m, tolerance_deg, terrain)
     if video:
         from wyfiwyg_cli.optimiser.budget import check
 

@@ -8,7 +8,7 @@ import threading
 
 import typer
 
-from wyfiwyg_cli.commands._common import err, handles_errors, note, out, report_error, warn
+from wyfiwyg_cli.commands._common import err, handles_errors, note, out, report_error, terrain_option, warn
 
 DEFAULT_PORT = 8765
 WAIT_STEP_S = 0.25  # the main thread's waits: short, so that Ctrl-C is taken at once
@@ -64,11 +64,12 @@ def command(
                                        "(the plain plan shows first, the re-timed one follows)."),
     no_serve: bool = typer.Option(False, "--no-serve", help="No page: print the summary table and warnings on "
                                   "every save instead."),
+    terrain: str | None = terrain_option(),
 ):
     """Re-validate and re-plan shot files on every save. The page (on 127.0.0.1 only) updates itself: each
-    shot's map, altitude and progress, its keyframes asked and delivered, the summary and every warning,
-    and a timeline that shows the camera's view at any time. A save that does not load or plan shows its
-    errors and keeps the last good plan. Ctrl-C ends it."""
+    shot's map, altitude, side view over the ground and progress, its keyframes asked and delivered, the
+    summary and every warning, and a timeline that shows the camera's view at any time. A save that does
+    not load or plan shows its errors and keeps the last good plan. Ctrl-C ends it."""
     from wyfiwyg_cli.base.errors import InputError, OutputError
     from wyfiwyg_cli.base.interrupt import abandon
     from wyfiwyg_cli.commands.plan import format_table
@@ -79,7 +80,7 @@ def command(
         if path == "-" or not os.path.isdir(folder):
             raise InputError(f"{path}: expected a shot file in a folder that exists (watch watches files)")
     hub = Hub(shots)
-    replanner = Replanner(hub, PlanOptions(optimize_time=optimize_time), lambda s: format_table([s]),
+    replanner = Replanner(hub, PlanOptions(optimize_time=optimize_time, terrain=terrain), lambda s: format_table([s]),
                           _printer(serving=not no_serve))
     server = None
     if not no_serve:

@@ -1,5 +1,6 @@
 """What the page draws of one plan, as strict JSON: the plots' series (thinned to what a screen shows),
-the keyframes asked and delivered, the scene, the limits, the summary table and the warnings."""
+the side view (height along the path over the ground), the keyframes asked and delivered, the scene,
+the limits, the summary table and the warnings."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ def _r(values, digits: int = 3) -> list:
 def plan_payload(result, table: str) -> dict:
     """The page's data of `result` (a PlanResult); `table` is its summary as `plan` prints it."""
     from wyfiwyg_cli.optimiser.metrics import keyframe_errors
+    from wyfiwyg_cli.preview.profile import side_view
     from wyfiwyg_cli.preview.series import path_progress, turn_progress
 
     traj, shot = result.trajectory, result.shot
@@ -45,6 +47,7 @@ def plan_payload(result, table: str) -> dict:
                   "error_pitch_deg": round(float(np.degrees(errs["pitch_rad"][i])), 2)}
                  for i, (k, t) in enumerate(zip(shot.keyframes, traj.keyframe_times, strict=True))]
     scene = [_scene_object(o) for o in shot.scene]
+    side = side_view(result)
     lim = shot.limits
     return {
         "name": shot.name,
@@ -53,6 +56,13 @@ def plan_payload(result, table: str) -> dict:
         "warnings": list(result.summary["warnings"]),
         "series": series,
         "keyframes": keyframes,
+        "profile": {"distance": _r(side.distance[at], 2), "height": _r(side.height[at], 2),
+                    "ground": _r(side.ground[at], 2), "clearance": side.clearance, "amsl": side.amsl,
+                    "model": side.model, "keyframe_distance": _r(side.keyframe_distance, 2),
+                    "keyframe_height": _r(side.keyframe_height, 2),
+                    "keyframe_above_ground": _r(side.keyframe_above_ground, 1),
+                    "passed": [{"name": o.name, "start": round(o.start, 2), "end": round(o.end, 2),
+                                "bottom": round(o.bottom, 2), "top": round(o.top, 2)} for o in side.passed]},
         "scene": scene,
         "limits": {"min_altitude": lim.min_altitude, "max_altitude": lim.max_altitude,
                    "max_distance": lim.max_distance,

@@ -29,6 +29,7 @@ class PlanOptions:
     tolerance_m: float = 0.5
     tolerance_deg: float = 3.0
     optimize_time: bool = False
+    terrain: str | None = None  # --terrain: one model for every shot watched, instead of each one's own
 
 
 @dataclass
@@ -152,7 +153,8 @@ class Replanner:
         from wyfiwyg_cli.shotfile.load import load_shot
 
         try:
-            shot = load_shot(shot_or_file) if isinstance(shot_or_file, str) else shot_or_file
+            shot = (load_shot(shot_or_file, terrain=self.options.terrain) if isinstance(shot_or_file, str)
+                    else shot_or_file)
             result = plan_shot(shot, tolerance_m=self.options.tolerance_m, tolerance_deg=self.options.tolerance_deg)
         except Exception as exc:  # noqa: BLE001 - the watcher outlives any one save
             return None, exc

@@ -86,6 +86,53 @@ function timeChart(box, plan, lines, limits, yLabel) {
   return (time) => { cursor.setAttribute("x1", sx(time)); cursor.setAttribute("x2", sx(time)); };
 }
 
+// The side view: height along the horizontal path over the ground under it (filled), the clearance
+// band with a terrain model, the keep-out objects passed over, keyframes with their height above ground.
+function sideChart(box, plan) {
+  const W = 460, H = 170, L = 42, R = 8, T = 8, B = 22;
+  box.textContent = "";
+  const root = svg("svg", { viewBox: `0 0 ${W} ${H}` }, box);
+  const p = plan.profile, d = p.distance;
+  const band = p.clearance === null ? p.ground : p.ground.map((g) => g + p.clearance);
+  const tops = p.passed.map((o) => o.top);
+  const [y0, y1] = extent(p.height.concat(p.ground, band, tops), 0.1);
+  const dEnd = d[d.length - 1] || 1;
+  const sx = (v) => L + v / dEnd * (W - L - R);
+  const sy = (v) => H - B - (v - y0) / (y1 - y0) * (H - T - B);
+  for (const v of niceTicks(y0, y1, 4)) {
+    svg("line", { x1: L, x2: W - R, y1: sy(v), y2: sy(v), class: "grid" }, root);
+    svg("text", { x: L - 4, y: sy(v) + 3, "text-anchor": "end" }, root).textContent = v;
+  }
+  for (const v of niceTicks(0, dEnd, 8)) {
+    svg("text", { x: sx(v), y: H - 8, "text-anchor": "middle" }, root).textContent = v;
+  }
+  svg("text", { x: 4, y: 10 }, root).textContent = p.amsl ? "m AMSL" : "up";
+  const under = (ys) => `${path(d, ys, sx, sy)}L${sx(dEnd).toFixed(1)},${H - B}L${sx(0).toFixed(1)},${H - B}Z`;
+  if (p.clearance !== null) svg("path", { d: under(band), class: "clearance" }, root);
+  svg("path", { d: under(p.ground), class: "ground" }, root);
+  for (const o of p.passed) {
+    svg("rect", { x: sx(o.start), y: sy(o.top), width: Math.max(sx(o.end) - sx(o.start), 1),
+                  height: Math.max(sy(o.bottom) - sy(o.top), 1), class: "passed" }, root);
+  }
+  svg("line", { x1: L, x2: L, y1: T, y2: H - B, class: "axis" }, root);
+  svg("line", { x1: L, x2: W - R, y1: H - B, y2: H - B, class: "axis" }, root);
+  svg("path", { d: path(d, p.height, sx, sy), fill: "none", stroke: "#1f77b4", "stroke-width": 1.6 }, root);
+  p.keyframe_distance.forEach((kd, i) => {
+    svg("circle", { cx: sx(kd), cy: sy(p.keyframe_height[i]), r: 3, fill: "#1f77b4", stroke: "#000",
+                    "stroke-width": 0.6 }, root);
+    svg("text", { x: sx(kd) + 4, y: sy(p.keyframe_height[i]) - 5, class: "agl" }, root).textContent =
+      `${Math.round(p.keyframe_above_ground[i])} m`;
+  });
+  const t = plan.series.t;
+  const cursor = svg("line", { y1: T, y2: H - B, class: "cursor" }, root);
+  return (time) => {
+    let i = t.findIndex((v) => v >= time);
+    if (i < 0) i = t.length - 1;
+    const x = sx(i > 0 ? d[i - 1] + (d[i] - d[i - 1]) * (time - t[i - 1]) / ((t[i] - t[i - 1]) || 1) : d[0]);
+    cursor.setAttribute("x1", x); cursor.setAttribute("x2", x);
+  };
+}
+
 // The map: east/north with equal scales, the path coloured by speed, the scene's boxes, keyframes asked
 // (circles with heading ticks) and delivered (crosses), the limits, and where the camera is.
 function mapChart(box, plan) {
@@ -184,6 +231,8 @@ function newSection(index) {
   const mid = html("div", {}, panels);
   html("h3", {}, mid, "altitude (m) over time (s)");
   sec.altEl = html("div", {}, mid);
+  sec.sideTitle = html("h3", {}, mid, "side view: height along the path (m) over the ground");
+  sec.sideEl = html("div", { class: "side" }, mid);
   html("h3", {}, mid, "progress: path length (solid), camera turn (dashed)");
   sec.progEl = html("div", {}, mid);
   const cam = html("div", { class: "camera" }, panels);
@@ -251,11 +300,17 @@ function drawPlan(sec, plan, version) {
   sec.summaryEl.textContent = plan.table;
   sec.warningsEl.textContent = "";
   for (const w of plan.warnings) html("li", {}, sec.warningsEl, w);
-  const s = plan.series, kf = plan.keyframes;
+  const s = plan.series, kf = plan.keyframes, side = plan.profile;
+  sec.sideTitle.textContent = side.amsl
+    ? `side view: height AMSL (m) along the path (m) over the ground of ${side.model} (band: clearance ${side.clearance} m)`
+    : "side view: height (m) along the path (m) over flat ground (no terrain model)";
   sec.cursors = [
     mapChart(sec.mapEl, plan),
     timeChart(sec.altEl, plan, [{ y: s.up, colour: "#1f77b4", marks: kf.map((k) => [k.time_s, k.asked[2]]) }],
-              [{ y: plan.limits.min_altitude, label: "min" }, { y: plan.limits.max_altitude, label: "max" }], "up"),
+              // With a terrain model the altitude limits are off unless given (100 km stands for none).
+              [{ y: plan.limits.min_altitude, label: "min" }, { y: plan.limits.max_altitude, label: "max" }]
+                .filter((l) => Math.abs(l.y) < 1e5), "up"),
+    sideChart(sec.sideEl, plan),
     timeChart(sec.progEl, plan, [{ y: s.path, colour: "#1f77b4" }, { y: s.turn, colour: "#2ca02c", dash: "5 3" }],
               [], "0-1"),
   ];
