@@ -84,7 +84,22 @@ def run() -> list[tuple[str, str]]:
         gif = median_s(lambda: video.write_video(short, tmp / "v", 15.0, fmt="gif"), 1)
         rows.append(("video, the same as GIF (Pillow, one run)",
                      f"{gif:.2f} s = {gif / mp4:.1f}x the MP4 time"))
+
+        hill = plan_shot(load_shot(ROOT / "shots" / "hillside.yaml"))
+        over = SceneRenderer.for_plan(hill, video.VIDEO_WIDTH)
+        flat = SceneRenderer.for_plan(hill, video.VIDEO_WIDTH)
+        flat.mesh = None  # the same views over the flat ground, for the ratio
+        views = [View(p, float(h), float(q)) for p, h, q in zip(*_poses(hill, 40), strict=True)]
+        on_ground = median_s(lambda: [over.render(v) for v in views], 3) / len(views)
+        on_flat = median_s(lambda: [flat.render(v) for v in views], 3) / len(views)
+        rows.append(("hillside frame over its terrain model, 640x360 (40 views along the shot, median of 3)",
+                     f"{on_ground * 1e3:.1f} ms = {on_ground / on_flat:.1f}x the flat ground's {on_flat * 1e3:.1f} ms"))
     return rows
+
+
+def _poses(result, count: int):
+    pose = result.trajectory.at_time([result.trajectory.duration * i / (count - 1) for i in range(count)])
+    return pose.position, pose.heading_rad, pose.pitch_rad
 
 
 if __name__ == "__main__":

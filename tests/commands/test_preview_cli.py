@@ -47,7 +47,7 @@ def test_preview_writes_and_lists_sheet_contact_sheet_and_tour(hop, tmp_path):
     for path in kinds.values():
         assert f"wrote {path}" in r.stderr
     with Image.open(kinds["sheet"]) as img:
-        assert img.size == (720, 440)
+        assert img.size == (720, 500)
     kml = (tmp_path / "hop.tour.kml").read_text()
     assert "<gx:Tour>" in kml and "<gx:FlyTo>" in kml and "<LineString>" in kml
 

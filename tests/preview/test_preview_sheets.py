@@ -97,7 +97,7 @@ def test_several_plans_overlay_on_one_sheet(tmp_path):
     assert profiles[0].get_color() != profiles[1].get_color()
     legend = " ".join(t.get_text() for t in ax_alt.get_legend().get_texts())
     assert "a.yaml" in legend and "b.yaml" in legend and "20.0 s" in legend
-    assert "\n" in fig.get_suptitle()  # one summary line per plan
+    assert len([t for t in fig.texts if "church reveal" in t.get_text()]) == 2  # one summary line per plan
 
 
 def test_shot_sheet_is_deterministic(result, tmp_path):

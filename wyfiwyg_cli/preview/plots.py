@@ -230,10 +230,10 @@ def _map_label(ax, text: str, at, **style):
 PATH_MARKS = 120  # points along each path that the map's labels and legend keep clear of
 
 
-def _place_map_labels(ax, results, drawn) -> list:
+def _place_map_labels(ax, results, drawn) -> tuple[list, list]:
     """Labels clear of each other, of every plan's keyframe markers and path, of the origin and of the
-    scene's points, inside the map (so never under the colour bar beside it). Returns every box taken
-    (for the legend)."""
+    scene's points, inside the map (so never under the colour bar beside it). Returns the boxes taken
+    (markers and labels) and those of the lines (paths and the scene's outlines), for the legend."""
     from wyfiwyg_cli.shotfile import scene
 
     ax.apply_aspect()  # the scale the labels are measured at
@@ -245,7 +245,7 @@ def _place_map_labels(ax, results, drawn) -> list:
     placed = labels.place(ax.figure, drawn, markers, soft=[b for p in path for b in p])
     outlines = [labels.marker_boxes(ax, _along(np.vstack([o, o[:1]]), 40), half_pt=2.0)
                 for o in (scene.outline(obj) for obj in results[0].shot.scene if obj.solid)]
-    return markers + [b for p in path for b in p] + placed + [b for o in outlines for b in o]
+    return markers + placed, [b for p in path for b in p] + [b for o in outlines for b in o]
 
 
 def _along(en: np.ndarray, count: int) -> np.ndarray:
@@ -255,13 +255,14 @@ def _along(en: np.ndarray, count: int) -> np.ndarray:
     return np.column_stack([np.interp(at, d, en[:, 0]), np.interp(at, d, en[:, 1])])
 
 
+LINE_WEIGHT = 0.1  # a legend over a line is worse than a free place, far better than over a marker or a label
 _LEGEND_PLACES = ("upper right", "upper left", "lower left", "lower right", "center left", "center right",
                   "upper center", "lower center")
 
 
-def _map_legend(ax, relief: list, obstacles: list) -> None:
-    """The map's legend (with the relief's entries) in the corner that covers the fewest markers, path
-    points and labels (matplotlib's "best" knows none of the labels, and covered the origin)."""
+def _map_legend(ax, relief: list, obstacles: tuple[list, list]) -> None:
+    """The map's legend (with the relief's entries) in the place that covers the least of the markers
+    and labels, then of the lines (matplotlib's "best" knows none of the labels, and covered the origin)."""
     handles, names = ax.get_legend_handles_labels()
     handles += [h for h, _ in relief]
     names += [n for _, n in relief]
@@ -270,7 +271,8 @@ def _map_legend(ax, relief: list, obstacles: list) -> None:
     for place in _LEGEND_PLACES:
         legend = ax.legend(handles, names, loc=place, fontsize=8)
         box = legend.get_window_extent(renderer)
-        cost = sum(labels.overlap(box, b) for b in obstacles)
+        cost = (sum(labels.overlap(box, b) for b in obstacles[0])
+                + LINE_WEIGHT * sum(labels.overlap(box, b) for b in obstacles[1]))
         if best is None or cost < best[0]:
             best = (cost, place)
         if cost == 0:
@@ -301,7 +303,7 @@ def _unlabel_unseen_limits(ax) -> None:
     """A limit whose outline the view does not reach (a max distance circle around it all) is drawn
     nowhere: it leaves the legend."""
     (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
-    for artist in ax.artists:
+    for artist in ax.get_children():
         if artist.get_gid() != "limit":
             continue
         verts = artist.get_xy()
@@ -478,7 +480,8 @@ def _decorate_side(ax, results, drawn, paths) -> None:
     best = None
     for place in ("upper left", "upper right", "lower right", "lower left"):
         box = ax.legend(loc=place, fontsize=7).get_window_extent(renderer)
-        cost = sum(labels.overlap(box, b) for b in placed + marks) + 0.05 * sum(labels.overlap(box, b) for b in soft)
+        cost = (sum(labels.overlap(box, b) for b in placed + marks)
+                + LINE_WEIGHT * sum(labels.overlap(box, b) for b in soft))
         if best is None or cost < best[0]:
             best = (cost, place)
     ax.legend(loc=best[1], fontsize=7)
