@@ -31,7 +31,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench.py
 
-# The README's pictures (docs/images) and the figures they show, from a fresh plan of shots/reveal.yaml.
+# The README's pictures (docs/images) and the figures they show, from fresh plans of shots/reveal.yaml and hillside.yaml.
 images: $(STAMP)
 	$(BIN)/python docs/make_images.py
 

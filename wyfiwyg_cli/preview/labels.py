@@ -13,8 +13,8 @@ _V_ALIGN = {1: "bottom", 0: "center", -1: "top"}
 PAD_PT = 2.0  # free space kept around a label (its rounded box reaches 0.2 em beyond the text)
 MARKER_PT = 4.0  # half-size of the square a marker is kept clear of
 _OUTSIDE_WEIGHT = 10.0  # a label reaching out of its area is worse than one covering another
-_SOFT_WEIGHT = 0.5  # a label over a soft obstacle (a line) is worse than a free one, better than over a label
-_FAR_WEIGHT = 0.002  # of a label's area per point of distance: a near free place before a far one
+_SOFT_WEIGHT = 1.0  # a label over a soft obstacle (a line) is worse than a free one, better than over a label
+_FAR_WEIGHT = 0.001  # of a label's area per point of distance: a near free place before a far one
 
 
 def around(centred: bool) -> list[tuple[tuple[float, float], str, str]]:
@@ -77,16 +77,16 @@ def place(fig, labels, obstacles=(), area=None, soft=()) -> list:
 
 
 def _leader(ann, offset) -> None:
-    """A thin line from a label's anchor to the label (an artist, not a text or a data line: nothing
-    else measures or scales to it)."""
-    from matplotlib.lines import Line2D
+    """A thin line from a label's anchor to the label (a collection kept out of the data limits, not a
+    text or a data line: nothing else measures or scales to it)."""
+    from matplotlib.collections import LineCollection
 
     ax = ann.axes
     start = ax.transData.transform(ann.xy)
     end = ax.transData.inverted().transform([start[0] + offset[0] * ax.figure.dpi / 72,
                                             start[1] + offset[1] * ax.figure.dpi / 72])
-    ax.add_artist(Line2D([ann.xy[0], end[0]], [ann.xy[1], end[1]], color="0.35", linewidth=0.6,
-                         zorder=ann.get_zorder() - 0.5))
+    ax.add_collection(LineCollection([[ann.xy, end]], colors="0.35", linewidths=0.6, zorder=ann.get_zorder() - 0.5),
+                      autolim=False)
 
 
 def _move(ann, offset, ha: str, va: str) -> None:

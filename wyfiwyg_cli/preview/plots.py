@@ -112,7 +112,7 @@ def shot_sheet(results, dpi: float = 100):
 
 TITLE_LINE_IN = 0.2  # the height of one plan's summary line over the sheet
 MAP_WIDTH_IN = 5.6  # the map's width on the sheet (its column less the colour bar)
-MAP_HEIGHT_IN = (2.0, 5.6)  # its height: as the shot's aspect asks, within these
+MAP_HEIGHT_IN = (2.6, 5.6)  # its height: as the shot's aspect asks, within these
 
 
 def _left_column(results, top: float) -> list[float]:
@@ -241,11 +241,13 @@ def _place_map_labels(ax, results, drawn) -> tuple[list, list]:
     points += [o.center[:2] for o in results[0].shot.scene if o.kind == "point"]
     markers = labels.marker_boxes(ax, points)
     path = [labels.marker_boxes(ax, _along(r.trajectory.position[:, :2], PATH_MARKS), half_pt=2.0) for r in results]
-    # The markers are hard obstacles; the path only a soft one (a label over a line is still read).
-    placed = labels.place(ax.figure, drawn, markers, soft=[b for p in path for b in p])
+    # The markers are hard obstacles; the paths and the scene's outlines soft ones (a label over a line is
+    # still read).
     outlines = [labels.marker_boxes(ax, _along(np.vstack([o, o[:1]]), 40), half_pt=2.0)
                 for o in (scene.outline(obj) for obj in results[0].shot.scene if obj.solid)]
-    return markers + placed, [b for p in path for b in p] + [b for o in outlines for b in o]
+    lines = [b for p in path for b in p] + [b for o in outlines for b in o]
+    placed = labels.place(ax.figure, drawn, markers, soft=lines)
+    return markers + placed, lines
 
 
 def _along(en: np.ndarray, count: int) -> np.ndarray:

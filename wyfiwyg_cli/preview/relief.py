@@ -1,5 +1,5 @@
 """The ground's relief as the pictures draw it: hillshade and contour heights over an area of a terrain
-model, vectorised over the whole grid (the model's own bilinear heights and gradients)."""
+model, vectorised over the whole grid (the model's own bilinear heights)."""
 
 from __future__ import annotations
 
@@ -46,7 +46,14 @@ def relief(terrain, east_min: float, east_max: float, north_min: float, north_ma
     east = np.linspace(e0, e1, max(2, round((e1 - e0) / step) + 1))
     north = np.linspace(n0, n1, max(2, round((n1 - n0) / step) + 1))
     ee, nn = np.meshgrid(east, north)
-    gx, gy = terrain.gradient(ee, nn)
+    # Central differences a grid step either side, not the bilinear patch's own gradient: that is constant
+    # over each cell, and would shade the map in squares.
+    s = terrain.spacing
+
+    def at(de, dn):
+        return terrain.height(np.clip(ee + de, g.east_min, g.east_max), np.clip(nn + dn, g.north_min, g.north_max))
+
+    gx, gy = (at(s, 0) - at(-s, 0)) / (2 * s), (at(0, s) - at(0, -s)) / (2 * s)
     normal = np.stack([-EXAGGERATION * gx, -EXAGGERATION * gy, np.ones_like(gx)], axis=-1)
     normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
     return Relief(east, north, np.asarray(terrain.height(ee, nn), float), np.clip(normal @ LIGHT, 0.0, 1.0))
