@@ -1,5 +1,6 @@
 """Preview benchmarks against the issue's budgets: the shot sheet of a 60 s shot (< 5 s) and a 20 s
-video at 15 fps (< 60 s), plus the contact sheet and one camera frame. The shots are planned once
+video at 15 fps (< 60 s), plus the contact sheet, one camera frame, and frames and a video over
+hillside's terrain model against the flat ground. The shots are planned once
 (not timed); medians of several repeats. Run from the repository root: `python bench/bench_preview.py`.
 """
 
@@ -62,7 +63,7 @@ def run() -> list[tuple[str, str]]:
 
         plots.save_figure(plots.shot_sheet([long]), tmp / "warm.png", "png")  # imports, font cache
         sheet = median_s(lambda: plots.save_figure(plots.shot_sheet([long]), tmp / "s.png", "png"), 3)
-        rows.append(("shot sheet, 60 s shot, PNG 1800x1100 (median of 3)",
+        rows.append(("shot sheet, 60 s shot, PNG 1800x1250 (median of 3)",
                      f"{sheet:.2f} s = {sheet / SHEET_BUDGET_S:.0%} of the 5 s budget"))
         both = [long, short]
         overlay = median_s(lambda: plots.save_figure(plots.shot_sheet(both), tmp / "o.png", "png"), 3)
@@ -94,6 +95,10 @@ def run() -> list[tuple[str, str]]:
         on_flat = median_s(lambda: [flat.render(v) for v in views], 3) / len(views)
         rows.append(("hillside frame over its terrain model, 640x360 (40 views along the shot, median of 3)",
                      f"{on_ground * 1e3:.1f} ms = {on_ground / on_flat:.1f}x the flat ground's {on_flat * 1e3:.1f} ms"))
+        count = video.frame_count(hill.trajectory, 3.0)
+        over_video = median_s(lambda: video.write_video(hill, tmp / "h", 3.0, fmt="mp4"), 1)
+        rows.append((f"hillside video over its terrain model, 100 s at 3 fps = {count} frames, MP4 (one run)",
+                     f"{over_video:.2f} s = {over_video / mp4:.1f}x the flat 20 s video's {frames} frames"))
     return rows
 
 
