@@ -120,8 +120,9 @@ function sideChart(box, plan) {
   p.keyframe_distance.forEach((kd, i) => {
     svg("circle", { cx: sx(kd), cy: sy(p.keyframe_height[i]), r: 3, fill: "#1f77b4", stroke: "#000",
                     "stroke-width": 0.6 }, root);
-    svg("text", { x: sx(kd) + 4, y: sy(p.keyframe_height[i]) - 5, class: "agl" }, root).textContent =
-      `${Math.round(p.keyframe_above_ground[i])} m`;
+    const end = sx(kd) > W - R - 40;  // near the right edge the label ends at its mark
+    svg("text", { x: sx(kd) + (end ? -4 : 4), y: sy(p.keyframe_height[i]) - 5, class: "agl",
+                  "text-anchor": end ? "end" : "start" }, root).textContent = `${Math.round(p.keyframe_above_ground[i])} m`;
   });
   const t = plan.series.t;
   const cursor = svg("line", { y1: T, y2: H - B, class: "cursor" }, root);
@@ -302,8 +303,8 @@ function drawPlan(sec, plan, version) {
   for (const w of plan.warnings) html("li", {}, sec.warningsEl, w);
   const s = plan.series, kf = plan.keyframes, side = plan.profile;
   sec.sideTitle.textContent = side.amsl
-    ? `side view: height AMSL (m) along the path (m) over the ground of ${side.model} (band: clearance ${side.clearance} m)`
-    : "side view: height (m) along the path (m) over flat ground (no terrain model)";
+    ? `side view: m AMSL along the path (m) over ${side.model}, band: clearance ${side.clearance} m`
+    : "side view: height (m) along the path (m), flat ground (no terrain model)";
   sec.cursors = [
     mapChart(sec.mapEl, plan),
     timeChart(sec.altEl, plan, [{ y: s.up, colour: "#1f77b4", marks: kf.map((k) => [k.time_s, k.asked[2]]) }],
