@@ -89,7 +89,7 @@ def run() -> list[tuple[str, str]]:
         hill = plan_shot(load_shot(ROOT / "shots" / "hillside.yaml"))
         over = SceneRenderer.for_plan(hill, video.VIDEO_WIDTH)
         flat = SceneRenderer.for_plan(hill, video.VIDEO_WIDTH)
-        flat.mesh = None  # the same views over the flat ground, for the ratio
+        flat.meshes = ()  # the same views over the flat ground, for the ratio
         views = [View(p, float(h), float(q)) for p, h, q in zip(*_poses(hill, 40), strict=True)]
         on_ground = median_s(lambda: [over.render(v) for v in views], 3) / len(views)
         on_flat = median_s(lambda: [flat.render(v) for v in views], 3) / len(views)

@@ -129,13 +129,25 @@ def test_a_hill_that_fills_the_frame_fills_the_rendered_frame():
     assert len(np.unique(seen.reshape(-1, 3), axis=0)) > 8
 
 
-def test_the_renderer_of_a_plan_over_a_model_draws_that_model(hillside):
-    renderer = SceneRenderer.for_plan(hillside, 64)
-    assert renderer.mesh is not None
-    g = hillside.shot.terrain.grid_extent
-    assert renderer.mesh.vertices[:, 0].min() == pytest.approx(g.east_min)
-    assert renderer.mesh.vertices[:, 2].max() == pytest.approx(
-        float(hillside.shot.terrain.heights.max()) - hillside.shot.ground_alt, abs=15)
+def test_the_renderer_of_a_plan_over_a_model_draws_that_model_and_its_horizon(hillside):
+    from wyfiwyg_cli.preview.ground_mesh import HORIZON_M
+
+    near, far = SceneRenderer.for_plan(hillside, 64).meshes
+    terrain = hillside.shot.terrain
+    g = terrain.grid_extent
+    assert near.vertices[:, 0].min() == pytest.approx(g.east_min)
+    assert near.vertices[:, 2].max() == pytest.approx(float(terrain.heights.max()) - hillside.shot.ground_alt, abs=15)
+    # The horizon's ring reaches HORIZON_M further, and leaves the near mesh's area to it.
+    assert far.vertices[:, 0].min() <= g.east_min - HORIZON_M + 1
+    corners = far.vertices[far.quads]
+    inside = ((corners[..., 0] >= g.east_min) & (corners[..., 0] <= g.east_max)
+              & (corners[..., 1] >= g.north_min) & (corners[..., 1] <= g.north_max)).all(axis=1)
+    assert not inside.any() and len(far.quads) < (48 * 48)
+
+
+def test_a_model_without_files_has_no_horizon():
+    renderer = SceneRenderer([], Intrinsics(64, 36, 1.0), 200.0, terrain=hill_ahead(), ground_alt=0.0)
+    assert len(renderer.meshes) == 1
 
 
 # ---- issue 23 item 10: the map's layout

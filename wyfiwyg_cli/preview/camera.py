@@ -185,13 +185,14 @@ class SceneRenderer:
     def __init__(self, scene, intr: Intrinsics, ground_size: float, supersample: int = 2, terrain=None,
                  ground_alt: float = 0.0):
         """`terrain` (a terrain model, with `ground_alt` the take-off point's height AMSL) replaces the
-        flat ground and its grid by the model's shaded surface."""
+        flat ground and its grid by the model's shaded surface, and its files' ground further round it
+        (the horizon, ground_mesh.HORIZON_M) where they cover it."""
         self.intr = intr
-        self.mesh = None
+        self.meshes = ()
         if terrain is not None:
             from wyfiwyg_cli.preview.ground_mesh import GroundMesh
 
-            self.mesh = GroundMesh.of(terrain, ground_alt, SUN)
+            self.meshes = GroundMesh.around(terrain, ground_alt, SUN)
         self.supersample = max(1, int(supersample))
         self.draw_intr = Intrinsics(intr.width * self.supersample, intr.height * self.supersample, intr.hfov)
         self.solids: list[Solid] = []
@@ -241,10 +242,10 @@ class SceneRenderer:
         img = Image.fromarray(self._background(view, intr))
         draw = ImageDraw.Draw(img)
         items = self._solid_items(view) + self._point_items(view, self.points)
-        if self.mesh is None:
+        if not self.meshes:
             self._draw_ground(draw, view, intr)
-        else:
-            items += self._terrain_items(view)
+        for mesh in self.meshes:
+            items += self._terrain_items(mesh, view)
         items.sort(key=lambda it: -it[0])
         for _, kind, payload in items:
             if kind == "poly":
@@ -295,9 +296,9 @@ class SceneRenderer:
                 items.append((depth, "poly", (_pixels(poly, self.draw_intr), colour, edge)))
         return items
 
-    def _terrain_items(self, view: View) -> list:
-        """The terrain mesh's quads in view, with their distances, for the painter's sort."""
-        intr, mesh = self.draw_intr, self.mesh
+    def _terrain_items(self, mesh, view: View) -> list:
+        """A terrain mesh's quads in view, with their distances, for the painter's sort."""
+        intr = self.draw_intr
         cam = to_camera(mesh.vertices, view)
         px = _pixels(cam, intr)
         seen, partly, depth, colours = mesh.in_view(view.position, cam, px, intr.width, intr.height, NEAR)

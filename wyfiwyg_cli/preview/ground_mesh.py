@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+HORIZON_M = 6000.0  # how far around the shot's model the horizon's ground is read
 MAX_SIDE = 48  # quads a side: ~2300 in all, of which a frame draws the half or so in view
 BASE = np.array([122.0, 145.0, 98.0])  # the flat ground's green (camera.GROUND)
 HIGH = np.array([168.0, 152.0, 118.0])  # the highest ground: dry grass, rock
@@ -25,8 +26,9 @@ class GroundMesh:
     centres: np.ndarray  # (Q, 3)
 
     @classmethod
-    def of(cls, terrain, ground_alt: float, sun: np.ndarray, side: int = MAX_SIDE) -> GroundMesh:
-        """The mesh over the model's whole grid, at most `side` quads a side."""
+    def of(cls, terrain, ground_alt: float, sun: np.ndarray, side: int = MAX_SIDE, hole=None) -> GroundMesh:
+        """The mesh over the model's whole grid, at most `side` quads a side, less the quads wholly in the
+        extent `hole` (where a finer mesh is drawn)."""
         g = terrain.grid_extent
         cols = int(np.clip(round((g.east_max - g.east_min) / terrain.spacing), 1, side))
         rows = int(np.clip(round((g.north_max - g.north_min) / terrain.spacing), 1, side))
@@ -45,7 +47,22 @@ class GroundMesh:
         span = max(float(np.ptp(up)), 1e-9)
         high = ((centres[:, 2] - up.min()) / span)[:, None]
         colours = (BASE * (1 - high) + HIGH * high) * light[:, None]
-        return cls(vertices, quads, colours, centres)
+        keep = np.ones(len(quads), bool)
+        if hole is not None:  # only quads wholly inside: those across its edge overlap the finer mesh, no gap
+            e, n = corners[..., 0], corners[..., 1]
+            keep = ~((e >= hole.east_min) & (e <= hole.east_max) & (n >= hole.north_min)
+                     & (n <= hole.north_max)).all(axis=1)
+        return cls(vertices, quads[keep], colours[keep], centres[keep])
+
+    @classmethod
+    def around(cls, terrain, ground_alt: float, sun: np.ndarray) -> tuple[GroundMesh, ...]:
+        """The model's mesh, and the horizon's: the same files read HORIZON_M further round it, coarser,
+        where they cover that (a model from a grid, or files that end sooner, give no horizon)."""
+        near = cls.of(terrain, ground_alt, sun)
+        far = horizon_model(terrain)
+        if far is None:
+            return (near,)
+        return near, cls.of(far, ground_alt, sun, hole=terrain.grid_extent)
 
     def in_view(self, position: np.ndarray, cam: np.ndarray, px: np.ndarray, width: int, height: int,
                 near: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -62,3 +79,19 @@ class GroundMesh:
         haze = (1 - np.exp(-depth / HAZE_M))[:, None]
         colours = np.clip(self.colours * (1 - haze) + HAZE * haze, 0, 255).astype(int)
         return np.flatnonzero(seen), np.flatnonzero(partly), depth, colours
+
+
+def horizon_model(terrain):
+    """The model's files over HORIZON_M around its area, at a spacing that gives about MAX_SIDE quads a
+    side, or None where they do not cover that area."""
+    from wyfiwyg_cli.base.errors import InputError
+    from wyfiwyg_cli.terrain.load import load_terrain
+
+    if terrain.source is None or terrain.origin is None:
+        return None
+    area = terrain.grid_extent.padded(HORIZON_M)
+    step = max(area.east_max - area.east_min, area.north_max - area.north_min) / MAX_SIDE
+    try:
+        return load_terrain(terrain.source, terrain.origin, area, spacing=max(step, terrain.spacing))
+    except InputError:
+        return None
