@@ -223,6 +223,8 @@ def test_an_overlay_names_each_plan_in_its_colour_and_keeps_the_closest_labels_a
     closest = [t for t in fig.axes[0].texts if t.get_text().startswith("closest")]
     assert len(closest) == 2 and {t.get_color() for t in closest} == set(plots.PLAN_COLOURS[:2])
     assert not closest[0].get_window_extent(renderer).overlaps(closest[1].get_window_extent(renderer))
+    side = " ".join(legend_texts(side_axes(fig)))
+    assert "a.yaml" in side and "b.yaml" in side
 
 
 def test_hillside_is_bundled_with_its_tile():

@@ -90,7 +90,7 @@ def shot_sheet(results, dpi: float = 100):
             speed_lines, drawn = _map(ax_map, r, colour, vmax, first=i == 0, many=len(results) > 1)
             map_labels += drawn
             _altitude(ax_alt, r, colour, label)
-            drawn_side, path = _side_view(ax_side, r, colour, label, first=i == 0)
+            drawn_side, path = _side_view(ax_side, r, colour, label if len(results) > 1 else None, first=i == 0)
             side_labels += drawn_side
             side_paths.append(path)
             _progress(ax["progress"], r, colour)
@@ -427,7 +427,7 @@ def _side_view(ax, r, colour, label, first: bool) -> list:
 
     prof = side_view(r)
     path = np.column_stack([prof.distance, prof.height])
-    ax.plot(prof.distance, prof.height, color=colour, label=label if not first else None)
+    ax.plot(prof.distance, prof.height, color=colour, label=label)
     if first:
         floor = float(min(prof.ground.min(), prof.height.min()))
         span = max(float(max(prof.height.max(), prof.ground.max()) - floor), 1.0)
