@@ -16,7 +16,7 @@ import numpy as np
 
 from wyfiwyg_cli.base import progress
 from wyfiwyg_cli.base.errors import OutputError
-from wyfiwyg_cli.base.fileio import write_atomic
+from wyfiwyg_cli.base.fileio import output_path, write_atomic
 from wyfiwyg_cli.preview.camera import SceneRenderer, View, font
 
 VIDEO_WIDTH = 640
@@ -71,13 +71,13 @@ def _write(result, stem: Path, fps: float, width: int, fmt: str, count: int, tas
     if fmt == "mp4":
         try:
             data = _encode_mp4(_counted(frames(result, fps, width), task, count), fps)
-            return VideoResult(write_atomic(stem.with_suffix(".mp4"), data), count, fps)
+            return VideoResult(write_atomic(output_path(stem.parent, stem.name, ".mp4"), data), count, fps)
         except _EncoderMissing as exc:
             warning = f"no MP4 encoder ({exc}); wrote a GIF instead"
     else:
         warning = None
     data = _encode_gif(_counted(frames(result, fps, width), task, count), fps)
-    return VideoResult(write_atomic(stem.with_suffix(".gif"), data), count, fps, warning)
+    return VideoResult(write_atomic(output_path(stem.parent, stem.name, ".gif"), data), count, fps, warning)
 
 
 class _EncoderMissing(Exception):
