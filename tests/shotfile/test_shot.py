@@ -143,14 +143,17 @@ def test_look_at_just_outside_the_nadir_tolerance_has_a_heading():
 
 
 def test_cruise_pace_fills_missing_times():
-    # default vehicle: cruise 4 m/s, 30 deg/s; minimum gap max(3 dt, 0.2) = 0.2 s
+    # default vehicle: cruise 4 m/s, 30 deg/s, a = half of g tan 30 = 2.83 m/s^2; minimum gap 0.2 s
     text = _shot("  - {position: [0, 0, 10], heading: 0}\n"
-                 "  - {position: [0, 8, 10], heading: 0}\n"  # 8 m: 2 s
+                 # 8 m from rest: 2 s at 4 m/s, 0.71 s to speed up, 0.61 s to slow to the 0.28 m/s at
+                 # which the next 1 cm leaves time to slow down to the corner after it
+                 "  - {position: [0, 8, 10], heading: 0}\n"
                  "  - {position: [0, 8.01, 10], heading: 0}\n"  # 1 cm: the minimum gap
-                 "  - {position: [4, 8.01, 10], heading: 90, pitch: -30}\n"  # 1 s of travel, 3 s of turn
-                 "  - {position: [4, 10.01, 10], heading: 90, pitch: 30}\n")  # 0.5 s of travel, 2 s of tilt
+                 # a right angle on a 1 cm step (0.14 m/s), then 4 m: 1.8 s of travel, 3 s of turn
+                 "  - {position: [4, 8.01, 10], heading: 90, pitch: -30}\n"
+                 "  - {position: [4, 10.01, 10], heading: 90, pitch: 30}\n")  # 2 m to rest: 1.25 s, 2 s of tilt
     shot = _load(text)
-    assert shot.times == pytest.approx([0, 2, 2.2, 5.2, 7.2])
+    assert shot.times == pytest.approx([0, 3.3186, 3.5186, 6.5186, 8.5186], abs=1e-4)
     assert not any(k.time_given for k in shot.keyframes)
 
 
@@ -164,17 +167,18 @@ def test_cruise_pace_counts_the_forced_turn():
 def test_cruise_pace_uses_the_vehicle_profile():
     text = _shot("  - {position: [0, 0, 10], heading: 0}\n  - {position: [0, 30, 10], heading: 0}\n",
                  head="vehicle: inspire3\n")
-    assert _load(text).times == pytest.approx([0, 5])  # inspire3 cruises at 6 m/s
+    # inspire3 cruises at 6 m/s: 5 s, and 6 / 3.43 m/s^2 (half of g tan 35) to speed up and slow down
+    assert _load(text).times == pytest.approx([0, 5 + 6 / (0.5 * 9.80665 * math.tan(math.radians(35)))])
 
 
 def test_untimed_keyframes_share_the_interval_between_timed_ones():
-    # nominal 2 s and 6 s between t=0 and t=16: the untimed keyframe gets 16 * 2/8 = 4 s
+    # nominal 2 + 0.71 s (from rest) and 6 s between t=0 and t=16: the untimed keyframe gets 16 * 2.71/8.71 s
     text = _shot("  - {position: [0, 0, 10], heading: 0}\n"
                  "  - {position: [0, 8, 10], heading: 0}\n"
                  "  - {position: [0, 32, 10], heading: 0, time: 16}\n"
                  "  - {position: [0, 40, 10], heading: 0}\n")  # after the last timed one: cruise pace
     shot = _load(text)
-    assert shot.times == pytest.approx([0, 4, 16, 18])
+    assert shot.times == pytest.approx([0, 4.9737, 16, 18.7065], abs=1e-4)  # the last 8 m to rest: 2.71 s
     assert [k.time_given for k in shot.keyframes] == [False, False, True, False]
 
 
@@ -193,16 +197,17 @@ def test_holds_add_to_times():
                  "  - {position: [0, 8, 10], heading: 0, hold: 2.5}\n"
                  "  - {position: [0, 16, 10], heading: 0, hold: 0.5}\n")
     shot = _load(text)
-    assert shot.times == pytest.approx([0, 3, 7.5])
-    assert shot.duration == pytest.approx(8)  # the last hold counts too
+    # 8 m between holds: 2 s at 4 m/s, 0.71 s to speed up, 0.71 s to stop
+    assert shot.times == pytest.approx([0, 4.4130, 10.3259], abs=1e-4)
+    assert shot.duration == pytest.approx(10.8259, abs=1e-4)  # the last hold counts too
 
 
 def test_holds_are_taken_out_of_a_timed_interval():
-    # 10 s between the anchors, 2 s of it a hold: the 8 s left are shared 2:6
+    # 10 s between the anchors, 2 s of it a hold: the 8 s left are shared 3.41:7.41 (each from and to rest)
     text = _shot("  - {position: [0, 0, 10], heading: 0}\n"
                  "  - {position: [0, 8, 10], heading: 0, hold: 2}\n"
                  "  - {position: [0, 32, 10], heading: 0, time: 10}\n")
-    assert _load(text).times == pytest.approx([0, 2, 10])
+    assert _load(text).times == pytest.approx([0, 2.5221, 10], abs=1e-4)
 
 
 def test_explicit_times_are_kept():

@@ -31,6 +31,7 @@ from wyfiwyg_cli.shotfile.checks import (
     read_vehicle,
     simplified_fence,
 )
+from wyfiwyg_cli.shotfile.pace import segment_nominal_durations
 from wyfiwyg_cli.shotfile.types import (
     DEFAULT_CLEARANCE,
     DEFAULT_WEIGHTS,
@@ -328,18 +329,6 @@ def unwrap_headings(headings: np.ndarray, turns: list[str | None]) -> np.ndarray
             delta -= two_pi
         out[i] = out[i - 1] + delta
     return out
-
-
-def segment_nominal_durations(shot: Shot) -> np.ndarray:
-    """Cruise-pace duration of each segment, at least the minimum gap (the shot format's rule)."""
-    p = np.array([k.position for k in shot.keyframes])
-    h = np.array([k.heading_rad for k in shot.keyframes])
-    pit = np.array([k.pitch_rad for k in shot.keyframes])
-    v = shot.vehicle
-    d = np.linalg.norm(np.diff(p, axis=0), axis=1) / v.cruise_speed
-    dh = np.abs(np.diff(h)) / v.cruise_yaw_rate
-    dp = np.abs(np.diff(pit)) / v.cruise_yaw_rate
-    return np.maximum.reduce([d, dh, dp, np.full(len(d), shot.timing.min_gap)])
 
 
 def fill_times(shot: Shot) -> None:
