@@ -46,8 +46,11 @@ def test_import_flight_of_a_real_log(tmp_path, log):
 
 @pytest.fixture(scope="module")
 def orbit():
+    """The orbit's plan as it was flown: its times filled in at distance / cruise_speed (49.0 s), the
+    rule before filled-in times counted the speeding up from rest and the stop (now 50.8 s)."""
     shot = load_shot(ORBIT_SHOT)
-    traj = plan_shot(shot).trajectory
+    steps = np.linalg.norm(np.diff([k.position for k in shot.keyframes], axis=0), axis=1)
+    traj = plan_shot(shot.with_times(np.r_[0.0, np.cumsum(steps / shot.vehicle.cruise_speed)])).trajectory
     rec = load_recording(str(ORBIT_LOG), origin=shot.origin)
     return traj, rec, summary(deviation(traj, rec), traj, rec)
 

@@ -196,16 +196,10 @@ keyframes:
 # ------------------------------------------------------------------------------------------ dt, rest, holds
 
 
-FIRST_ORDER = ("the discretisation converges at first order in dt (a rest end is one whole still stage, so "
-               "the motion window shrinks by dt): reveal differs by 9 cm between dt 0.05 and 0.025 and by "
-               "4.6 cm between 0.025 and 0.0125")
-
-
-@pytest.mark.parametrize("name", [
-    "uneven_coast", "flythrough", "orbit",
-    pytest.param("reveal", marks=pytest.mark.xfail(strict=True, reason="11 cm at 15.8 s: " + FIRST_ORDER)),
-    "dolly_facade",
-])
+# The discretisation converges at first order in dt (a rest end is one whole still stage, so the
+# motion window shrinks by dt). reveal differed by 11 cm at 15.8 s while its filled-in times gave no
+# time to speed up from rest and slow down to its hold (7 cm at 4.3 s since).
+@pytest.mark.parametrize("name", ["uneven_coast", "flythrough", "orbit", "reveal", "dolly_facade"])
 def test_the_plan_converges_in_dt(name):
     coarse = planned(name)
     shot = coarse.shot

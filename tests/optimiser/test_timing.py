@@ -30,10 +30,12 @@ keyframes:
 # ------------------------------------------------------------------------------------------ gradient
 
 
-def _gradients(shot, h=1e-4, blend=Blend()):
+def _gradients(shot, h=1e-5, blend=Blend()):
     """The envelope gradient of f over every keyframe time but the first (the last one free: the
     duration too), and central differences of f re-solved with PIQP on the same stages (and, for a
-    shot with keep-out objects, the same keep-out rows: f is that convex problem's)."""
+    shot with keep-out objects, the same keep-out rows: f is that convex problem's). The step stays
+    inside a stage: f jumps where a hold covers one more stage, and dolly_facade's filled-in hold
+    starts 8e-5 s from a stage boundary."""
     m = len(shot.keyframes)
     anchored = np.zeros(m, bool)
     anchored[0] = True

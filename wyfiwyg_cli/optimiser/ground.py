@@ -99,6 +99,14 @@ def _settled(shot, traj) -> bool:
     return bool(above.min() >= shot.limits.ground_clearance - TOLERANCE_M and not too_high)
 
 
+def floors_bind(qp) -> bool:
+    """Whether the QP's reference path, around which build_qp took the first floors, is below one of
+    them or above a ceiling: then the plan rests on them."""
+    rows = qp.row_group == qp.groups.index(GROUP)
+    up = _nodes(qp)[:, 2]
+    return bool(np.any(up < qp.l[rows]) or np.any(up > qp.u[rows]))
+
+
 def solve_above(shot, qp, solve):
     """Solve `qp` (built with the ground's rows, one per node) in rounds until the plan keeps the
     ground clearance; `solve(qp, previous)` is one solve with the scene's objects kept out."""

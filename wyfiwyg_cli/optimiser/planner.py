@@ -230,8 +230,16 @@ def solve_checked(shot: Shot, times=None, stages: int | None = None, backend: st
         return _solve_scene(shot, qp, times, backend, previous, build_time)
     from wyfiwyg_cli.optimiser import ground
 
-    return ground.solve_above(shot, qp, lambda q, last: _solve_scene(shot, q, times, backend, last or previous,
-                                                                      build_time))
+    # Where the floors bind (the reference path is under one, or a round came below the clearance), an
+    # inequality has a dual at OSQP's probe: its attempt would only cost its setup (a fifth of a 180 s
+    # plan over ridges). PIQP solves those rounds from the start, as it does keep-out rounds.
+    resting = backend == "auto" and ground.floors_bind(qp)
+
+    def solve(q, last):
+        return _solve_scene(shot, q, times, "piqp" if resting or (backend == "auto" and last) else backend,
+                            last or previous, build_time)
+
+    return ground.solve_above(shot, qp, solve)
 
 
 def _solve_scene(shot: Shot, qp: QP, times, backend: str, previous: Solved | None, build_time: float) -> Solved:

@@ -82,6 +82,11 @@ PIQP_SETTINGS = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter":
                  "kkt_solver": "sparse_ldlt_cond"}
 # Tried first (PiqpSolver): the bundled shots' QPs need 9-18 iterations this way.
 PIQP_QUICK = {"preconditioner_iter": 0, "max_iter": 40}
+# Where the quick try runs out: PIQP's own equilibration, and the equality rows (the dynamics) left
+# unconditioned in the KKT system. A long stretch without keyframes (1.5 km in 150 s, 750-3 000
+# stages) stalls the conditioned factorisation: the dual residual stops at 1e-5 and the duality gap
+# at 1e-2, 200 iterations unsolved with or without the equilibration; this way 18-37 iterations.
+PIQP_RETRY = {"kkt_solver": "sparse_ldlt_ineq_cond"}
 
 
 class Solver:
@@ -319,7 +324,7 @@ class PiqpSolver:
         status = _native("piqp", self.solver.solve)
         if status == piqp.PIQP_MAX_ITER_REACHED and self.quick:
             self.quick = False
-            self.solver = self._setup({})
+            self.solver = self._setup(PIQP_RETRY)
             status = _native("piqp", self.solver.solve)
         elapsed = time.perf_counter() - t0
         res = self.solver.result
