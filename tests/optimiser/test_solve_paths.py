@@ -1,5 +1,6 @@
-"""A long stretch without keyframes: two keyframes 1.5 km and 150 s apart failed in OSQP and PIQP
-alike, with or without terrain (PIQP's conditioned KKT factorisation stalled; see solver.PIQP_RETRY)."""
+"""Which solver takes which QP, where that was slow or failed: a long stretch without keyframes (two
+keyframes 1.5 km and 150 s apart failed in OSQP and PIQP alike, with or without terrain: PIQP's
+conditioned KKT factorisation stalled, see solver.PIQP_RETRY), and ground rounds whose floors bind."""
 
 from __future__ import annotations
 
@@ -62,3 +63,28 @@ def test_the_long_shot_plans_over_terrain():
     s = result.summary
     assert s["min_ground_clearance_m"] >= shot.limits.ground_clearance - 0.05
     assert s["max_position_error_m"] < 0.01
+
+
+def test_ground_rounds_go_straight_to_piqp_where_the_floors_bind(monkeypatch):
+    """Over a hill the reference path runs into, OSQP's attempt could only stop at its probe (a floor's
+    dual): it is not made. High above the same hill it is made."""
+    from wyfiwyg_cli.optimiser import ground, planner
+    from wyfiwyg_cli.optimiser.qp import build_qp as build
+
+    made = []
+    monkeypatch.setattr(planner.Solver, "__init__", lambda self, qp, *a, _init=planner.Solver.__init__, **k:
+                        made.append(qp) or _init(self, qp, *a, **k))
+    for up, binds in ((30.0, True), (90.0, False)):
+        shot = load_shot("hill.yaml", long_run("inspire3", dt=0.1).replace("time: 150", "time: 20")
+                         .replace("[1500, 0, 30]", f"[150, 0, {up:g}]").replace("[0, 0, 30]", f"[0, 0, {up:g}]"))
+        e = np.arange(-1100.0, 1300.01, 10.0)
+        ee, _ = np.meshgrid(e, np.arange(-1100.0, 1100.01, 10.0))
+        shot.terrain = Terrain.from_grid(1050 + 40 * np.exp(-(((ee - 75) / 40) ** 2)), 10.0, -1100.0, -1100.0)
+        shot.ground_alt = 1050.0
+        shot.limits = replace(shot.limits, min_altitude=-1e4, max_altitude=1e4)
+        assert ground.floors_bind(build(shot)) == binds
+        made.clear()
+        result = plan_shot(shot)
+        assert result.summary["min_ground_clearance_m"] >= shot.limits.ground_clearance - ground.TOLERANCE_M
+        assert bool(made) != binds
+        assert result.summary["solver"]["name"] == "piqp" or not binds
