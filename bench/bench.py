@@ -25,6 +25,7 @@ from wyfiwyg_cli.optimiser.planner import solve_checked  # noqa: E402
 from wyfiwyg_cli.optimiser.qp import build_qp  # noqa: E402
 from wyfiwyg_cli.optimiser.solver import PiqpSolver, Solver  # noqa: E402
 from wyfiwyg_cli.shotfile.load import load_shot, parse_shot  # noqa: E402
+from wyfiwyg_cli.shotfile.types import MAX_COORDINATE_M  # noqa: E402
 from wyfiwyg_cli.shotfile.yamlmarks import Marks  # noqa: E402
 
 AREAS = ["bench_export", "bench_preview", "bench_import", "bench_stream", "bench_watch", "bench_terrain"]
@@ -257,7 +258,8 @@ def relief_shots(duration: float) -> tuple[object, object]:
     for k, f in zip(over.keyframes, flat.keyframes, strict=True):
         k.position = f.position.copy()
     over.terrain, over.ground_alt = ridges, 500.0
-    over.limits = replaced(over.limits, min_altitude=-1e4, max_altitude=1e4)
+    # no altitude band, as a shot with a terrain model has unless it gives one
+    over.limits = replaced(over.limits, min_altitude=-MAX_COORDINATE_M, max_altitude=MAX_COORDINATE_M)
     return over, flat
 
 

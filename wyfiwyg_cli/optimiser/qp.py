@@ -32,7 +32,7 @@ from scipy.interpolate import CubicSpline, PchipInterpolator
 from wyfiwyg_cli.optimiser import model
 from wyfiwyg_cli.optimiser.budget import stage_count
 from wyfiwyg_cli.shotfile.polygons import POLYGON_SIDES, regular_polygon_halfplanes
-from wyfiwyg_cli.shotfile.types import Shot
+from wyfiwyg_cli.shotfile.types import MAX_COORDINATE_M, Shot
 
 GIMBAL_CENTRING = 1e-3  # relative to the orientation weight, per second
 
@@ -340,7 +340,10 @@ def build_qp(shot: Shot, times: np.ndarray | None = None, stages: int | None = N
     box_rows("gimbal yaw range", lay.x(node, model.PSI_G), n + 1, *veh.gimbal_yaw_range, t_node)
     box_rows("gimbal pitch range", lay.x(node, model.PHI_G), n + 1, *veh.gimbal_pitch_range, t_node)
     lim = shot.limits
-    box_rows("altitude band", lay.x(node, 2), n + 1, lim.min_altitude, lim.max_altitude, t_node)
+    if lim.min_altitude > -MAX_COORDINATE_M or lim.max_altitude < MAX_COORDINATE_M:
+        # Not the no band of a shot with a terrain model (no position is that far): its rows would also
+        # keep PIQP from taking the ground's rows on the same variables as bounds on them.
+        box_rows("altitude band", lay.x(node, 2), n + 1, lim.min_altitude, lim.max_altitude, t_node)
     x_ref = reference(shot, targets, lay, dt)
     if shot.terrain is not None:  # bounds around the reference path; ground.solve_above takes them again
         from wyfiwyg_cli.optimiser import ground
