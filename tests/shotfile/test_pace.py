@@ -91,3 +91,27 @@ def test_filled_in_pace_keeps_the_turn_inside_its_share_of_the_force(radius, seg
     assert np.all(thrust <= CRUISE_ACCEL_FRACTION * veh.max_horizontal_force / veh.mass * (1 + 1e-9))
     # the ends at rest leave time to speed up and slow down on top
     assert speed[0] < inner.max() * (1 + 1e-9) and speed[-1] < inner.max() * (1 + 1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=st.lists(st.tuples(st.floats(-30, 30), st.floats(-30, 30), st.floats(-5, 5)), min_size=1, max_size=12),
+       holds=st.lists(st.booleans(), min_size=13, max_size=13), profile=st.sampled_from(sorted(PROFILES)))
+def test_any_path_is_paced_no_faster_than_cruise_with_ramps_it_can_fly(steps, holds, profile):
+    """Random paths, holds here and there: every segment takes at least its length at cruise_speed, and
+    the keyframe speeds never ask to change speed faster than the planned acceleration allows."""
+    from wyfiwyg_cli.shotfile.pace import _keyframe_speeds
+
+    p = np.cumsum([[0.0, 0.0, 20.0], *steps], axis=0)
+    lines = [f"  - {{position: [{x:.3f}, {y:.3f}, {z:.3f}], heading: 0{', hold: 1' if h else ''}}}"
+             for (x, y, z), h in zip(p, holds, strict=False)]
+    shot = load_shot("any.yaml", f"version: 1\nvehicle: {profile}\nlimits: {{min_altitude: -100}}\n"
+                     "keyframes:\n" + "\n".join(lines) + "\n")
+    veh = shot.vehicle
+    q = np.array([k.position for k in shot.keyframes])
+    length = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    d = segment_nominal_durations(shot)
+    assert np.all(np.isfinite(d)) and np.all(d >= length / veh.cruise_speed * (1 - 1e-12))
+    accel = CRUISE_ACCEL_FRACTION * veh.max_horizontal_force / veh.mass
+    v = _keyframe_speeds(shot, np.full(len(q), veh.cruise_speed), length, accel)
+    assert v[0] == v[-1] == 0 and np.all(v <= veh.cruise_speed * (1 + 1e-12))
+    assert np.all(np.abs(np.diff(v**2)) <= 2 * accel * length * (1 + 1e-9) + 1e-12)

@@ -1,6 +1,6 @@
 """The pace of a segment without times: how long cruising it takes, the shot format's "missing times"
-rule. Cruising respects the turn the path makes at each keyframe (its lateral acceleration v^2 / r)
-and the speeding up from rest and slowing down to it, as well as the length and the camera's turns."""
+rule (docs/shot-format.md). Cruising slows for the turns the path makes (their lateral acceleration
+v^2 / r) and takes time to speed up from rest and to stop, besides the length and the camera's turns."""
 
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ from wyfiwyg_cli.shotfile.types import Shot
 
 # Of the vehicle's horizontal acceleration (max_horizontal_force / mass), the part a cruise pace plans
 # for, in a turn and from or to rest. The plan is not flown at the mean pace: it swings about it, most
-# where it starts from rest (the jerk cost spreads the speeding up over the neighbouring segments) and a
-# turn's acceleration grows with the square of the speed; at half the limit the bundled profiles'
-# untimed orbits keep a third of the force in hand (docs/shot-format.md, "Missing times").
+# where it starts from rest (the jerk cost spreads the speeding up over the segments that follow), and
+# a turn's acceleration grows with the square of the speed. At half, untimed 15 m orbits in 8 keyframes
+# use 44-83 % of the force on the five profiles (at distance / cruise_speed alone: 63-100 %, the limit
+# touched on three of them).
 CRUISE_ACCEL_FRACTION = 0.5
 
 
@@ -73,12 +74,15 @@ def segment_nominal_durations(shot: Shot) -> np.ndarray:
 def _keyframe_speeds(shot: Shot, speed: np.ndarray, length: np.ndarray, accel: float) -> np.ndarray:
     """Per keyframe, the speed the cruise passes it at: `speed` (its corner's, and no faster than the
     segments either side), 0 where the shot is at rest (a rest start or end, a hold), and no faster than
-    slowing down to a slower keyframe before or after at `accel` allows: v_i^2 <= v_j^2 + 2 accel
-    |s_i - s_j| along the path's length s (every pair at once: keyframes are few)."""
+    slowing down to a slower keyframe before or after at `accel` allows: v_i^2 = min over j of v_j^2 +
+    2 accel |s_i - s_j| along the path's length s, the keyframes before i and after it each a running
+    minimum."""
     kfs = shot.keyframes
     still = np.array([k.hold > 0 for k in kfs])
     still[0] |= shot.timing.start == "rest"
     still[-1] |= shot.timing.end == "rest"
     speed = np.where(still, 0.0, speed)
-    s = np.concatenate([[0.0], np.cumsum(length)])
-    return np.sqrt(np.min(speed[None, :] ** 2 + 2 * accel * np.abs(s[:, None] - s[None, :]), axis=1))
+    reach = 2 * accel * np.concatenate([[0.0], np.cumsum(length)])
+    before = np.minimum.accumulate(speed**2 - reach) + reach
+    after = np.minimum.accumulate((speed**2 + reach)[::-1])[::-1] - reach
+    return np.sqrt(np.maximum(np.minimum(before, after), 0.0))
