@@ -290,7 +290,7 @@ def test_a_leap_is_refused_even_where_the_checksum_is_right(tmp_path, monkeypatc
     data = tampered(text, lambda rows: with_row(rows, 199, 1, lambda v: str(int(v) + 300)), retag=True)
     tag = data.split(" ", 3)[2]
     texts = refused(tmp_path, monkeypatch, orbit, data, item_tag=tag)  # the mission made for it, too
-    assert "row 200 leaps 4 m in 0.10 s (1.1 m at most)" in texts[-1], texts
+    assert "row 200 leaps 4 m in 0.10 s (1.0 m at most)" in texts[-1], texts  # from orbit's peak speed (7.1 m/s)
 
 
 def test_a_truncated_file_is_not_flown(tmp_path, monkeypatch, orbit):
