@@ -18,6 +18,7 @@ from tests.recordings.test_recordings import SUFFIX, WRITERS, wrapped_deg
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.recordings.to_shot import turns
 from wyfiwyg_cli.shotfile.load import load_shot, unwrap_headings
+from wyfiwyg_cli.shotfile.pace import CRUISE_ACCEL_FRACTION
 
 
 def run(*args):
@@ -160,7 +161,10 @@ def test_litchi_mission_times_filled_in(tmp_path):
     shot = load_shot(tmp_path / "m.yaml")
     assert not any(k.time_given for k in shot.keyframes[1:])
     assert shot.keyframes[1].hold == pytest.approx(3.0)
-    assert shot.times[1] == pytest.approx(math.dist(enu[0], enu[1]) / shot.vehicle.cruise_speed, rel=0.01)
+    # filled in at cruise pace, from rest to the hold: with the time to speed up and to stop
+    veh = shot.vehicle
+    ramps = veh.cruise_speed / (CRUISE_ACCEL_FRACTION * veh.max_horizontal_force / veh.mass)
+    assert shot.times[1] == pytest.approx(math.dist(enu[0], enu[1]) / veh.cruise_speed + ramps, rel=0.01)
 
 
 @pytest.mark.parametrize(
