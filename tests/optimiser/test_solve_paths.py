@@ -1,6 +1,6 @@
 """Which solver takes which QP, where that was slow or failed: a long stretch without keyframes (two
 keyframes 1.5 km and 150 s apart failed in OSQP and PIQP alike, with or without terrain: PIQP's
-conditioned KKT factorisation stalled, see solver.PIQP_RETRY), and ground rounds whose floors bind."""
+conditioned KKT factorisation stalled, see solver.PIQP_STALLED), and ground rounds whose floors bind."""
 
 from __future__ import annotations
 

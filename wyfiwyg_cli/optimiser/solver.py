@@ -82,11 +82,16 @@ PIQP_SETTINGS = {"verbose": False, "eps_abs": 1e-7, "eps_rel": 1e-8, "max_iter":
                  "kkt_solver": "sparse_ldlt_cond"}
 # Tried first (PiqpSolver): the bundled shots' QPs need 9-18 iterations this way.
 PIQP_QUICK = {"preconditioner_iter": 0, "max_iter": 40}
-# Where the quick try runs out: PIQP's own equilibration, and the equality rows (the dynamics) left
-# unconditioned in the KKT system. A long stretch without keyframes (1.5 km in 150 s, 750-3 000
-# stages) stalls the conditioned factorisation: the dual residual stops at 1e-5 and the duality gap
-# at 1e-2, 200 iterations unsolved with or without the equilibration; this way 18-37 iterations.
-PIQP_RETRY = {"kkt_solver": "sparse_ldlt_ineq_cond"}
+# Where the quick try runs out with its barrier parameter mu already at its floor (the inequalities
+# settled, only the duality gap and the dual residual left), the conditioned factorisation has stalled:
+# on a long stretch without keyframes (two keyframes 1.5 km and 150 s apart, 750-3 000 stages) the dual
+# residual stops at 1e-5 and the gap at 1e-2 (mu 1e-15), unsolved in 200 iterations with or without
+# PIQP's equilibration. The retry then leaves the equality rows (the dynamics) unconditioned: 18-37
+# iterations. Elsewhere (mu 7e-3 to 18 where the quick try ran out) the equilibration alone, as before:
+# a keep-out round round a wall it cannot clear needs 144 iterations that way and is not solved in 200
+# with the equality rows unconditioned.
+STALLED_MU = 1e-12
+PIQP_STALLED = {"kkt_solver": "sparse_ldlt_ineq_cond"}
 
 
 class Solver:
@@ -324,7 +329,7 @@ class PiqpSolver:
         status = _native("piqp", self.solver.solve)
         if status == piqp.PIQP_MAX_ITER_REACHED and self.quick:
             self.quick = False
-            self.solver = self._setup(PIQP_RETRY)
+            self.solver = self._setup(PIQP_STALLED if self.solver.result.info.mu < STALLED_MU else {})
             status = _native("piqp", self.solver.solve)
         elapsed = time.perf_counter() - t0
         res = self.solver.result
