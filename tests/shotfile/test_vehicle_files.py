@@ -36,7 +36,7 @@ def test_a_profile_file_beside_the_shot_is_read_relative_to_the_shot(cwd):
     shot = load_shot("sub/shot.yaml")
     assert shot.vehicle.name == "slow" and shot.vehicle.max_horizontal_speed == 3
     assert shot.vehicle.mass == pytest.approx(0.895)  # the rest from base: mavic3
-    assert shot.times[-1] == pytest.approx(15.0)  # 30 m at its own cruise speed
+    assert 15.0 < shot.times[-1] < 16.5  # 30 m at its own cruise speed, with the speeding up and the stop
 
 
 def test_a_plan_records_the_vehicle_it_was_made_with(cwd):
