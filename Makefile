@@ -17,9 +17,11 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/wyfiwyg plan shots/*.yaml --out-dir out/plans
 
+# pytest-xdist workers: more than the cores, as the simulated flights still wait on their sockets.
+TEST_WORKERS ?= 4
 test: $(STAMP)
 	$(BIN)/python -m ruff check wyfiwyg_cli tests bench
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
 
 # Hostile input with many more hypothesis examples than `make test` draws (minutes; nightly).
 adversarial: $(STAMP)

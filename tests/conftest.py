@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -16,12 +17,34 @@ ROOT = TESTS.parent
 SHOTS_DIR = ROOT / "shots"
 BUNDLED = sorted(SHOTS_DIR.glob("*.yaml"))
 BOUND_FRACTION = 1e-3  # of each bound's range (CLI contract)
+# How many times faster than real time `fast_clock` runs the program's clock and the simulated vehicle.
+FAST_CLOCK_RATE = float(os.environ.get("WYFIWYG_TEST_CLOCK_RATE", "4"))
+
+
+def pytest_collection_modifyitems(items):
+    """The modules of the few longest tests (marked slow) first, each kept whole (module fixtures
+    live once): run in parallel, the rest fills in around them instead of one of them running alone
+    at the end."""
+    slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
+    items.sort(key=lambda item: item.path not in slow)
 
 
 @pytest.fixture(autouse=True)
 def _own_state_dir(tmp_path, monkeypatch):
     """fly's parameter record lives in $XDG_STATE_HOME: never the user's own during tests."""
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+
+
+@pytest.fixture
+def fast_clock():
+    """The simulated vehicle (tests/mav_peer.py) and the program flying it on one clock that runs
+    FAST_CLOCK_RATE times real time (wyfiwyg_cli/base/clock.py): every timeout, link-loss limit and
+    rate is still met or missed in that clock's seconds; a 10 s flight takes 10 / FAST_CLOCK_RATE s."""
+    from wyfiwyg_cli.base import clock
+
+    clock.set_rate(FAST_CLOCK_RATE)
+    yield FAST_CLOCK_RATE
+    clock.set_rate(1.0)
 
 
 @pytest.fixture

@@ -1,5 +1,6 @@
 """A simulated vehicle for the tests: pymavlink on loopback UDP (or a pseudo-terminal, as a serial
-telemetry radio) in a thread.
+telemetry radio) in a thread, on the program's clock (wyfiwyg_cli.base.clock: the tests' `fast_clock`
+runs it and this vehicle faster than real time).
 
 It sends heartbeats and positions, answers HOME_POSITION / GPS_GLOBAL_ORIGIN requests, params and
 commands, speaks the mission protocol (upload and download, MISSION and FENCE) with injectable
@@ -13,9 +14,9 @@ import os
 import select
 import socket
 import threading
-import time
 from dataclasses import dataclass, field
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.mavlink.link import mavutil
 
 ARDUPILOT, PX4 = 3, 12
@@ -122,7 +123,7 @@ class Peer:
         # local position later (seconds after the peer starts; inf: never).
         self.origin_after = origin_after
         self.position_after = position_after
-        self.boot = time.monotonic()
+        self.boot = clock.monotonic()
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
         self.gimbal: list[Record] = []
@@ -157,11 +158,11 @@ class Peer:
     # ---- what the tests read
     def wait_until(self, condition, timeout: float = 1.0) -> bool:
         """UDP is asynchronous: let the peer's thread catch up with what was just sent."""
-        deadline = time.monotonic() + timeout
+        deadline = clock.monotonic() + timeout
         while not condition():
-            if time.monotonic() > deadline:
+            if clock.monotonic() > deadline:
                 return False
-            time.sleep(0.005)
+            clock.sleep(0.005)
         return True
 
     def modes(self) -> list[int]:
@@ -188,13 +189,13 @@ class Peer:
         return self._after(self.faults.silent_after, now)
 
     def _ready(self, after: float) -> bool:
-        return time.monotonic() - self.boot >= after
+        return clock.monotonic() - self.boot >= after
 
     def _run(self) -> None:
         boot = self.boot
         next_hb = next_pos = 0.0
         while not self._stop.is_set():
-            now = time.monotonic()
+            now = clock.monotonic()
             silent = self._silent(now)
             if self._after(self.faults.mode_change_after, now):
                 self.custom_mode = self.faults.mode_change_to

@@ -75,6 +75,8 @@ def test_ctrl_c_during_plan_leaves_the_old_plan_and_exits_130(shot, tmp_path, af
     code, took, stdout, stderr = interrupt(start(["plan", shot, "-o", out, "--json"], tmp_path), after)
     if code == 0:
         pytest.skip(f"the plan finished within {after} s on this machine")
+    if "init_import_site" in stderr:  # a loaded machine: Python itself was still starting, none of ours ran
+        pytest.skip(f"the interpreter was not up within {after} s on this machine")
     assert code in SIGINT_CODES, stderr
     assert took < 3.0  # at once, not after the solve
     # what is there is the old plan, or (a signal just after the rename) the whole new one: never half

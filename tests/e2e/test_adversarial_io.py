@@ -526,6 +526,7 @@ scene:
 """
 
 
+@pytest.mark.usefixtures("fast_clock")
 def test_a_vehicle_under_a_ground_standing_object_is_refused_saying_so(tmp_path):
     from tests.mav_peer import Peer
     from tests.mavlink.test_fly import run

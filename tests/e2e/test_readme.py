@@ -26,6 +26,9 @@ RUN = ("sh", "python")
 # Shell and Python under another name would never run: a block of commands is ```sh or ```python.
 UNRUN_ALIASES = ("bash", "shell", "zsh", "py", "python3")
 BIN = Path(sys.executable).parent
+# A document's blocks run in order in one folder, and the last test reads what they all left: the
+# module runs in one pytest-xdist worker.
+pytestmark = pytest.mark.xdist_group("documented-commands")
 
 
 def _name(doc: Path) -> str:
@@ -46,7 +49,9 @@ def _blocks():
     for doc in DOCUMENTS:
         for lang, kind, reason, code, line in _fences(doc):
             if lang in RUN:
-                yield pytest.param(_name(doc), kind, reason, lang, code, id=f"{_name(doc)}:{line}")
+                # Whole commands in subprocesses: among the longest tests.
+                yield pytest.param(_name(doc), kind, reason, lang, code, id=f"{_name(doc)}:{line}",
+                                   marks=pytest.mark.slow)
 
 
 @pytest.fixture(scope="module")

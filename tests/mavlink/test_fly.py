@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-import time
 
 import numpy as np
 import pymap3d
@@ -13,6 +12,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.mav_peer import PX4, Faults, Peer
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.cli import app
@@ -26,7 +26,7 @@ from wyfiwyg_cli.optimiser.trajectory import GRAVITY, Trajectory
 from wyfiwyg_cli.shotfile.types import Limits
 from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
-pytestmark = pytest.mark.timeout(30)
+pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(30)]
 EKF = (47.3977, 8.5456, 488.0)
 VEHICLE = PROFILES["default"]
 
@@ -446,11 +446,13 @@ def test_endurance_counts_the_approach_and_the_return():
 
 
 def test_fly_waits_for_a_vehicle_getting_ready_and_says_for_what(shot_file):
-    with Peer(position=(0.0, 0.0, -10.0), origin_after=0.6, position_after=1.5) as peer:
+    # Long enough that the first round of requests, slower in clock seconds on the fast clock, asks
+    # before the origin is there.
+    with Peer(position=(0.0, 0.0, -10.0), origin_after=2.0, position_after=4.0) as peer:
         r = run(shot_file, "--connect", peer.url, "--mode", "mission", "--ready-timeout", "20")
-        waited = time.monotonic() - peer.boot
+        waited = clock.monotonic() - peer.boot
     assert r.exit_code == 0, r.stderr
-    assert waited >= 1.5
+    assert waited >= 4.0
     lines = [ln for ln in r.stderr.splitlines() if ln.startswith("waiting for the vehicle")]
     assert "EKF origin (GPS_GLOBAL_ORIGIN)" in lines[0] and "LOCAL_POSITION_NED" in lines[0]
     assert any("EKF origin" not in ln and "HOME_POSITION" in ln for ln in lines[1:])

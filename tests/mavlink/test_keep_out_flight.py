@@ -17,7 +17,7 @@ from wyfiwyg_cli.shotfile.load import load_shot
 from wyfiwyg_cli.shotfile.types import SceneObject
 from wyfiwyg_cli.shotfile.vehicle import PROFILES
 
-pytestmark = pytest.mark.timeout(60)
+pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(60)]
 EKF = (47.3977, 8.5456, 488.0)
 VEHICLE = PROFILES["default"]
 

@@ -19,7 +19,7 @@ from wyfiwyg_cli.mavlink.state import survey
 from wyfiwyg_cli.optimiser.planner import plan_shot
 from wyfiwyg_cli.shotfile.load import load_shot
 
-pytestmark = pytest.mark.timeout(60)
+pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(60)]
 SCRIPTING = {"SCR_ENABLE": 1.0}
 
 

@@ -34,7 +34,8 @@ from wyfiwyg_cli.mission.items import FRAME_GLOBAL_RELATIVE_ALT
 from wyfiwyg_cli.shotfile.load import load_shot
 from wyfiwyg_cli.shotfile.types import Limits
 
-pytestmark = pytest.mark.timeout(20)
+# The timeout is a hang guard: several exports simulate ArduPilot's engine, slow on a loaded machine.
+pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(60)]
 FAST = mp.Timeouts(default=0.15, item=0.05, retries=5)
 LIMITS = Limits(min_altitude=5.0, max_altitude=60.0,
                 fence=np.array([[-20.0, -20.0], [50.0, -20.0], [50.0, 50.0], [-20.0, 50.0]]),

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import math
-import time
 from pathlib import Path
 
 import typer
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.commands._common import (
     err,
     force_large_option,
@@ -126,7 +126,7 @@ def command(
 
     from wyfiwyg_cli.mavlink.link import connect as open_link
 
-    ready_deadline = time.monotonic() + ready_timeout
+    ready_deadline = clock.monotonic() + ready_timeout
     link = open_link(connect, baud=baud, timeout=ready_timeout)
     with contextlib.ExitStack() as stack:
         stack.callback(link.close)
@@ -171,7 +171,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
             "setting SCR_ENABLE 1 for this flight (restored after it) and rebooting the autopilot "
             "(--waypoints flies a waypoint mission instead)")
         enabled = enable_scripting(link, record, ready_timeout)
-        info = survey(link, result.shot.origin, ready_deadline=time.monotonic() + ready_timeout,
+        info = survey(link, result.shot.origin, ready_deadline=clock.monotonic() + ready_timeout,
                       on_wait=_Waiting(ready_timeout))
     prepared = prepare(result, options, link.firmware, info)
     report = _report(result, prepared, options, dry_run=False)

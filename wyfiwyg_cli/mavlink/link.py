@@ -6,12 +6,11 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import select
 import struct
 import sys
-import time
 from dataclasses import dataclass, field
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import InputError, LinkError
 
 GCS_HEARTBEAT_PERIOD = 1.0
@@ -80,6 +79,7 @@ class Link:
     last_heartbeat: float = 0.0
     heartbeat: object = None
     latest: dict = field(default_factory=dict)  # message type -> last message from the vehicle
+    received: dict = field(default_factory=dict)  # message type -> clock.monotonic() when `latest` came
     _last_gcs_heartbeat: float = 0.0
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
     url: str = ""  # what connect() opened, for reopen()
@@ -102,7 +102,7 @@ class Link:
         self.conn.close()
         fresh = connect(self.url, self.baud, timeout)
         self.conn, self.heartbeat, self.last_heartbeat = fresh.conn, fresh.heartbeat, fresh.last_heartbeat
-        self.latest = dict(fresh.latest)
+        self.latest, self.received = dict(fresh.latest), dict(fresh.received)
         if self._tlog is not None:
             self.record(self._tlog)
 
@@ -115,10 +115,10 @@ class Link:
 
     def _log(self, msg) -> None:
         if self._tlog is not None:
-            self._tlog.write(struct.pack(">Q", int(time.time() * 1e6) & ~3) + msg.get_msgbuf())
+            self._tlog.write(struct.pack(">Q", int(clock.time() * 1e6) & ~3) + msg.get_msgbuf())
 
     def send_gcs_heartbeat(self, force: bool = False) -> None:
-        now = time.monotonic()
+        now = clock.monotonic()
         if force or now - self._last_gcs_heartbeat >= GCS_HEARTBEAT_PERIOD:
             self.mav.heartbeat_send(6, 8, 0, 0, 4)  # MAV_TYPE_GCS, MAV_AUTOPILOT_INVALID, MAV_STATE_ACTIVE
             self._last_gcs_heartbeat = now
@@ -132,8 +132,9 @@ class Link:
             if msg.type in _NOT_A_VEHICLE or msg.autopilot == 8:
                 return
             self.heartbeat = msg
-            self.last_heartbeat = time.monotonic()
+            self.last_heartbeat = clock.monotonic()
         self.latest[kind] = msg
+        self.received[kind] = clock.monotonic()
 
     def poll(self):
         """One message from the vehicle if one is waiting, else None (never blocks)."""
@@ -153,14 +154,14 @@ class Link:
         """The next message of one of `types` from the vehicle (matching `condition`) within `timeout`
         seconds, or None. Messages of other types are noted (heartbeat, positions) and skipped."""
         types = {types} if isinstance(types, str) else set(types)
-        deadline = time.monotonic() + max(0.0, timeout)
+        deadline = clock.monotonic() + max(0.0, timeout)
         while True:
             msg = self.poll()
             if msg is not None:
                 if msg.get_type() in types and (condition is None or condition(msg)):
                     return msg
                 continue
-            remaining = deadline - time.monotonic()
+            remaining = deadline - clock.monotonic()
             if remaining <= 0:
                 return None
             self.wait_readable(remaining)
@@ -168,12 +169,9 @@ class Link:
     def wait_readable(self, timeout: float) -> None:
         fd = getattr(self.conn, "fd", None)
         if fd is None:
-            time.sleep(min(timeout, 0.01))
+            clock.sleep(min(timeout, 0.01))
             return
-        try:
-            select.select([fd], [], [], timeout)
-        except (OSError, ValueError):
-            time.sleep(min(timeout, 0.01))
+        clock.wait_readable(fd, timeout)
 
     def drain(self) -> None:
         while self.poll() is not None:
@@ -232,13 +230,13 @@ def connect(url: str, baud: int | None = None, timeout: float = 10.0, source_sys
     except Exception as exc:  # noqa: BLE001 - pymavlink raises bare OSError/SerialException/...
         raise LinkError(f"{url}: cannot open the connection: {exc}") from exc
     link = Link(conn, url=url, baud=baud)
-    deadline = time.monotonic() + timeout
+    deadline = clock.monotonic() + timeout
     try:
-        while time.monotonic() < deadline:
+        while clock.monotonic() < deadline:
             link.send_gcs_heartbeat()
             msg = conn.recv_msg()
             if msg is None:
-                link.wait_readable(min(0.1, max(0.0, deadline - time.monotonic())))
+                link.wait_readable(min(0.1, max(0.0, deadline - clock.monotonic())))
                 continue
             if msg.get_type() == "HEARTBEAT" and msg.type not in _NOT_A_VEHICLE and msg.autopilot != 8:
                 link.target_system = msg.get_srcSystem()

@@ -8,9 +8,9 @@ MISSION_REQUEST (ArduCopter does, during uploads) are answered with MISSION_ITEM
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.mission.items import FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT, FRAME_MISSION, MissionItem
 
@@ -232,7 +232,7 @@ def compare(sent: list[MissionItem], stored: list[MissionItem], firmware: str,
 def upload_verified(link, items: list[MissionItem], mission_type: int = MISSION,
                     timeouts: Timeouts = Timeouts()) -> float:
     """Upload, read back and compare; returns the seconds it took. Raises LinkError on any mismatch."""
-    start = time.monotonic()
+    start = clock.monotonic()
     upload(link, items, mission_type, timeouts)
     stored = download(link, mission_type, timeouts)
     problems = compare(items, stored, link.firmware, mission_type)
@@ -240,4 +240,4 @@ def upload_verified(link, items: list[MissionItem], mission_type: int = MISSION,
         kind = TYPE_NAMES.get(mission_type, str(mission_type))
         raise LinkError(f"{kind} read back differs from what was sent", problems=[
             f"{kind} read back differs from what was sent:", *problems])
-    return time.monotonic() - start
+    return clock.monotonic() - start

@@ -10,8 +10,8 @@ on a board's SD card; SITL uses ./scripts beside it, which MAVFTP calls /scripts
 from __future__ import annotations
 
 import io
-import time
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 
 SCRIPT_DIRS = ("/APM/scripts", "/scripts")
@@ -56,13 +56,13 @@ def _put(link, path: str, data: bytes) -> None:
             ret = ftp.process_ftp_reply("CreateFile", timeout=FTP_TIMEOUT_S)
         if ret.error_code != 0:
             problem = f"could not write it ({ret.operation_name}: {getattr(ret.error_code, 'name', ret.error_code)})"
-            time.sleep(FTP_RETRY_S)
+            clock.sleep(FTP_RETRY_S)
             continue
         back = _ftp(link).read(path, len(data))
         if back is not None and bytes(back) == data:
             return
         problem = f"read back {'nothing' if back is None else f'{len(back)} bytes that differ'} of {len(data)}"
-        time.sleep(FTP_RETRY_S)
+        clock.sleep(FTP_RETRY_S)
     raise LinkError(f"{path} on the vehicle by MAVLink FTP: {problem}, {FTP_ATTEMPTS} times")
 
 
@@ -70,7 +70,7 @@ def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT
     """Write `files` (name -> text) to the vehicle's scripts folder, restart its scripts and wait for
     ours to report `tag` ready (the script says so only once the file checks out against its tag).
     Raises LinkError naming what failed. Returns what was done."""
-    started = time.monotonic()
+    started = clock.monotonic()
     ftp = _ftp(link)
     folder = _scripts_dir(ftp)
     size = 0
@@ -98,7 +98,7 @@ def load(link, files: dict[str, str], tag: str, timeout_s: float = READY_TIMEOUT
                         f"its scripts{heard}: scripting may need SCR_ENABLE 1 and a reboot, or more memory "
                         f"(SCR_HEAP_SIZE)")
     return {"onboard_folder": folder, "onboard_bytes": size, "onboard_tag": tag,
-            "onboard_load_s": round(time.monotonic() - started, 3)}
+            "onboard_load_s": round(clock.monotonic() - started, 3)}
 
 
 def wants_scripting(options, link, info) -> bool:
@@ -118,6 +118,6 @@ def enable_scripting(link, record, timeout_s: float) -> dict[str, tuple[float, f
 
     changed = params.apply(link, {SCRIPTING_PARAM: 1.0}, record)
     link.require(MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, (1,), what="rebooting the autopilot")
-    time.sleep(REBOOT_QUIET_S)
+    clock.sleep(REBOOT_QUIET_S)
     link.reopen(timeout_s)
     return changed

@@ -9,11 +9,11 @@ projection (mavlink/projection.py). Nothing is assumed.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic, geodetic_to_enu
 from wyfiwyg_cli.mavlink.projection import from_north_east, to_north_east
@@ -178,12 +178,12 @@ def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None):
     again for what is missing every second and telling `on_wait(missing, waited_s)` what it waits
     for. Returns (frame, home, position_enu), None for what never came; a vehicle that reports its home but never
     its EKF origin is placed through its home."""
-    start = time.monotonic()
+    start = clock.monotonic()
     ekf = home_msg = None
     position = None
     last_streams = -STREAM_REQUEST_PERIOD_S
     while True:
-        now = time.monotonic()
+        now = clock.monotonic()
         if now - last_streams >= STREAM_REQUEST_PERIOD_S:
             request_streams(link, 0.2)
             last_streams = now
@@ -195,12 +195,12 @@ def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None):
         if frame is not None and position is None:
             position = current_position(link, frame, 0.3)
         missing = _missing(frame, home_msg, position)
-        if not missing or time.monotonic() >= deadline:
+        if not missing or clock.monotonic() >= deadline:
             home = _origin_of(home_msg) if home_msg is not None else None
             return frame, home, position
         if on_wait is not None:
-            on_wait(missing, time.monotonic() - start)
-        link.recv("HEARTBEAT", min(READY_POLL_S, max(0.0, deadline - time.monotonic())))
+            on_wait(missing, clock.monotonic() - start)
+        link.recv("HEARTBEAT", min(READY_POLL_S, max(0.0, deadline - clock.monotonic())))
 
 
 def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | None = None,
@@ -208,10 +208,10 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
     """Everything preflight needs from the vehicle: first what it must report (waiting for a vehicle
     that is still getting ready until `ready_deadline`, by default `timeout` from now), then its
     parameters, each bounded by `timeout`."""
-    started = time.monotonic()
+    started = clock.monotonic()
     deadline = started + timeout if ready_deadline is None else ready_deadline
     frame, home, position = wait_until_ready(link, origin, deadline, on_wait)
-    waited = time.monotonic() - started
+    waited = clock.monotonic() - started
     limits = {}
     for name, (kind, scale) in SPEED_PARAMS.get(link.firmware, {}).items():
         value = read_param(link, name, timeout=min(timeout, 0.5))

@@ -11,11 +11,11 @@ late tick is skipped rather than sent late, so the vehicle is always told where 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import enu_to_ned
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
@@ -94,20 +94,19 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
     sent = skipped = 0
     max_dist = lateness = 0.0
     last_progress = -1.0
-    t0 = time.monotonic()
-    wall0 = time.time()
+    t0 = clock.monotonic()
     k = 0
     while k < len(sp.t):
-        now = time.monotonic() - t0
+        now = clock.monotonic() - t0
         if now < sp.t[k]:
             link.recv((), sp.t[k] - now)
         else:
             due = int(np.searchsorted(sp.t, now, side="right")) - 1
             skipped += max(0, due - k)
             k = max(k, due)
-        late = time.monotonic() - t0 - sp.t[k]
+        late = clock.monotonic() - t0 - sp.t[k]
         lateness = max(lateness, late)
-        boot_ms = int((time.monotonic() - t0) * 1000) & 0xFFFFFFFF
+        boot_ms = int((clock.monotonic() - t0) * 1000) & 0xFFFFFFFF
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
@@ -116,7 +115,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         sent += 1
         link.send_gcs_heartbeat()
         link.drain()
-        mono = time.monotonic()
+        mono = clock.monotonic()
         if mono - link.last_heartbeat > options.link_timeout_s:
             raise LinkLost(f"link lost: no heartbeat from the vehicle for {mono - link.last_heartbeat:.1f} s "
                            f"(limit {options.link_timeout_s:g} s) at t = {sp.t[k]:.1f} s")
@@ -127,8 +126,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
                                     f"t = {sp.t[k]:.1f} s: someone else has control, streaming stopped")
             in_mode = in_mode or now_mode == expected
         position = link.latest.get("LOCAL_POSITION_NED")
-        # pymavlink stamps messages with the wall clock on receipt.
-        age = time.time() - getattr(position, "_timestamp", wall0)
+        age = clock.monotonic() - link.received.get("LOCAL_POSITION_NED", t0)
         if age > options.link_timeout_s:
             raise LinkLost(f"no position from the vehicle for {age:.1f} s (limit {options.link_timeout_s:g} s) "
                            f"at t = {sp.t[k]:.1f} s: cannot watch the corridor")
@@ -146,7 +144,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         k += 1
         if until is not None and until():
             break
-    elapsed = time.monotonic() - t0
+    elapsed = clock.monotonic() - t0
     rate = (sent - 1) / elapsed if sent > 1 and elapsed > 0 else 0.0
     return StreamReport(sent, skipped, elapsed, rate, max_dist, 1000 * lateness)
 
@@ -158,10 +156,10 @@ def _distance_to_plan(msg, ned: np.ndarray, k: int, window: int) -> float:
 
 
 def _wait_armed(link, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    deadline = clock.monotonic() + timeout
+    while clock.monotonic() < deadline:
         link.send_gcs_heartbeat()
-        if link.recv("HEARTBEAT", min(0.5, deadline - time.monotonic())) is not None and link.armed:
+        if link.recv("HEARTBEAT", min(0.5, deadline - clock.monotonic())) is not None and link.armed:
             return
     raise LinkError(f"the vehicle did not report armed within {timeout:g} s")
 
@@ -170,8 +168,8 @@ def _take_off(link, altitude: float, climb_speed: float) -> None:
     """ArduCopter GUIDED: arm, NAV_TAKEOFF, wait (bounded) until near the altitude."""
     link.require(CMD_TAKEOFF, (0, 0, 0, math.nan, 0, 0, altitude), what="NAV_TAKEOFF")
     timeout = 10.0 + 2.0 * altitude / climb_speed
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    deadline = clock.monotonic() + timeout
+    while clock.monotonic() < deadline:
         link.send_gcs_heartbeat()
         msg = link.recv("GLOBAL_POSITION_INT", 0.5)
         if msg is not None and msg.relative_alt >= 0.9 * altitude * 1000:
@@ -183,13 +181,13 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
                        retries: int = 3) -> None:
     """COMMAND_LONG while the setpoints keep flowing: PX4 leaves OFFBOARD as soon as they pause."""
     for attempt in range(retries + 1):
-        sent_at = time.time()
+        sent_at = clock.monotonic()
         link.mav.command_long_send(link.target_system, link.target_component, command, attempt,
                                    *params, *([0.0] * (7 - len(params))))
 
         def acked(sent_at=sent_at):
             ack = link.latest.get("COMMAND_ACK")
-            return ack is not None and ack.command == command and ack._timestamp >= sent_at
+            return ack is not None and ack.command == command and link.received["COMMAND_ACK"] >= sent_at
 
         stream(link, hold_here(1.0), frame, options, until=acked)
         if acked():

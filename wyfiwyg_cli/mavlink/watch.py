@@ -8,10 +8,9 @@ after the last waypoint is the autopilot's own.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.export.mavlink_items import NAV_SCRIPT_TIME, NAV_WAYPOINT
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
@@ -60,19 +59,18 @@ def watch_mission(link, frame, path: np.ndarray, last_seq: int, expected_s: floa
     caller holds) or PilotTookOver. Returns what was seen."""
     mode = MISSION_MODE[link.firmware]
     expected_mode = custom_mode(link.firmware, mode)
-    t0 = time.monotonic()
-    wall0 = time.time()
+    t0 = clock.monotonic()
     limit_s = OVERRUN_FACTOR * expected_s + OVERRUN_S
     in_mode = False
     max_dist = 0.0
     last_progress = -1.0
     while True:
         msg = link.recv("MISSION_ITEM_REACHED", 0.1)
-        elapsed = time.monotonic() - t0
+        elapsed = clock.monotonic() - t0
         if msg is not None and msg.seq >= last_seq:
             return {"mission_s": round(elapsed, 3), "max_distance_to_plan_m": round(max_dist, 3)}
         link.send_gcs_heartbeat()
-        silence = time.monotonic() - link.last_heartbeat
+        silence = clock.monotonic() - link.last_heartbeat
         if silence > link_timeout_s:
             raise LinkLost(f"link lost: no heartbeat from the vehicle for {silence:.1f} s (limit "
                            f"{link_timeout_s:g} s) at t = {elapsed:.1f} s of the mission")
@@ -85,8 +83,7 @@ def watch_mission(link, frame, path: np.ndarray, last_seq: int, expected_s: floa
         if not in_mode and elapsed > MODE_GRACE_S:
             raise LinkError(f"the vehicle did not enter {mode} within {MODE_GRACE_S:g} s of MISSION_START")
         position = link.latest.get("LOCAL_POSITION_NED")
-        # pymavlink stamps messages with the wall clock on receipt.
-        age = time.time() - getattr(position, "_timestamp", wall0)
+        age = clock.monotonic() - link.received.get("LOCAL_POSITION_NED", t0)
         if age > link_timeout_s:
             raise LinkLost(f"no position from the vehicle for {age:.1f} s (limit {link_timeout_s:g} s): "
                            "cannot watch the corridor")
