@@ -118,6 +118,7 @@ def test_px4_mission_has_no_condition_yaw(files):
     assert json.loads(out.read_text())["geoFence"]["polygons"]
 
 
+@pytest.mark.slow
 def test_ardupilot_export_predicts_the_flight_for_the_given_parameters(tmp_path):
     """ArduCopter's default WPNAV_JERK of 1 m/s^3 cannot keep an orbit's pace; the parameters the
     export suggests can, on the engine model (fly sets them itself)."""

@@ -53,6 +53,7 @@ def test_straight_legs_that_would_clip_a_corner_get_the_waypoints_that_keep_the_
     assert kept.within_tolerance and kept.count <= plain.count + 3
 
 
+@pytest.mark.slow
 def test_an_ardupilot_mission_keeps_it_as_its_engine_flies(corner):
     traj, box = corner
     tuned = tune(traj, 1.0, 3.0, objects=[box])

@@ -47,6 +47,7 @@ def test_plan_to_stdout_with_its_table_on_stderr(cwd):
     assert r.exit_code == 2 and "both would be written to stdout" in r.stderr
 
 
+@pytest.mark.slow
 def test_export_to_stdout_reads_a_plan_from_stdin(cwd):
     plan = run_cli("plan", REVEAL, "-o", "-").stdout
     from typer.testing import CliRunner

@@ -117,6 +117,7 @@ def test_validate_warns_once_and_plan_uses_the_simplified_fence_everywhere(tmp_p
     assert len(items) == MAX_FENCE_SIDES
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(150)
 def test_a_fence_of_10000_vertices_plans_inside_it(tmp_path):
     circle = _ellipse(10_000, 100.0, 100.0, 0.0)
