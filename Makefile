@@ -17,11 +17,12 @@ setup: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/wyfiwyg plan shots/*.yaml --out-dir out/plans
 
-# pytest-xdist workers: more than the cores, as the simulated flights still wait on their sockets.
+# pytest-xdist workers: more than the cores, as the simulated flights still wait on their sockets. Each
+# test file runs whole in one worker: its module fixtures are made once, the documented commands run in order.
 TEST_WORKERS ?= 4
 test: $(STAMP)
 	$(BIN)/python -m ruff check wyfiwyg_cli tests bench
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # Hostile input with many more hypothesis examples than `make test` draws (minutes; nightly).
 adversarial: $(STAMP)

@@ -22,9 +22,9 @@ FAST_CLOCK_RATE = float(os.environ.get("WYFIWYG_TEST_CLOCK_RATE", "4"))
 
 
 def pytest_collection_modifyitems(items):
-    """The modules of the few longest tests (marked slow) first, each kept whole (module fixtures
-    live once): run in parallel, the rest fills in around them instead of one of them running alone
-    at the end."""
+    """The files of the few longest tests (marked slow) first, each kept whole (module fixtures live
+    once; `make test` gives each file to one pytest-xdist worker): the rest fills in around them
+    instead of one of them running alone at the end."""
     slow = {item.path for item in items if item.get_closest_marker("slow") is not None}
     items.sort(key=lambda item: item.path not in slow)
 

@@ -26,9 +26,6 @@ RUN = ("sh", "python")
 # Shell and Python under another name would never run: a block of commands is ```sh or ```python.
 UNRUN_ALIASES = ("bash", "shell", "zsh", "py", "python3")
 BIN = Path(sys.executable).parent
-# A document's blocks run in order in one folder, and the last test reads what they all left: the
-# module runs in one pytest-xdist worker.
-pytestmark = pytest.mark.xdist_group("documented-commands")
 
 
 def _name(doc: Path) -> str:
