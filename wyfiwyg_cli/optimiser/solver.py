@@ -194,6 +194,7 @@ def _native(what: str, fn, *args, **kwargs):
     printed; otherwise its prints are logged at debug level (the CLI shows them with --debug)."""
     from wyfiwyg_cli.base.interrupt import in_worker, native_output
 
+    printed: list[str] = []  # a Ctrl-C while native_output is entered must stay a Ctrl-C
     try:
         with native_output() as printed:
             return in_worker(fn, *args, **kwargs)
