@@ -172,7 +172,7 @@ def in_worker(fn, *args, **kwargs):
             if waiting[0]:
                 signal.pthread_kill(main_id, signal.SIGUSR1)
 
-    old_mask = None
+    old_mask = worker = None
     try:
         # SIGINT is held back even when ignored: OSQP would install its handler and take it. Blocked
         # inside the try: an interrupt that comes just before must still find the mask restored.
@@ -190,12 +190,15 @@ def in_worker(fn, *args, **kwargs):
         with lock:
             waiting[0] = False
         if got in (signal.SIGTERM, signal.SIGINT):
-            abandon(worker)
             taken(got)
             raise Terminated() if got == signal.SIGTERM else KeyboardInterrupt
     finally:
         with lock:
             waiting[0] = False
+        if not box and worker is not None:
+            # Left before fn returned, by an interrupt taken here or raised by Python's handler: fn may
+            # be in native code still, which the interpreter's finalisation must not unwind (leave()).
+            abandon(worker)
         if old_mask is not None:
             signal.sigtimedwait({signal.SIGUSR1}, 0)  # a wake-up sent as we left must not fire later
             signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
