@@ -46,7 +46,9 @@ def _blocks():
     for doc in DOCUMENTS:
         for lang, kind, reason, code, line in _fences(doc):
             if lang in RUN:
-                yield pytest.param(_name(doc), kind, reason, lang, code, id=f"{_name(doc)}:{line}")
+                # Whole commands in subprocesses: among the longest tests.
+                yield pytest.param(_name(doc), kind, reason, lang, code, id=f"{_name(doc)}:{line}",
+                                   marks=pytest.mark.slow)
 
 
 @pytest.fixture(scope="module")

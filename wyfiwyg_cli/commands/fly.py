@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import contextlib
 import math
-import time
 from pathlib import Path
 
 import typer
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.commands._common import (
     complete_shot_or_plan,
     err,
@@ -132,7 +132,7 @@ def command(
 
     from wyfiwyg_cli.mavlink.link import connect as open_link
 
-    ready_deadline = time.monotonic() + ready_timeout
+    ready_deadline = clock.monotonic() + ready_timeout
     link = open_link(connect, baud=baud, timeout=ready_timeout)
     with contextlib.ExitStack() as stack:
         stack.callback(link.close)
@@ -181,7 +181,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         enabled = enable_scripting(link, record, ready_timeout)
         if terrain is not None:
             terrain.start()  # a rebooted vehicle has forgotten the stream it was asked for
-        info = survey(link, result.shot.origin, ready_deadline=time.monotonic() + ready_timeout,
+        info = survey(link, result.shot.origin, ready_deadline=clock.monotonic() + ready_timeout,
                       on_wait=_Waiting(ready_timeout))
     prepared = prepare(result, options, link.firmware, info)
     if not prepared.failed:

@@ -22,11 +22,11 @@ from __future__ import annotations
 import collections
 import contextlib
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import InputError
 
 MSG_TERRAIN_REQUEST = 133
@@ -198,11 +198,11 @@ def wait_loaded(link, server: TerrainServer, points: list[CheckPoint], timeout: 
     keys = {(round(p.lat * 1e7), round(p.lon * 1e7)): p for p in points}
     have: set = set()
     pending = None
-    start = time.monotonic()
+    start = clock.monotonic()
     deadline = start + timeout
     last_check = -math.inf
     while True:
-        now = time.monotonic()
+        now = clock.monotonic()
         if now - last_check >= CHECK_PERIOD_S:
             for key in keys:
                 if key not in have:
@@ -221,8 +221,8 @@ def wait_loaded(link, server: TerrainServer, points: list[CheckPoint], timeout: 
                 if len(have) == len(keys) and pending == 0:
                     return Check(name, PASS, f"the vehicle holds the terrain model's ground at {len(keys)} points "
                                              f"of the flight ({server.sent} blocks sent, "
-                                             f"{time.monotonic() - start:.0f} s)")
-        if time.monotonic() >= deadline:
+                                             f"{clock.monotonic() - start:.0f} s)")
+        if clock.monotonic() >= deadline:
             break
     missing = [p.where for k, p in keys.items() if k not in have]
     words = f"after {timeout:g} s the vehicle has "
