@@ -9,6 +9,6 @@ vehicle: default
 limits: {ground_clearance: 12, max_above_ground: 100}
 keyframes:
   - {name: field, position: [0, 0], above_ground: 15, heading: 270, pitch: -5}
-  - {name: first rise, position: [-250, 40], above_ground: 30, heading: 280, pitch: -12, time: 30}
-  - {name: over the slope, position: [-600, 90], above_ground: 40, heading: 265, pitch: -20, time: 65}
-  - {name: crest view, position: [-950, 60], above_ground: 35, heading: 250, pitch: -8, time: 100}
+  - {name: first rise, position: [-250, 40], above_ground: 30, heading: 280, pitch: -12, time: 45}
+  - {name: over the slope, position: [-600, 90], above_ground: 40, heading: 265, pitch: -20, time: 95}
+  - {name: crest view, position: [-950, 60], above_ground: 35, heading: 250, pitch: -8, time: 145}

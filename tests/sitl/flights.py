@@ -219,7 +219,7 @@ name: west flat
 origin: {lat: -35.363261, lon: 149.165230, alt: 585}
 keyframes:
   - {position: [0, 0, 15], heading: 270}
-  - {position: [-1500, 0, 15], heading: 270, time: 135}
+  - {position: [-1500, 0, 15], heading: 270, time: 200}
 """
 TERRH_TOLERANCE_M = 3.0  # the vehicle's terrain heights against the model (whole metres every TERRAIN_SPACING)
 
