@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from tests import recording_files as rf
 from tests.conftest import BUNDLED, planned, run_cli
 from wyfiwyg_cli.base.errors import InputError
-from wyfiwyg_cli.optimiser import metrics, model
+from wyfiwyg_cli.optimiser import metrics, model, plan_check
 from wyfiwyg_cli.optimiser.plan_check import UNITS, PlanDamage
 from wyfiwyg_cli.optimiser.planfile import checked_plan_dict, load_plan
 from wyfiwyg_cli.optimiser.trajectory import Trajectory
@@ -59,11 +59,13 @@ def _edited(hop, edit):
 
 
 @pytest.mark.parametrize("name", [p.stem for p in BUNDLED])
-def test_every_bundled_plan_verifies_and_re_plans(name, tmp_path):
+def test_every_bundled_plan_verifies_and_re_plans(name, tmp_path, monkeypatch):
+    # hillside's 2 900 stages are beyond what a load re-plans; the comparison is what is tested here
+    monkeypatch.setattr(plan_check, "REPLAN_MAX_STAGES", 4000)
     path = tmp_path / f"{name}.plan.json"
     path.write_text(json.dumps(checked_plan_dict(planned(name))))
     back = load_plan(path)
-    assert back.notes == []  # re-planned and compared: every bundled shot is short enough
+    assert back.notes == []  # re-planned and compared
     assert np.allclose(back.trajectory.position, planned(name).trajectory.position, atol=1e-8)
 
 
