@@ -312,11 +312,14 @@ class Peer:
                     navs = [seq for seq, m in enumerate(self.missions[0]) if m.command == 16]
                     self.mav.mission_item_reached_send(max(navs, default=0))
                     self.mission_started = None
-                if now >= next_hb:
+                beat = now >= next_hb
+                if beat:
                     base = 1 | (128 if self.armed else 0)
                     self.mav.heartbeat_send(2, self.autopilot, base, self.custom_mode, 4)
                     next_hb = now + self.heartbeat_period
-                if (now >= next_pos and self._ready(self.position_after)
+                # A position with every heartbeat: a vehicle falling silent is then always heard last
+                # with a position, so that its silence is judged by its heartbeat, not by a race.
+                if ((beat or now >= next_pos) and self._ready(self.position_after)
                         and not self._after(self.faults.position_silent_after, now)):
                     x, y, z = self._reported(now)
                     self.mav.local_position_ned_send(int((now - boot) * 1000), x, y, z, 0, 0, 0)
