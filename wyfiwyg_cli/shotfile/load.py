@@ -204,6 +204,7 @@ def parse_shot(data, marks: Marks, *, resolve_times: bool = True, vehicle: str |
     return shot
 
 
+PAIRWISE_MAX = 256  # keyframes measured pair by pair; beyond, by their projections
 FLAT_NOTE_SPAN_M = 1000.0  # a shot wider than this without a terrain model is told the ground is flat
 GROUND_MARGIN_M = 1000.0  # around the keyframes and the take-off point: the approach, the return, overshoot
 
@@ -244,12 +245,23 @@ def _ground_around(path: str, origin: Origin, keyframes):
 _GROUNDS: dict = {}  # the last file's model, while its size and time stay (a Terrain is read-only)
 
 
+def _diameter(points: np.ndarray) -> float:
+    """The largest distance between two of `points` (n x 2). Beyond PAIRWISE_MAX points (an imported
+    flight's tens of thousands of keyframes, whose pair table would take gigabytes) the widest of
+    their projections on directions a degree apart: short of it by at most 1 - cos(0.5 deg), 4e-5."""
+    if len(points) <= PAIRWISE_MAX:
+        return float(np.max(np.linalg.norm(points[:, None] - points[None], axis=-1)))
+    angles = np.radians(np.arange(180.0))
+    along = (points - points.mean(axis=0)) @ np.stack([np.cos(angles), np.sin(angles)])
+    return float(np.max(along.max(axis=0) - along.min(axis=0)))
+
+
 def _flat_ground_note(slots) -> list[str]:
     """Without a model the ground is the take-off point's plane: say so where that is a long way."""
     en = np.array([k.position[:2] for k in slots if k is not None and np.all(np.isfinite(k.position[:2]))])
     if len(en) < 2:
         return []
-    span = float(np.max(np.linalg.norm(en[:, None] - en[None], axis=-1)))
+    span = _diameter(en)
     if span <= FLAT_NOTE_SPAN_M:
         return []
     return [Coded("flat-ground", f"the keyframes span {span / 1000:.1f} km and the shot has no terrain model: the "
