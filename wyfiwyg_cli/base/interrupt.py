@@ -117,12 +117,29 @@ def install() -> None:
 _IN_POOL = []  # set in a batch's worker process
 
 
+STOPPING = {signal.SIGINT, signal.SIGTERM}
+
+
+@contextlib.contextmanager
+def signals_held():
+    """Ctrl-C and SIGTERM held back while a pool forks its workers, and taken just after: one that came
+    during a fork would be raised in an at-fork callback (logging's lock release), where Python prints
+    and ignores it, and the batch would run to its end."""
+    signal.pthread_sigmask(signal.SIG_BLOCK, STOPPING)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOPPING)
+
+
 def worker_process_init() -> None:
     """A batch's worker process: Ctrl-C is for its parent to act on (it stops the pool and terminates
     the workers), SIGTERM raises Terminated in a job so that the worker cleans up, and ends an idle
-    worker quietly."""
+    worker quietly. Its handlers are set before the signals its parent held back while forking it are
+    let through."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _on_signal)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, STOPPING)
     _IN_POOL.append(True)
 
 

@@ -113,12 +113,13 @@ def run_jobs(jobs: list[PlanJob], workers: int) -> list[dict]:
         return results
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from wyfiwyg_cli.base.interrupt import pool_job, worker_process_init
+    from wyfiwyg_cli.base.interrupt import pool_job, signals_held, worker_process_init
 
     results: list[dict | None] = [None] * len(jobs)
     pool = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=worker_process_init)
     try:
-        futures = {pool.submit(pool_job, run_job, job): i for i, job in enumerate(jobs)}
+        with signals_held():  # the workers are forked by the first submit
+            futures = {pool.submit(pool_job, run_job, job): i for i, job in enumerate(jobs)}
         for count, fut in enumerate(as_completed(futures), 1):
             results[futures[fut]] = fut.result()
             done(count)
