@@ -25,7 +25,7 @@ from wyfiwyg_cli.shotfile.yamlmarks import Marks
 from wyfiwyg_cli.terrain.load import load_terrain
 from wyfiwyg_cli.terrain.model import Extent, Terrain
 
-pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(60)]
+pytestmark = pytest.mark.timeout(60)  # real time: its 2 s readiness limits leave the vehicle no slack at 4x
 TILE = ROOT / "shots" / "terrain" / "S36E149.hgt.zip"
 CMAC = (-35.363261, 149.165230, 584.0)
 NEAR_EDGE = (-35.0125, 149.165230, 739.2)  # 1.4 km south of the tile's north edge, on its ground
