@@ -81,7 +81,7 @@ def first_floors(shot, reference_east_north: np.ndarray) -> Floors:
 
 def height_above(shot, p: np.ndarray) -> np.ndarray:
     """How far ENU points (..., 3) are above the shot's terrain model, metres."""
-    return shot.ground_alt + p[..., 2] - shot.terrain.height(p[..., 0], p[..., 1])
+    return shot.terrain.above(p, shot.ground_alt)
 
 
 def clearance_along(shot, traj) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -78,7 +78,7 @@ def over_ground(rec: Recording, path, origin, takeoff_amsl: float, clearance: fl
 
     p = np.asarray(rec.position, float)
     terrain = load_terrain(path, origin, Extent.around(p[:, 0], p[:, 1], margin=MARGIN_M))
-    above = takeoff_amsl + p[:, 2] - terrain.height(p[:, 0], p[:, 1])
+    above = terrain.above(p, takeoff_amsl)
     judged = np.ones(len(p), bool)
     high = np.flatnonzero(above >= clearance)
     starts, ends = rec.on_ground

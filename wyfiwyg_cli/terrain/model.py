@@ -151,6 +151,12 @@ class Terrain:
         fx, fy, h00, h10, h01, h11 = self._cell(e, n)
         return _scalar((h00 * (1 - fx) + h10 * fx) * (1 - fy) + (h01 * (1 - fx) + h11 * fx) * fy)
 
+    def above(self, p, takeoff_amsl: float) -> np.ndarray:
+        """How far ENU points (..., 3), whose `up` is metres above a take-off point at `takeoff_amsl`
+        (m AMSL), are above this ground: `takeoff_amsl + up - height(e, n)`."""
+        p = np.asarray(p, float)
+        return takeoff_amsl + p[..., 2] - self.height(p[..., 0], p[..., 1])
+
     def gradient(self, e, n) -> tuple[np.ndarray, np.ndarray]:
         """(d height / d east, d height / d north), dimensionless: the exact derivative of the bilinear
         patch under each point (on a line between cells, the cell east or north of it)."""
