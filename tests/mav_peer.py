@@ -13,6 +13,7 @@ import math
 import os
 import select
 import socket
+import struct
 import threading
 from dataclasses import dataclass, field
 
@@ -34,7 +35,11 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                               **{f"SERVO{i}_FUNCTION": float({1: 33, 2: 34, 3: 35, 4: 36, 9: 7, 10: 6}.get(i, 0))
                                  for i in range(1, 17)}},
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
-                        "RTL_RETURN_ALT": 30.0}}
+                        "RTL_RETURN_ALT": 30.0, "COM_OBL_RC_ACT": 0, "NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0}}
+# PX4's integer parameters (MAV_PARAM_TYPE_INT32), whose bytes it packs into PARAM_VALUE's float field;
+# a PARAM_SET in the other type is refused (mavlink_parameters.cpp: "param types mismatch").
+PX4_INT_PARAMS = {"COM_OBL_RC_ACT", "NAV_RCL_ACT", "NAV_DLL_ACT", "MNT_MODE_IN", "MNT_MODE_OUT", "COM_RC_IN_MODE"}
+INT32, REAL32 = 6, 9
 
 # ArduPilot's AP_Mission::sanity_check_params: which params may be NaN (bit i = param i+1), per
 # command; any other NaN, and any infinity, is refused with MAV_MISSION_INVALID_PARAM1 + i.
@@ -425,14 +430,28 @@ class Peer:
         lat, lon, alt = self.ekf_origin
         return pymap3d.ned2geodetic(n, e, d, lat, lon, alt)
 
+    def _param_type(self, name: str) -> int:
+        return INT32 if self.autopilot == PX4 and name in PX4_INT_PARAMS else REAL32
+
+    def _send_param(self, name: str) -> None:
+        value, kind = float(self.params[name]), self._param_type(name)
+        if kind == INT32:
+            value = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        self.mav.param_value_send(name.encode(), value, kind, len(self.params), 0)
+
     def _on_PARAM_REQUEST_READ(self, msg, now) -> None:
-        name = msg.param_id
-        if name in self.params:
-            self.mav.param_value_send(name.encode(), float(self.params[name]), 9, len(self.params), 0)
+        if msg.param_id in self.params:
+            self._send_param(msg.param_id)
 
     def _on_PARAM_SET(self, msg, now) -> None:
-        self.params[msg.param_id] = msg.param_value
-        self.mav.param_value_send(msg.param_id.encode(), float(msg.param_value), 9, len(self.params), 0)
+        name, kind = msg.param_id, self._param_type(msg.param_id)
+        if msg.param_type != kind:
+            return  # PX4 answers with PARAM_ERROR, not PARAM_VALUE
+        value = msg.param_value
+        if kind == INT32:
+            value = struct.unpack("<i", struct.pack("<f", value))[0]
+        self.params[name] = value
+        self._send_param(name)
 
     def _on_SET_POSITION_TARGET_LOCAL_NED(self, msg, now) -> None:
         with self._lock:

@@ -83,6 +83,7 @@ class Link:
     # requests that must be answered all through a flight: mavlink/terrain.py)
     handlers: dict = field(default_factory=dict)
     received: dict = field(default_factory=dict)  # message type -> clock.monotonic() when `latest` came
+    param_types: dict = field(default_factory=dict)  # parameter name -> MAV_PARAM_TYPE, as the vehicle said
     _last_gcs_heartbeat: float = 0.0
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
     url: str = ""  # what connect() opened, for reopen()

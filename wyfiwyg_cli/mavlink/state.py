@@ -9,6 +9,7 @@ projection (mavlink/projection.py). Nothing is assumed.
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,22 +119,55 @@ def request_message(link, msg_id: int, kind: str, timeout: float = 1.0, retries:
     return link.latest.get(kind)
 
 
+# MAV_PARAM_TYPE integer types -> struct code of their bytes: PX4 packs them into PARAM_VALUE's float
+# field byte for byte (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot sends the number as a float.
+_INT_TYPES = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
+_REAL32 = 9
+
+
+def _bytewise(link) -> bool:
+    return link.firmware == "px4"
+
+
+def param_from_wire(link, msg) -> float:
+    """A PARAM_VALUE's value as a number, whichever encoding the firmware uses."""
+    code = _INT_TYPES.get(msg.param_type)
+    if code is None or not _bytewise(link):
+        return float(msg.param_value)
+    raw = struct.pack("<f", msg.param_value)
+    return float(struct.unpack_from(code, raw)[0])
+
+
+def _to_wire(link, value: float, param_type: int) -> float:
+    code = _INT_TYPES.get(param_type)
+    if code is None or not _bytewise(link):
+        return float(value)
+    raw = struct.pack(code, int(round(value))).ljust(4, b"\0")
+    return struct.unpack("<f", raw)[0]
+
+
 def read_param(link, name: str, timeout: float = 0.5, retries: int = 2) -> float | None:
     for _ in range(retries + 1):
         link.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
         msg = link.recv("PARAM_VALUE", timeout, condition=lambda m: m.param_id == name)
         if msg is not None:
-            return float(msg.param_value)
+            link.param_types[name] = int(msg.param_type)
+            return param_from_wire(link, msg)
     return None
 
 
 def set_param(link, name: str, value: float, timeout: float = 0.5, retries: int = 2) -> float | None:
-    """PARAM_SET, confirmed by the PARAM_VALUE the vehicle echoes; returns the stored value or None."""
+    """PARAM_SET in the parameter's own type (read first when not yet known: PX4 refuses a REAL32 set of
+    an INT32 parameter), confirmed by the PARAM_VALUE the vehicle echoes; returns the stored value or None."""
+    if _bytewise(link) and name not in link.param_types and read_param(link, name, timeout, retries) is None:
+        return None
+    param_type = link.param_types.get(name, _REAL32)
     for _ in range(retries + 1):
-        link.mav.param_set_send(link.target_system, link.target_component, name.encode(), float(value), 9)
+        link.mav.param_set_send(link.target_system, link.target_component, name.encode(),
+                                _to_wire(link, value, param_type), param_type)
         msg = link.recv("PARAM_VALUE", timeout, condition=lambda m: m.param_id == name)
         if msg is not None:
-            return float(msg.param_value)
+            return param_from_wire(link, msg)
     return None
 
 
