@@ -233,7 +233,8 @@ class Peer:
         self.boot = clock.monotonic()
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
-        self.gimbal: list[Record] = []
+        self.gimbal: list[Record] = []  # the gimbal commands the vehicle takes
+        self.gimbal_primary: tuple[int, int] | None = None  # PX4: who its gimbal manager listens to
         self.commands: list[Record] = []
         self.requests_sent: list[tuple[str, int]] = []
         self.acks_received: list[int] = []  # MISSION_ACK types the GCS sent
@@ -408,6 +409,9 @@ class Peer:
             self._send_requested(int(msg.param1))
         elif cmd == 511:
             self.intervals[int(msg.param1)] = msg.param2
+        elif cmd == 1001 and self.autopilot == PX4:
+            # DO_GIMBAL_MANAGER_CONFIGURE: PX4's gimbal takes angles from the primary control it names.
+            self.gimbal_primary = (int(msg.param1), int(msg.param2))
         elif cmd == 300:
             # MISSION_START: the vehicle switches to its mission mode and (at once) flies it.
             self.custom_mode = 3 if self.autopilot == ARDUPILOT else (4 << 16) | (4 << 24)
@@ -462,6 +466,15 @@ class Peer:
             self.position = [msg.x, msg.y, msg.z]
 
     def _on_GIMBAL_MANAGER_SET_PITCHYAW(self, msg, now) -> None:
+        if self.autopilot == PX4:
+            return  # PX4's MAVLink receiver has no handler for it (mavlink_receiver.cpp)
+        with self._lock:
+            self.gimbal.append(Record(now, msg))
+
+    def _on_GIMBAL_MANAGER_SET_ATTITUDE(self, msg, now) -> None:
+        """PX4 takes the angles from its primary control only (InputMavlinkGimbalV2::_process_set_attitude)."""
+        if self.autopilot != PX4 or self.gimbal_primary != (msg.get_srcSystem(), msg.get_srcComponent()):
+            return
         with self._lock:
             self.gimbal.append(Record(now, msg))
 

@@ -191,9 +191,18 @@ def test_px4_streams_before_offboard_arms_then_holds_at_the_end():
         assert any(command.t < r.t < command.t + 0.5 for r in peer.setpoints)
     assert peer.modes() == [6 << 16, (4 << 16) | (3 << 24)]  # OFFBOARD, then HOLD (AUTO.LOITER)
     assert report.sent > 0 and peer.setpoints[-1].t > arming.t
-    # PX4 gets the gimbal's yaw relative to the body, as before (its earth-frame lock is not flown here).
+    # PX4's gimbal was made to listen to us first, then took the angles as a quaternion: with MNT_DO_STAB 0
+    # (the peer reports none) nothing locked, the yaw from the nose (PX4 would freeze a locked axis).
+    configure = next(r for r in peer.commands if r.msg.command == 1001)
+    assert configure.t < peer.gimbal[0].t and peer.gimbal_primary == (255, 190)
     gimbal = peer.gimbal[-1].msg
-    assert gimbal.flags == 4 | 8 and gimbal.yaw == pytest.approx(0.1, abs=1e-6)
+    yaw, pitch = _yaw_pitch(gimbal.q)
+    assert gimbal.flags == 0 and yaw == pytest.approx(0.1, abs=1e-6) and pitch == pytest.approx(-0.3, abs=1e-6)
+
+
+def _yaw_pitch(q) -> tuple[float, float]:
+    w, x, y, z = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)), math.asin(2 * (w * y - z * x))
 
 
 # ---- approach legs and preflight (pure)

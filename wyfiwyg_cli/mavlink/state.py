@@ -44,7 +44,8 @@ CAPABILITY_PARAMS = {
                   "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1),
                   "PSC_JERK_XY": 1.0, "PSC_JERK_Z": 1.0, "RTL_CONE_SLOPE": 1.0, "SCR_ENABLE": 1.0,
                   "RTL_ALT_TYPE": 1.0, "TERRAIN_ENABLE": 1.0, "TERRAIN_SPACING": 1.0},
-    "px4": {"MPC_TILTMAX_AIR": math.radians(1)},
+    "px4": {"MPC_TILTMAX_AIR": math.radians(1), "MNT_DO_STAB": 1.0, "MNT_TAU": 1.0, "MC_ROLL_P": 1.0,
+            "MC_PITCH_P": 1.0},
 }
 
 # The altitude RTL climbs to (m above home after the scale), 0 = "return at the current altitude".

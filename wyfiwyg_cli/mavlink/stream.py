@@ -11,13 +11,14 @@ late tick is skipped rather than sent late, so the vehicle is always told where 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import enu_to_ned
+from wyfiwyg_cli.mavlink import gimbal
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver
 from wyfiwyg_cli.mavlink.link import result_words
 from wyfiwyg_cli.mavlink.modes import (
@@ -34,15 +35,11 @@ from wyfiwyg_cli.mission import legs, mount
 
 TYPE_MASK_POS_VEL_ACC_YAW_RATE = 0
 FRAME_LOCAL_NED = 1
-# Roll and pitch locked to the horizon (our pitch is the camera's), yaw relative to the body.
-GIMBAL_FLAGS = 4 | 8
-# ArduPilot: yaw locked too, as the camera's heading (north = 0). The mount then pans by what the body's
-# yaw trails its target (about 0.08 s on ArduCopter SITL: 2.5-4.5 deg in a 30-47 deg/s turn), so the
-# camera keeps the plan's heading where the body cannot.
-YAW_LOCK = 16
 CMD_ARM = 400
 CMD_TAKEOFF = 22
 SETTLE_S = 1.5  # PX4 engages OFFBOARD only after more than 1 s of setpoints
+END_SETTLE_S = 1.5
+PX4_TILT_LAG_S = 0.25  # 1 / MC_ROLL_P's default 4
 MIN_TAKEOFF_ALT_M = 2.5
 POSITION_FRESH_S = 0.5
 
@@ -55,12 +52,51 @@ class StreamReport:
     rate_hz: float
     max_distance_m: float  # largest distance between the vehicle and the plan while streaming
     lateness_ms: float  # largest delay of a sent setpoint behind its schedule
+    gimbal_problem: str | None = None  # why the gimbal may not take the angles (PX4: not its primary control)
 
     def as_dict(self) -> dict:
-        return {"setpoints_sent": self.sent, "setpoints_skipped": self.skipped,
+        said = {"gimbal_problem": self.gimbal_problem} if self.gimbal_problem else {}
+        return {**said, "setpoints_sent": self.sent, "setpoints_skipped": self.skipped,
                 "stream_s": round(self.duration_s, 3), "achieved_rate_hz": round(self.rate_hz, 3),
                 "max_distance_to_plan_m": round(self.max_distance_m, 3),
                 "max_lateness_ms": round(self.lateness_ms, 1)}
+
+
+@dataclass(frozen=True)
+class VehicleFeed:
+    """What the stream feeds forward for the vehicle flown, where its firmware's controller has no term
+    for it (PX4's MulticopterPositionControl: position and velocity feedback on top of the acceleration
+    set, which its attitude loop then tilts to):
+    - the linear drag (1/s, the profile's), added to the acceleration set, in all three axes: the
+      velocity integrator alone held the drag of PX4 SIH (SIH_KDV / SIH_MASS, 1/s, three-dimensional)
+      and the vehicle trailed its target by 0.25 s (ArduPilot gets the horizontal drag as PSC_VELXY_FF);
+    - the attitude loop's lag, a first-order one of time constant 1/MC_ROLL_P (PX4's attitude control
+      is proportional on the angle; 0.25 s by default, 0.23 s measured on SIH between
+      vehicle_attitude_setpoint and vehicle_attitude): the horizontal acceleration is sent that much
+      ahead (legs.ahead), so that the tilt, and with it the acceleration, comes on time;
+    - the hold between two setpoints: PX4 flies the last one it got until the next comes (ArduPilot's
+      GUIDED moves its target on with the velocity sent), so everything is sent half a period ahead,
+      the middle of the time it stands for; at 10 Hz and 7 m/s the vehicle trailed by 0.35 m without;
+    - the capabilities the gimbal commands depend on (VehicleInfo.capabilities)."""
+
+    drag: float = 0.0
+    tilt_lag_s: float = 0.0
+    capabilities: dict = field(default_factory=dict)
+    held: bool = False
+
+    @classmethod
+    def px4(cls, drag: float, capabilities: dict) -> VehicleFeed:
+        gains = [capabilities[k] for k in ("MC_ROLL_P", "MC_PITCH_P") if capabilities.get(k, 0) > 0]
+        lag = 1.0 / float(np.mean(gains)) if gains else PX4_TILT_LAG_S
+        return cls(drag, lag, capabilities, held=True)
+
+    def motion(self, sp: legs.Setpoints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, velocity and acceleration (ENU) to command for the setpoints' motion."""
+        hold = 0.5 * float(np.median(np.diff(sp.t))) if self.held and len(sp.t) > 1 else 0.0
+        acc = sp.acceleration + self.drag * sp.velocity
+        acc[:, :2] = legs.ahead(sp.t, acc[:, :2], self.tilt_lag_s + hold)
+        acc[:, 2] = legs.ahead(sp.t, acc[:, 2], hold)
+        return legs.ahead(sp.t, sp.position, hold), legs.ahead(sp.t, sp.velocity, hold), acc
 
 
 @dataclass(frozen=True)
@@ -77,17 +113,17 @@ def wrap_pi(a):
 
 
 def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions, progress=None,
-           on_tick=None, mode: str | None = None, until=None) -> StreamReport:
+           on_tick=None, mode: str | None = None, until=None, vehicle: VehicleFeed | None = None) -> StreamReport:
     """Send `sp` on its own clock (or until `until()` is true). Raises LinkLost / CorridorExit (the
     caller holds), or PilotTookOver when the vehicle leaves `mode` after having reported it."""
+    vehicle = vehicle or VehicleFeed()
     expected = custom_mode(link.firmware, mode) if mode is not None else None
     in_mode = False
-    ned = frame.to_local_ned(sp.position)
-    vel, acc = enu_to_ned(sp.velocity), enu_to_ned(sp.acceleration)
+    where, velocity, acceleration = vehicle.motion(sp)
+    ned = frame.to_local_ned(where)
+    vel, acc = enu_to_ned(velocity), enu_to_ned(acceleration)
     yaw, yaw_rate = wrap_pi(sp.yaw), sp.yaw_rate
-    earth = link.firmware == "ardupilot"
-    flags = GIMBAL_FLAGS | (YAW_LOCK if earth else 0)
-    pan = wrap_pi(sp.yaw + sp.gimbal_yaw_rad) if earth else sp.gimbal_yaw_rad
+    send_gimbal = gimbal.for_stream(link, sp, vehicle.capabilities).sender(link)
     period = float(np.median(np.diff(sp.t))) if len(sp.t) > 1 else 1.0 / options.rate_hz
     window = max(1, int(round(1.0 / period)))  # the vehicle may lag the plan by up to a second
     mav, ts, tc = link.mav, link.target_system, link.target_component
@@ -110,8 +146,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
-        mav.gimbal_manager_set_pitchyaw_send(ts, tc, flags, 0, float(sp.gimbal_pitch_rad[k]), float(pan[k]),
-                                             math.nan, math.nan)
+        send_gimbal(k)
         sent += 1
         link.send_gcs_heartbeat()
         link.drain()
@@ -177,7 +212,7 @@ def _take_off(link, altitude: float, climb_speed: float) -> None:
     raise LinkError(f"take-off to {altitude:.1f} m not reached within {timeout:.0f} s")
 
 
-def _command_streaming(link, command: int, params, what: str, hold_here, frame, options,
+def _command_streaming(link, command: int, params, what: str, hold_here, frame, options, feed: VehicleFeed,
                        retries: int = 3) -> None:
     """COMMAND_LONG while the setpoints keep flowing: PX4 leaves OFFBOARD as soon as they pause."""
     for attempt in range(retries + 1):
@@ -189,7 +224,7 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
             ack = link.latest.get("COMMAND_ACK")
             return ack is not None and ack.command == command and link.received["COMMAND_ACK"] >= sent_at
 
-        stream(link, hold_here(1.0), frame, options, until=acked)
+        stream(link, hold_here(1.0), frame, options, until=acked, vehicle=feed)
         if acked():
             result = link.latest["COMMAND_ACK"].result
             if result != 0:
@@ -212,6 +247,11 @@ def flight_setpoints(vehicle, start_yaw: float, traj, rate_hz: float, route) -> 
         legs.from_trajectory(traj, rate_hz))
 
 
+def _still(position, yaw: float, camera, duration: float, rate_hz: float) -> legs.Setpoints:
+    """Held at one pose (PX4 leaves OFFBOARD as soon as the setpoints pause)."""
+    return legs.quintic_leg(position, position, yaw, yaw, camera, camera, duration, rate_hz, "settle")
+
+
 def takeoff_altitude(traj, limits) -> float:
     first_up = float(traj.position[0, 2])
     return float(min(max(first_up, limits.min_altitude, MIN_TAKEOFF_ALT_M), limits.max_altitude))
@@ -228,19 +268,22 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
                         "the plan in its frame")
     yaw_now = link.latest["ATTITUDE"].yaw if "ATTITUDE" in link.latest else float(traj.body_heading_rad[0])
     start = np.asarray(info.position_enu, float)
-    if link.firmware == "px4":
-        def hold_here(duration: float) -> legs.Setpoints:
-            gimbal = (traj.gimbal_pitch_rad[0], 0.0)
-            return legs.quintic_leg(start, start, yaw_now, yaw_now, gimbal, gimbal, duration, options.rate_hz,
-                                    "settle")
+    px4 = link.firmware == "px4"
+    feed = VehicleFeed.px4(vehicle.drag, info.capabilities) if px4 else VehicleFeed(capabilities=info.capabilities)
+    report_gimbal = None
+    if px4:
+        report_gimbal = gimbal.take_control(link)
 
-        stream(link, hold_here(SETTLE_S), frame, options)
+        def hold_here(duration: float) -> legs.Setpoints:
+            return _still(start, yaw_now, (traj.gimbal_pitch_rad[0], 0.0), duration, options.rate_hz)
+
+        stream(link, hold_here(SETTLE_S), frame, options, vehicle=feed)
         name = STREAM_MODE["px4"]
         _command_streaming(link, CMD_DO_SET_MODE, mode_params("px4", name), f"the {name} mode", hold_here, frame,
-                           options)
+                           options, feed)
         if options.arm and not link.armed:
-            _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options)
-            stream(link, hold_here(5.0), frame, options, until=lambda: link.armed)
+            _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options, feed)
+            stream(link, hold_here(5.0), frame, options, until=lambda: link.armed, vehicle=feed)
             if not link.armed:
                 raise LinkError("the vehicle did not report armed within 5 s")
     else:
@@ -259,6 +302,13 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
     sp = flight_setpoints(vehicle, yaw_now, traj, options.rate_hz, route)
     if info.servo_mount_without_roll:
         sp = mount.levelled(sp, vehicle.drag)
-    report = stream(link, sp, frame, options, progress, on_tick, mode=STREAM_MODE[link.firmware])
+    report = stream(link, sp, frame, options, progress, on_tick, mode=STREAM_MODE[link.firmware], vehicle=feed)
+    if px4:
+        # PX4's Hold holds where the vehicle is when it is entered: the last pose, streamed a little
+        # longer, lets the vehicle close in on it first (the plan ends at rest).
+        end = _still(sp.position[-1], float(sp.yaw[-1]), (sp.gimbal_pitch_rad[-1], sp.gimbal_yaw_rad[-1]),
+                     END_SETTLE_S, options.rate_hz)
+        stream(link, end, frame, options, mode=STREAM_MODE["px4"], vehicle=feed)
     set_mode(link, END_MODES[link.firmware][options.end])
+    report.gimbal_problem = report_gimbal
     return report

@@ -77,6 +77,19 @@ class Setpoints:
         )
 
 
+def ahead(t: np.ndarray, x: np.ndarray, lead_s: float) -> np.ndarray:
+    """`x` (per column of a 2-D one) as it will be `lead_s` later along `t`, the last value held: what
+    to command so that a lag of about that time constant puts out `x` on time. A time shift rather
+    than x + lead dx/dt, which a plan's stage-wise constant acceleration would turn into spikes."""
+    x = np.asarray(x, float)
+    if len(t) < 2 or lead_s <= 0:
+        return x
+    later = np.minimum(np.asarray(t, float) + lead_s, t[-1])
+    if x.ndim == 1:
+        return np.interp(later, t, x)
+    return np.column_stack([np.interp(later, t, x[:, i]) for i in range(x.shape[1])])
+
+
 def from_trajectory(traj: Trajectory, rate_hz: float, name: str = "shot") -> Setpoints:
     pose = traj.sample(rate_hz)
     return Setpoints(pose.t, pose.position, pose.velocity, pose.acceleration, pose.body_heading_rad,

@@ -10,7 +10,16 @@ import numpy as np
 from wyfiwyg_cli.base import geo
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
-from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, body_yaw, camera_angles, flag_frames
+from wyfiwyg_cli.recordings.angles import (
+    BODY,
+    HEADING,
+    Attitude,
+    Gimbal,
+    body_yaw,
+    camera_angles,
+    euler_quaternion,
+    flag_frames,
+)
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
 
@@ -19,7 +28,15 @@ TOPICS = [
     "vehicle_global_position",
     "vehicle_attitude",
     "gimbal_device_attitude_status",
+    "gimbal_controls",
 ]
+# PX4's gimbal with an AUX output (MNT_MODE_OUT 0) logs no attitude, only gimbal_controls: the angles
+# it commanded after its filter, each scaled to [-1, 1] by its range (OutputRC::anglesMappedToOutput).
+# PX4 stabilises them itself (subtracting the vehicle's attitude: body-frame angles) where MNT_DO_STAB
+# says so for the pitch, else they are a self-levelling gimbal's: pitch to the horizon, yaw from the nose.
+MNT_DEFAULTS = {"MNT_RANGE_ROLL": 90.0, "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
+                "MNT_DO_STAB": 0}
+PITCH_STABILISED = (1, 3)  # MNT_DO_STAB: all axes, pitch
 MAGIC = b"ULog\x01\x12\x35"
 
 
@@ -64,6 +81,27 @@ def _ekf_frame(local: dict, enu: np.ndarray, notes: list[str]) -> tuple[np.ndarr
     return enu, origin
 
 
+def _params_at(log, when_us: float) -> dict:
+    """The log's parameters as they stood at `when_us` (the changes logged before it applied)."""
+    params = dict(log.initial_parameters)
+    for t, name, value in log.changed_parameters:
+        if t <= when_us:
+            params[name] = value
+    return params
+
+
+def _commanded_gimbal(controls: dict, params: dict) -> Gimbal:
+    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame."""
+    p = {k: float(params.get(k, v)) for k, v in MNT_DEFAULTS.items()}
+    c = [np.asarray(controls[f"control[{i}]"], float) for i in range(3)]
+    roll = c[0] * np.radians(p["MNT_RANGE_ROLL"] / 2)
+    pitch = np.where(c[1] >= 0, c[1] * np.radians(p["MNT_MAX_PITCH"]), -c[1] * np.radians(p["MNT_MIN_PITCH"]))
+    yaw = c[2] * np.radians(p["MNT_RANGE_YAW"] / 2)
+    frame = BODY if int(p["MNT_DO_STAB"]) in PITCH_STABILISED else HEADING
+    return Gimbal(controls["timestamp"] * 1e-6, euler_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
+                  what=f"what PX4 commanded its gimbal (gimbal_controls, MNT_DO_STAB {int(p['MNT_DO_STAB'])})")
+
+
 def read(path: str, default_pitch: float) -> Track:
     from pyulog import ULog
 
@@ -100,6 +138,9 @@ def read(path: str, default_pitch: float) -> Track:
     gim = data.get("gimbal_device_attitude_status")
     if gim is not None and len(gim["timestamp"]):
         gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]))
+    if gimbal is None and data.get("gimbal_controls") is not None and len(data["gimbal_controls"]["timestamp"]):
+        gimbal = _commanded_gimbal(data["gimbal_controls"], _params_at(log, float(np.median(
+            data["gimbal_controls"]["timestamp"]))))
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,
