@@ -86,3 +86,49 @@ def test_what_px4_commanded_an_aux_gimbal_is_read_back_in_its_frame():
     stabilised = _commanded_gimbal(controls, {"MNT_DO_STAB": 1})
     assert (stabilised.frame == BODY).all()
     assert math.degrees(quaternion_yaw_pitch(stabilised.q)[1][0]) == pytest.approx(-22.5)  # default -45 deg
+
+
+class _Clock:
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def _attitude(boot_s: float):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(time_boot_ms=int(round(boot_s * 1000)))
+
+
+def test_the_stream_keeps_the_vehicles_clock(monkeypatch):
+    """A simulator at 0.99 of real time sees the plan's seconds as its own, not the wall's."""
+    from types import SimpleNamespace
+
+    from wyfiwyg_cli.base import clock
+    from wyfiwyg_cli.mavlink.stream import VehicleTime
+
+    now = _Clock()
+    monkeypatch.setattr(clock, "monotonic", now)
+    link = SimpleNamespace(latest={}, received={})
+
+    def vehicle_says(boot_s):
+        link.latest["ATTITUDE"], link.received["ATTITUDE"] = _attitude(boot_s), now.t
+
+    vehicle_says(50.0)
+    vt = VehicleTime(link)
+    for _ in range(100):  # 10 s of wall time, 9.9 s of the vehicle's
+        now.t += 0.1
+        vehicle_says(50.0 + 0.99 * (now.t - 100.0))
+    assert vt.elapsed() == pytest.approx(9.9, abs=1e-3)
+    now.t += 0.05  # between two messages: moved on by the wall clock
+    assert vt.elapsed() == pytest.approx(9.95, abs=1e-3)
+    vehicle_says(50.0 + 0.99 * (now.t - 100.0) - 0.02)  # a late one: time does not go back
+    assert vt.elapsed() == pytest.approx(9.95, abs=1e-3)
+    vehicle_says(1.0)  # rebooted: its new clock is not ours, the wall clock goes on
+    now.t += 0.1
+    assert vt.elapsed() == pytest.approx(10.05, abs=2e-2)
+    link.latest.clear()
+    now.t += 2.0  # nothing from the vehicle: the wall clock
+    assert vt.elapsed() == pytest.approx(12.05, abs=2e-2)

@@ -99,6 +99,49 @@ class VehicleFeed:
         return legs.ahead(sp.t, sp.position, hold), legs.ahead(sp.t, sp.velocity, hold), acc
 
 
+class VehicleTime:
+    """The vehicle's own clock, which a stream keeps: the plan's timing is what the vehicle must see. A
+    simulator need not run at real time: PX4 SIH on this project's 2-core machines ran at 0.990-0.994 of
+    it (time_boot_ms against the tlog's wall clock), and a wall-clock stream of the 62 s orbit then
+    reached it 0.6 s early, 1.2 m ahead and behind at 4 m/s once the start is fitted. The vehicle's time
+    is read from the time_boot_ms of its latest position or attitude, moved on by the wall clock since
+    it came; never backwards; on the wall clock alone while the vehicle says no time (over a second)."""
+
+    KINDS = ("ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT")
+    STALE_S = 1.0
+
+    def __init__(self, link):
+        self.link = link
+        self.elapsed_s = 0.0
+        self.last_mono = clock.monotonic()
+        self.last_vehicle = self._vehicle_now()
+
+    def _vehicle_now(self) -> float | None:
+        mono = clock.monotonic()
+        best = None
+        for kind in self.KINDS:
+            msg, at = self.link.latest.get(kind), self.link.received.get(kind)
+            if msg is None or at is None or mono - at > self.STALE_S or getattr(msg, "time_boot_ms", 0) <= 0:
+                continue
+            if best is None or at > best[1]:
+                best = (msg.time_boot_ms / 1000.0, at)
+        return None if best is None else best[0] + (mono - best[1])
+
+    def elapsed(self) -> float:
+        """Seconds since the stream started, in the vehicle's time."""
+        mono = clock.monotonic()
+        vehicle = self._vehicle_now()
+        last = self.last_vehicle
+        if vehicle is not None and last is not None and vehicle > last - self.STALE_S:
+            self.elapsed_s += max(vehicle - last, 0.0)  # a late message may put it a little back
+            self.last_vehicle = max(vehicle, last)
+        else:  # no time from the vehicle (yet, or any more), or a new one (it rebooted): the wall clock
+            self.elapsed_s += mono - self.last_mono
+            self.last_vehicle = vehicle
+        self.last_mono = mono
+        return self.elapsed_s
+
+
 @dataclass(frozen=True)
 class StreamOptions:
     rate_hz: float = 10.0
@@ -131,16 +174,17 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
     max_dist = lateness = 0.0
     last_progress = -1.0
     t0 = clock.monotonic()
+    vehicle_time = VehicleTime(link)
     k = 0
     while k < len(sp.t):
-        now = clock.monotonic() - t0
+        now = vehicle_time.elapsed()
         if now < sp.t[k]:
             link.recv((), sp.t[k] - now)
         else:
             due = int(np.searchsorted(sp.t, now, side="right")) - 1
             skipped += max(0, due - k)
             k = max(k, due)
-        late = clock.monotonic() - t0 - sp.t[k]
+        late = vehicle_time.elapsed() - sp.t[k]
         lateness = max(lateness, late)
         boot_ms = int((clock.monotonic() - t0) * 1000) & 0xFFFFFFFF
         mav.set_position_target_local_ned_send(
