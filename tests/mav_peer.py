@@ -34,11 +34,22 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                               # four motors, then the servo mount's tilt and pan (as tests/sitl/gimbal.parm)
                               **{f"SERVO{i}_FUNCTION": float({1: 33, 2: 34, 3: 35, 4: 36, 9: 7, 10: 6}.get(i, 0))
                                  for i in range(1, 17)}},
+                  # as PX4 SITL (SIH quadx, airframe 10040) reports them, started with MNT_MODE_IN 4 and
+                  # MNT_MODE_OUT 0 as tests/sitl and /tmp/px4/with-px4.sh run it (its own default is -1)
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
-                        "RTL_RETURN_ALT": 30.0, "COM_OBL_RC_ACT": 0, "NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0}}
+                        "RTL_RETURN_ALT": 30.0, "COM_OBL_RC_ACT": 0, "NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0,
+                        "COM_RC_IN_MODE": 1, "MPC_TILTMAX_AIR": 45.0, "MC_YAWRATE_MAX": 200.0,
+                        "MPC_XY_CRUISE": 5.0, "MPC_ACC_HOR": 3.0, "MPC_ACC_HOR_MAX": 5.0, "MPC_ACC_UP_MAX": 4.0,
+                        "MPC_ACC_DOWN_MAX": 3.0, "MPC_JERK_AUTO": 4.0, "MPC_JERK_MAX": 8.0,
+                        "MPC_Z_V_AUTO_UP": 3.0, "MPC_Z_V_AUTO_DN": 1.5, "MPC_YAWRAUTO_MAX": 60.0,
+                        "MPC_YAWRAUTO_ACC": 20.0,
+                        "NAV_ACC_RAD": 2.0, "COM_OF_LOSS_T": 1.0, "MNT_MODE_IN": 4, "MNT_MODE_OUT": 0,
+                        "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
+                        "MNT_RATE_PITCH": 30.0, "MNT_RATE_YAW": 30.0, "MNT_TAU": 0.3}}
 # PX4's integer parameters (MAV_PARAM_TYPE_INT32), whose bytes it packs into PARAM_VALUE's float field;
 # a PARAM_SET in the other type is refused (mavlink_parameters.cpp: "param types mismatch").
 PX4_INT_PARAMS = {"COM_OBL_RC_ACT", "NAV_RCL_ACT", "NAV_DLL_ACT", "MNT_MODE_IN", "MNT_MODE_OUT", "COM_RC_IN_MODE"}
+PARAM_ERROR_DOES_NOT_EXIST = 1  # MAV_PARAM_ERROR: PX4 SITL answers a read of an unknown name with it
 INT32, REAL32 = 6, 9
 
 # ArduPilot's AP_Mission::sanity_check_params: which params may be NaN (bit i = param i+1), per
@@ -221,7 +232,8 @@ class Peer:
         self.position = list(position)  # NED from the EKF origin
         self.armed = armed
         self.custom_mode = 0
-        self.params = {**DEFAULT_PARAMS[autopilot], **(params or {})}
+        # a parameter given as None is one this vehicle does not have
+        self.params = {k: v for k, v in {**DEFAULT_PARAMS[autopilot], **(params or {})}.items() if v is not None}
         self.heartbeat_period = heartbeat_period
         self.send_origin = send_origin
         self.mission_started: float | None = None
@@ -442,6 +454,9 @@ class Peer:
     def _on_PARAM_REQUEST_READ(self, msg, now) -> None:
         if msg.param_id in self.params:
             self._send_param(msg.param_id)
+        elif self.autopilot == PX4:  # ArduPilot says nothing
+            self.mav.param_error_send(msg.get_srcSystem(), msg.get_srcComponent(), msg.param_id.encode(),
+                                      msg.param_index, PARAM_ERROR_DOES_NOT_EXIST)
 
     def _on_PARAM_SET(self, msg, now) -> None:
         name, kind = msg.param_id, self._param_type(msg.param_id)

@@ -59,7 +59,8 @@ def command(
                                       "deviation from the plan, m."),
     tolerance_deg: float = typer.Option(3.0, "--tolerance-deg", help="Mission: largest heading/pitch "
                                         "deviation, deg."),
-    gimbal: str = typer.Option("auto", "--gimbal", help="Mission gimbal items: auto, manager, mount or none."),
+    gimbal: str = typer.Option("auto", "--gimbal", help="Gimbal commands: auto, manager, mount (mission items) or "
+                                                         "none (no camera angles, in either mode)."),
     video: bool = typer.Option(True, "--video/--no-video", help="Mission: start and stop recording."),
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "

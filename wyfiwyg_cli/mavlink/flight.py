@@ -87,6 +87,14 @@ def drag_feedforward(vehicle) -> dict[str, float]:
     return {DRAG_FEEDFORWARD_PARAM: round(vehicle.drag, 3)} if vehicle.drag > 0 else {}
 
 
+def px4_gimbal_params(info) -> dict[str, float]:
+    """What a PX4 stream flies with: the AUX gimbal output unfiltered (MNT_TAU 0). Its filter stands in
+    for a servo's speed; on the stream's smooth angles it only made the camera trail them (0.3 s, the
+    default: 3 deg behind at 10 deg/s)."""
+    cap = info.capabilities if info is not None else {}
+    return {"MNT_TAU": 0.0} if cap.get("MNT_MODE_OUT") == 0 and cap.get("MNT_TAU", 0.0) > 0 else {}
+
+
 def home_item(origin) -> MissionItem:
     """ArduPilot's seq 0: home, AMSL. The vehicle replaces it with its real home."""
     return MissionItem(16, FRAME_GLOBAL, x=origin.lat, y=origin.lon, z=origin.alt)
@@ -158,8 +166,11 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                                           tuned)
     if options.mode == "stream" and firmware == "ardupilot":
         params = drag_feedforward(shot.vehicle)
+    if options.mode == "stream" and firmware == "px4":
+        params = px4_gimbal_params(info)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
-                                  clearance, onboard=onboard is not None)
+                                  clearance, onboard=onboard is not None, gimbal=options.gimbal,
+                                  link_timeout_s=options.link_timeout_s)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
                            prediction, options.accept_timing, options.tolerance_m, result, options.accept_missed)
     prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
@@ -288,7 +299,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
                     summary["params_restored"] = restored
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
-                                   options.arm)
+                                   options.arm, options.gimbal != "none")
     changed = params.apply(link, prepared.params, record) if prepared.params else {}
     if changed:
         summary["params_set"] = {name: list(v) for name, v in changed.items()}

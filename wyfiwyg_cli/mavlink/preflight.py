@@ -47,6 +47,8 @@ class FlightPlan:
     firmware: str = "ardupilot"
     mission_clearance: object = None  # scene.Approach: a mission's closest to an object, as its engine flies it
     onboard: bool = False  # an ArduPilot mission that plays the setpoints on board (GUIDED's controller)
+    gimbal: str = "auto"  # --gimbal: "none" flies no camera angles
+    link_timeout_s: float = 3.0  # --link-timeout: fly holds after this long without a heartbeat
 
 
 def failures(checks: list[Check]) -> list[Check]:
@@ -78,7 +80,13 @@ def run(shot, flight: FlightPlan, info=None, max_home_distance_m: float = 50.0,
     checks.append(_speeds(flight.setpoints, info))
     # A mission played on board is flown by GUIDED's controller, as a stream is.
     control = "stream" if flight.onboard else flight.mode
-    checks.append(_capabilities(flight.setpoints, info, control, params or {}, shot.vehicle.drag))
+    # ArduPilot's on-board script plays the camera whatever --gimbal says.
+    gimbal = "auto" if flight.onboard else flight.gimbal
+    checks.append(_capabilities(flight.setpoints, info, control, params or {}, shot.vehicle.drag, gimbal))
+    if flight.mode == "stream" and info is not None and "COM_OF_LOSS_T" in info.capabilities:
+        checks.append(_offboard_loss(flight, info))
+    if flight.mode == "mission" and info is not None and info.firmware == "px4" and len(flight.setpoints.t) > 2:
+        checks.append(_px4_mission(flight.setpoints, info, params or {}, accept_timing))
     if waypoint_plan is not None:
         checks.append(_waypoints(waypoint_plan))
     if prediction is not None:
@@ -203,9 +211,7 @@ def _keep_out(flight, home: np.ndarray) -> Check:
             return Check(name, FAIL, f"the landing descends from the last pose onto {object_words(hit)} (end with "
                                      "--end hold or rtl, or end the shot beside it)")
     # The approach's legs are the route's (judged by route_to); the plan is judged here.
-    shot = np.zeros(len(sp.t), bool)
-    for phase, a, b in sp.phases:
-        shot |= (phase == "shot") & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
+    shot = _in_phase(sp, "shot")
     near = closest_approach(sp.position[shot], objects, legs=False)
     if clips(near):
         k = int(np.flatnonzero(shot)[near.index])
@@ -376,15 +382,66 @@ def _speeds(sp, info) -> Check:
     return Check(name, PASS if ok else FAIL, ", ".join(parts))
 
 
-def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0.0) -> Check:
+COM_OBL_RC_ACTIONS = {0: "Position", 1: "Altitude", 2: "Stabilized", 3: "Return", 4: "Land", 5: "Hold",
+                      6: "Terminate", 7: "Disarm"}
+OFFBOARD_LOSS_TICKS = 3  # setpoint periods PX4 must tolerate: a late tick skipped doubles a gap
+
+
+def _offboard_loss(flight, info) -> Check:
+    """How long a pause in the stream PX4 tolerates (COM_OF_LOSS_T, then COM_OBL_RC_ACT: commander's
+    offboard-lost failsafe) beside fly's own link timeout."""
+    name = "offboard loss"
+    cap = info.capabilities
+    loss = cap["COM_OF_LOSS_T"]
+    t = flight.setpoints.t
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    action = cap.get("COM_OBL_RC_ACT")
+    then = "" if action is None else \
+        f", then COM_OBL_RC_ACT {action:g} ({COM_OBL_RC_ACTIONS.get(int(action), 'unknown')})"
+    words = (f"PX4 leaves OFFBOARD after COM_OF_LOSS_T {loss:g} s without a setpoint{then}; fly streams one every "
+             f"{period:.2f} s and holds after --link-timeout {flight.link_timeout_s:g} s without a heartbeat")
+    if loss < OFFBOARD_LOSS_TICKS * period:
+        return Check(name, FAIL, f"{words}: a late setpoint or two would trip it (COM_OF_LOSS_T >= "
+                                 f"{OFFBOARD_LOSS_TICKS * period:.2f} s, or a higher --rate)")
+    return Check(name, PASS, words)
+
+
+def _in_phase(sp, name: str) -> np.ndarray:
+    mask = np.zeros(len(sp.t), bool)
+    for phase, a, b in sp.phases:
+        mask |= (phase == name) & (sp.t >= a - 1e-9) & (sp.t <= b + 1e-9)
+    return mask
+
+
+def _jerk(sp, within: np.ndarray | None = None) -> np.ndarray:
+    """(N, 3) m/s^3: the change of the acceleration over JERK_WINDOW_S (over windows inside the mask
+    `within`, if given). The plan's acceleration is constant per stage, and the step between two
+    stages, spread by an autopilot's shaper, costs centimetres."""
+    if len(sp.t) < 2:
+        return np.zeros((0, 3))
+    w = max(1, int(round(JERK_WINDOW_S / float(np.median(np.diff(sp.t))))))
+    w = min(w, len(sp.t) - 1)
+    jerk = (sp.acceleration[w:] - sp.acceleration[:-w]) / (sp.t[w:] - sp.t[:-w])[:, None]
+    return jerk if within is None else jerk[within[w:] & within[:-w]]
+
+
+def _within(check, kind: str, value: float, limit: float, unit: str, param: str, digits: int = 1) -> None:
+    ok = value <= limit * (1 + 1e-3)
+    check(ok, f"{kind} {value:.{digits}f} {'<=' if ok else '>'} {limit:.{digits}f} {unit} ({param})")
+
+
+def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0.0, gimbal: str = "auto") -> Check:
     """The flight against what the vehicle says it can do: tilt, its gimbal and the gimbal's ranges,
     for a stream the jerk GUIDED's shaping allows, and for a mission the acceleration AUTO's waypoint
     engine is limited to. (GUIDED limits only its
     corrections to WPNAV_ACCEL, not the plan's own acceleration: AC_PosControl::input_pos_vel_accel_NE
-    with limit_output false.)"""
+    with limit_output false.) PX4's OFFBOARD hands the setpoints to its position controller as they are
+    (MulticopterPositionControl, PositionControl): it bounds the velocity, the tilt (MPC_TILTMAX_AIR) and,
+    in the attitude controller, the yaw rate (MC_YAWRATE_MAX), but neither the acceleration nor the jerk;
+    its missions are shaped by FlightTaskAuto's limits (_px4_mission)."""
     name = "vehicle limits"
     if info is None:
-        return Check(name, SKIPPED, "needs a vehicle (ANGLE_MAX, WPNAV_ACCEL, MNT1_*)")
+        return Check(name, SKIPPED, "needs a vehicle (ANGLE_MAX, WPNAV_ACCEL, MNT1_*; PX4: MPC_*, MNT_*)")
     from wyfiwyg_cli.mavlink.state import CAPABILITY_PARAMS
 
     scale = CAPABILITY_PARAMS.get(info.firmware, {})
@@ -406,40 +463,147 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
             check(tilt <= cap[param] * (1 + 1e-3), f"tilt {deg(tilt):.1f} {'<=' if tilt <= cap[param] else '>'} "
                                                    f"{deg(cap[param]):.1f} deg ({param})")
     if "WPNAV_ACCEL" in cap and mode == "mission":
-        limit = cap["WPNAV_ACCEL"]
-        check(accel <= limit * (1 + 1e-3), f"acceleration {accel:.2f} {'<=' if accel <= limit else '>'} "
-                                           f"{limit:.2f} m/s^2 (WPNAV_ACCEL)")
-    if mode == "stream" and len(sp.t) > 1:
+        _within(check, "acceleration", accel, cap["WPNAV_ACCEL"], "m/s^2", "WPNAV_ACCEL", 2)
+    jerk = _jerk(sp)
+    if mode == "stream" and len(jerk):
         # GUIDED shapes its desired acceleration to change no faster than these; a plan that asks for
-        # more is flown with its corners cut. Judged over JERK_WINDOW_S: the plan's acceleration is
-        # constant per stage, and the step between two stages, spread by the shaper, costs centimetres.
-        w = max(1, int(round(JERK_WINDOW_S / float(np.median(np.diff(sp.t))))))
-        w = min(w, len(sp.t) - 1)
-        jerk = (sp.acceleration[w:] - sp.acceleration[:-w]) / (sp.t[w:] - sp.t[:-w])[:, None]
+        # more is flown with its corners cut.
         for param, kind, peak in (("PSC_JERK_XY", "horizontal", np.max(np.linalg.norm(jerk[:, :2], axis=1))),
                                   ("PSC_JERK_Z", "vertical", np.max(np.abs(jerk[:, 2])))):
             if param in cap:
-                limit = cap[param]
-                check(peak <= limit * (1 + 1e-3), f"{kind} jerk {peak:.1f} {'<=' if peak <= limit else '>'} "
-                                                  f"{limit:.1f} m/s^3 ({param})")
+                _within(check, f"{kind} jerk", float(peak), cap[param], "m/s^3", param)
+    if mode == "stream" and "MC_YAWRATE_MAX" in cap and len(sp.t) > 1:
+        _within(check, "yaw rate", deg(float(np.max(np.abs(sp.yaw_rate)))), deg(cap["MC_YAWRATE_MAX"]), "deg/s",
+                "MC_YAWRATE_MAX", 0)
     pitch, yaw = sp.gimbal_pitch_rad, sp.gimbal_yaw_rad
     moves = len(pitch) and (np.ptp(pitch) > 1e-3 or np.max(np.abs(pitch)) > 1e-3 or np.max(np.abs(yaw)) > 1e-3)
-    if cap.get("MNT1_TYPE") == 0:
+    if gimbal == "none":
+        parts.append("the camera's angles are not flown (--gimbal none)")
+    elif cap.get("MNT1_TYPE") == 0:
         check(not moves, "no gimbal (MNT1_TYPE 0)" + (", and the plan moves one" if moves else ""))
+    elif "MNT_MODE_IN" in cap:
+        _px4_gimbal(sp, cap, mode, bool(moves), check)
     elif len(pitch):
         for axis, values, lo, hi in (("pitch", pitch, "MNT1_PITCH_MIN", "MNT1_PITCH_MAX"),
                                      ("yaw", yaw, "MNT1_YAW_MIN", "MNT1_YAW_MAX")):
             if lo in cap and hi in cap:
-                a, b = float(np.min(values)), float(np.max(values))
-                ok = a >= cap[lo] - ANGLE_TOLERANCE and b <= cap[hi] + ANGLE_TOLERANCE
-                check(ok, f"gimbal {axis} {deg(a):.0f}..{deg(b):.0f} {'within' if ok else 'outside'} "
-                          f"{deg(cap[lo]):.0f}..{deg(cap[hi]):.0f} deg ({lo}, {hi})")
+                _gimbal_range(check, axis, values, cap[lo], cap[hi], f"{lo}, {hi}")
     if bad:
+        vehicle = "px4-sih" if info.firmware == "px4" else "sitl-copter"
         return Check(name, FAIL, "planned for more than the vehicle can do: " + ", ".join(bad)
-                     + " (plan for this vehicle, e.g. --vehicle sitl-copter, or change the parameter)")
+                     + f" (plan for this vehicle, e.g. --vehicle {vehicle}, or change the parameter)")
     return Check(name, PASS, ", ".join(parts))
 
 
+def _gimbal_range(check, axis: str, values, lo: float, hi: float, params: str) -> None:
+    deg = math.degrees
+    a, b = float(np.min(values)), float(np.max(values))
+    ok = a >= lo - ANGLE_TOLERANCE and b <= hi + ANGLE_TOLERANCE
+    check(ok, f"gimbal {axis} {deg(a):.0f}..{deg(b):.0f} {'within' if ok else 'outside'} {deg(lo):.0f}..{deg(hi):.0f} "
+              f"deg ({params})")
+
+
+def _px4_mission(sp, info, params: dict[str, float], accept: bool) -> Check:
+    """The shot (the approach is PX4's own, from take-off at MPC_XY_CRUISE) against the limits that shape
+    a PX4 mission's trajectory (FlightTaskAuto::_updateTrajConstraints, _smoothYaw): a plan that asks for
+    more is flown later, and wider, than planned: its timing is lost, as --accept-timing accepts."""
+    from wyfiwyg_cli.mavlink.state import CAPABILITY_PARAMS
+
+    name = "mission limits"
+    scale = CAPABILITY_PARAMS["px4"]
+    cap = {**info.capabilities, **{k: v * scale[k] for k, v in params.items() if k in scale}}
+    shot = _in_phase(sp, "shot")
+    shot = shot if shot.any() else np.ones(len(sp.t), bool)
+    deg = math.degrees
+    parts, bad = [], []
+
+    def check(ok: bool, text: str) -> None:
+        (parts if ok else bad).append(text)
+
+    v, a = sp.velocity[shot], sp.acceleration[shot]
+    jerk = _jerk(sp, shot)
+    peaks = {"MPC_ACC_HOR": ("horizontal acceleration", float(np.max(np.linalg.norm(a[:, :2], axis=1))), "m/s^2"),
+             "MPC_ACC_UP_MAX": ("upward acceleration", max(0.0, float(np.max(a[:, 2]))), "m/s^2"),
+             "MPC_ACC_DOWN_MAX": ("downward acceleration", max(0.0, float(np.max(-a[:, 2]))), "m/s^2"),
+             "MPC_Z_V_AUTO_UP": ("ascent", max(0.0, float(np.max(v[:, 2]))), "m/s"),
+             "MPC_Z_V_AUTO_DN": ("descent", max(0.0, float(np.max(-v[:, 2]))), "m/s")}
+    for param, (kind, value, unit) in peaks.items():
+        if param in cap:
+            _within(check, kind, value, cap[param], unit, param, 2 if unit == "m/s^2" else 1)
+    if len(jerk) and "MPC_JERK_AUTO" in cap:  # one limit for each axis's smoothing, x and y synchronised
+        for kind, peak in (("horizontal jerk", np.max(np.linalg.norm(jerk[:, :2], axis=1))),
+                           ("vertical jerk", np.max(np.abs(jerk[:, 2])))):
+            _within(check, kind, float(peak), cap["MPC_JERK_AUTO"], "m/s^3", "MPC_JERK_AUTO")
+    if shot.sum() > 2:
+        rate = sp.yaw_rate
+        for param, kind, value, unit in (
+                ("MPC_YAWRAUTO_MAX", "yaw rate", np.max(np.abs(rate[shot])), "deg/s"),
+                ("MPC_YAWRAUTO_ACC", "yaw acceleration", np.max(np.abs(np.gradient(rate, sp.t)[shot])), "deg/s^2")):
+            if param in cap:
+                _within(check, kind, deg(float(value)), deg(cap[param]), unit, param, 0)
+    if "MPC_XY_CRUISE" in cap:
+        check(True, f"from take-off to the first waypoint at {cap['MPC_XY_CRUISE']:g} m/s (MPC_XY_CRUISE)")
+    if "NAV_ACC_RAD" in cap:
+        check(True, f"a waypoint counts as reached within {cap['NAV_ACC_RAD']:g} m (NAV_ACC_RAD)")
+    if not bad:
+        return Check(name, PASS, ", ".join(parts) or "the vehicle reports none of its mission limits")
+    detail = "PX4's mission engine is limited to less than the shot asks: " + ", ".join(bad)
+    if accept:
+        return Check(name, PASS, detail + "; accepted (--accept-timing)")
+    return Check(name, FAIL, detail + ": it flies the shot later than planned; fly --mode stream keeps the plan's "
+                                      "timing (PX4 bounds a stream by MPC_TILTMAX_AIR), or raise the parameter, or "
+                                      "pass --accept-timing")
+
+
+MNT_MODES_IN = {-1: "disabled", 0: "RC or MAVLink gimbal v2", 1: "RC", 2: "MAVLink ROI", 3: "MAVLink DO_MOUNT",
+                4: "MAVLink gimbal v2"}
+GIMBAL_LAG_LIMIT = math.radians(1.0)  # how far PX4's AUX output may trail the plan's camera angles
+
+
+def _px4_gimbal(sp, cap, mode: str, moves: bool, check) -> None:
+    """PX4's gimbal module (src/modules/gimbal): it takes GIMBAL_MANAGER_SET_PITCHYAW and mission gimbal
+    items only in MNT_MODE_IN 4 (or 0, where a pilot's RC takes over); with MNT_MODE_OUT 0 (AUX, no gimbal
+    device of its own) it clamps the angles to MNT_MIN_PITCH..MNT_MAX_PITCH and +-MNT_RANGE_YAW/2 and
+    follows them through a first-order lag of MNT_TAU (OutputBase::_calculate_angle_output)."""
+    deg = math.degrees
+    mode_in = int(cap["MNT_MODE_IN"])
+    words = f"MNT_MODE_IN {mode_in} ({MNT_MODES_IN.get(mode_in, 'unknown')})"
+    if mode_in not in (0, 4):
+        check(not moves, f"{words}: PX4 takes none of fly's gimbal commands, and the plan moves the camera; "
+                         "set MNT_MODE_IN 4 (MAVLink gimbal protocol v2; PX4 reads it at boot), or --gimbal none"
+              if moves else words)
+        return
+    check(True, words)
+    out = cap.get("MNT_MODE_OUT")
+    if out != 0:
+        check(True, f"MNT_MODE_OUT {out:g}: the angles go to a gimbal device, within its own range")
+        return
+    pitch, yaw = sp.gimbal_pitch_rad, sp.gimbal_yaw_rad
+    if "MNT_MIN_PITCH" in cap and "MNT_MAX_PITCH" in cap and len(pitch):
+        _gimbal_range(check, "pitch", pitch, cap["MNT_MIN_PITCH"], cap["MNT_MAX_PITCH"], "MNT_MIN_PITCH, MNT_MAX_PITCH")
+    if "MNT_RANGE_YAW" in cap and len(yaw):
+        half = cap["MNT_RANGE_YAW"] / 2
+        _gimbal_range(check, "yaw", yaw, -half, half, "MNT_RANGE_YAW")
+    tau = cap.get("MNT_TAU")
+    if mode == "stream" and tau is not None and len(sp.t) > 1:
+        lag = _lag(sp.t, np.column_stack([pitch, yaw]), tau)
+        ok = lag <= GIMBAL_LAG_LIMIT
+        need = f"; it needs MNT_TAU <= {tau * GIMBAL_LAG_LIMIT / lag:.2f} s" if not ok else ""
+        check(ok, f"gimbal lag {deg(lag):.1f} {'<=' if ok else '>'} {deg(GIMBAL_LAG_LIMIT):.0f} deg behind the "
+                  f"plan's angles (MNT_TAU {tau:g} s{need})")
+
+
+def _lag(t, angles, tau: float) -> float:
+    """rad: the largest distance between `angles` (M, k) and PX4's first-order filter of them, run at the
+    setpoints' times (AlphaFilter: alpha = dt / (dt + tau))."""
+    if tau <= 0:
+        return 0.0
+    from scipy.signal import lfilter
+
+    alpha = float(np.median(np.diff(t))) / (float(np.median(np.diff(t))) + tau)
+    zi = (1 - alpha) * angles[0]
+    filtered, _ = lfilter([alpha], [1.0, alpha - 1.0], angles, axis=0, zi=zi[None, :])
+    return float(np.max(np.abs(filtered - angles)))
 
 
 def _timing(prediction, tolerance_m: float, accept: bool) -> Check:

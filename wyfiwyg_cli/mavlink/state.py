@@ -44,7 +44,19 @@ CAPABILITY_PARAMS = {
                   "MNT1_YAW_MIN": math.radians(1), "MNT1_YAW_MAX": math.radians(1),
                   "PSC_JERK_XY": 1.0, "PSC_JERK_Z": 1.0, "RTL_CONE_SLOPE": 1.0, "SCR_ENABLE": 1.0,
                   "RTL_ALT_TYPE": 1.0, "TERRAIN_ENABLE": 1.0, "TERRAIN_SPACING": 1.0},
-    "px4": {"MPC_TILTMAX_AIR": math.radians(1)},
+    # PX4 (src/modules/mc_pos_control, flight_mode_manager/tasks/Auto, gimbal), in their units: OFFBOARD's
+    # setpoints reach the position controller as given, bounded by the speeds, MPC_TILTMAX_AIR and the
+    # attitude controller's MC_YAWRATE_MAX; a mission's trajectory is shaped by MPC_ACC_HOR, MPC_ACC_UP_MAX,
+    # MPC_ACC_DOWN_MAX, MPC_JERK_AUTO, MPC_Z_V_AUTO_UP/DN, MPC_YAWRAUTO_MAX and MPC_YAWRAUTO_ACC. (MPC_ACC_HOR_MAX,
+    # MPC_JERK_MAX and MNT_RATE_PITCH/YAW bound only the pilot's sticks.) The gimbal module takes fly's
+    # GIMBAL_MANAGER_SET_PITCHYAW with MNT_MODE_IN 4 (or 0); with MNT_MODE_OUT 0 (AUX) it clamps the angles
+    # to MNT_MIN_PITCH..MNT_MAX_PITCH and +-MNT_RANGE_YAW/2 and follows them through a MNT_TAU lag.
+    "px4": {"MPC_TILTMAX_AIR": math.radians(1), "MC_YAWRATE_MAX": math.radians(1), "MPC_XY_CRUISE": 1.0,
+            "MPC_ACC_HOR": 1.0, "MPC_ACC_UP_MAX": 1.0, "MPC_ACC_DOWN_MAX": 1.0, "MPC_JERK_AUTO": 1.0,
+            "MPC_Z_V_AUTO_UP": 1.0, "MPC_Z_V_AUTO_DN": 1.0, "MPC_YAWRAUTO_MAX": math.radians(1),
+            "MPC_YAWRAUTO_ACC": math.radians(1),             "NAV_ACC_RAD": 1.0, "COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 1.0, "MNT_MODE_IN": 1.0,
+            "MNT_MODE_OUT": 1.0, "MNT_MIN_PITCH": math.radians(1), "MNT_MAX_PITCH": math.radians(1),
+            "MNT_RANGE_YAW": math.radians(1), "MNT_TAU": 1.0},
 }
 
 # The altitude RTL climbs to (m above home after the scale), 0 = "return at the current altitude".
@@ -156,6 +168,37 @@ def read_param(link, name: str, timeout: float = 0.5, retries: int = 2) -> float
     return None
 
 
+PARAM_BATCH = 8  # requests in flight at once: ArduPilot queues 20 (GCS_Param), PX4 answers each at once
+
+
+def read_params(link, names, timeout: float = 0.5, retries: int = 2) -> dict[str, float]:
+    """Several parameters with few round trips: the requests of a batch sent together, their answers
+    taken in any order, those still missing asked again. A name the vehicle does not have (PX4 says so
+    with PARAM_ERROR; ArduPilot says nothing) is left out."""
+    names = list(dict.fromkeys(names))
+    values: dict[str, float] = {}
+    absent: set[str] = set()
+    for _ in range(retries + 1):
+        wanted = [n for n in names if n not in values and n not in absent]
+        for k in range(0, len(wanted), PARAM_BATCH):
+            batch = set(wanted[k:k + PARAM_BATCH])
+            for name in batch:
+                link.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
+            deadline = clock.monotonic() + timeout
+            while batch:
+                msg = link.recv(("PARAM_VALUE", "PARAM_ERROR"), deadline - clock.monotonic(),
+                                condition=lambda m, pending=batch: m.param_id in pending)
+                if msg is None:
+                    break
+                batch.discard(msg.param_id)
+                if msg.get_type() == "PARAM_ERROR":
+                    absent.add(msg.param_id)
+                    continue
+                link.param_types[msg.param_id] = int(msg.param_type)
+                values[msg.param_id] = param_from_wire(link, msg)
+    return values
+
+
 def set_param(link, name: str, value: float, timeout: float = 0.5, retries: int = 2) -> float | None:
     """PARAM_SET in the parameter's own type (read first when not yet known: PX4 refuses a REAL32 set of
     an INT32 parameter), confirmed by the PARAM_VALUE the vehicle echoes; returns the stored value or None."""
@@ -247,29 +290,20 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
     deadline = started + timeout if ready_deadline is None else ready_deadline
     frame, home, position = wait_until_ready(link, origin, deadline, on_wait)
     waited = clock.monotonic() - started
-    limits = {}
-    for name, (kind, scale) in SPEED_PARAMS.get(link.firmware, {}).items():
-        value = read_param(link, name, timeout=min(timeout, 0.5))
-        if value is not None:
-            limits[name] = (kind, value * scale)
-    rtl = None
-    if link.firmware in RTL_ALTITUDE_PARAM:
-        name, scale = RTL_ALTITUDE_PARAM[link.firmware]
-        value = read_param(link, name, timeout=min(timeout, 0.5))
-        rtl = (name, value * scale) if value is not None else None
-    capabilities = {}
-    for name, scale in CAPABILITY_PARAMS.get(link.firmware, {}).items():
-        value = read_param(link, name, timeout=min(timeout, 0.5))
-        if value is not None:
-            capabilities[name] = value * scale
-    engine = {}
+    speeds = SPEED_PARAMS.get(link.firmware, {})
+    rtl_param = RTL_ALTITUDE_PARAM.get(link.firmware)
+    scales = CAPABILITY_PARAMS.get(link.firmware, {})
+    engine_names = ()
     if link.firmware == "ardupilot":
         from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
 
-        for name in WpnavParams.PARAM_NAMES:
-            value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)
-            if value is not None:
-                engine[name] = value
+        engine_names = WpnavParams.PARAM_NAMES
+    read = read_params(link, [*speeds, *([rtl_param[0]] if rtl_param else []), *scales, *engine_names],
+                       timeout=min(timeout, 0.5))
+    limits = {name: (kind, read[name] * scale) for name, (kind, scale) in speeds.items() if name in read}
+    rtl = (rtl_param[0], read[rtl_param[0]] * rtl_param[1]) if rtl_param and rtl_param[0] in read else None
+    capabilities = {name: read[name] * scale for name, scale in scales.items() if name in read}
+    engine = {name: read[name] for name in engine_names if name in read}
     servo_mount = link.firmware == "ardupilot" and capabilities.get("MNT1_TYPE") == mount.SERVO_MOUNT
     without_roll = servo_mount and not mount.has_roll_servo(
         lambda name: read_param(link, name, timeout=min(timeout, 0.3), retries=1))

@@ -70,6 +70,7 @@ class StreamOptions:
     link_timeout_s: float = 3.0
     end: str = "hold"
     arm: bool = False
+    gimbal: bool = True  # False (--gimbal none): no gimbal commands
 
 
 def wrap_pi(a):
@@ -110,8 +111,9 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
-        mav.gimbal_manager_set_pitchyaw_send(ts, tc, flags, 0, float(sp.gimbal_pitch_rad[k]), float(pan[k]),
-                                             math.nan, math.nan)
+        if options.gimbal:
+            mav.gimbal_manager_set_pitchyaw_send(ts, tc, flags, 0, float(sp.gimbal_pitch_rad[k]), float(pan[k]),
+                                                 math.nan, math.nan)
         sent += 1
         link.send_gcs_heartbeat()
         link.drain()

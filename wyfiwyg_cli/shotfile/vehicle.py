@@ -196,6 +196,30 @@ PROFILES: dict[str, Vehicle] = {
             # shaper's own corrections of tracking errors.
             max_horizontal_jerk=4.0, max_vertical_jerk=4.0,
         ),
+        # PX4 SITL with SIH as it flies (PX4 main of May 2026, airframe 10040 sihsim_quadx, its default
+        # parameters): SIH_MASS 1 kg, four rotors of SIH_T_MAX 5 N, drag SIH_KDV 1 N s/m (sih.cpp: F = -KDV v)
+        # over the mass; OFFBOARD bounds the speeds (MPC_XY_VEL_MAX 12, MPC_Z_VEL_MAX_UP 3, MPC_Z_VEL_MAX_DN
+        # 1.5 m/s) and the tilt (MPC_TILTMAX_AIR 45 deg); a mission's trajectory MPC_ACC_UP_MAX 4,
+        # MPC_ACC_DOWN_MAX 3 m/s^2, MPC_JERK_AUTO 4 m/s^3, MPC_YAWRAUTO_MAX 60 deg/s. The gimbal module's AUX
+        # output (MNT_MODE_OUT 0): MNT_MIN_PITCH..MNT_MAX_PITCH -45..45 deg, MNT_RANGE_YAW 360 deg.
+        _profile(
+            "px4-sih",
+            "PX4 SITL quadrotor (SIH) with its gimbal module, limits of its default parameters",
+            # The tilt: four fifths of MPC_TILTMAX_AIR's tan, the rest left to the position controller's
+            # corrections; with the drag it leaves about 7.8 m/s of top speed.
+            mass=1.0, tilt_deg=math.degrees(math.atan(0.8 * math.tan(math.radians(45)))), drag=1.0,
+            thrust_to_weight=(G + 4.0) / G, min_thrust_to_weight=(G - 3.0) / G,
+            # SIH_IZZ 0.03 kg m^2; yaw acceleration at half what SIH_Q_MAX's torques give in a hover
+            yaw_accel_dps2=180, yaw_inertia=0.03,
+            max_horizontal_speed=12.0, max_ascent_speed=3.0, max_descent_speed=1.5,
+            max_yaw_rate=math.radians(60), gimbal_pitch_range=(-45.0, 45.0), gimbal_yaw_range=(-180.0, 180.0),
+            # PX4's gimbal module limits the rate of the sticks only (MNT_RATE_PITCH, MNT_RATE_YAW 30 deg/s)
+            gimbal_pitch_rate=math.radians(90), gimbal_yaw_rate=math.radians(90),
+            # MPC_XY_CRUISE 5 m/s; the SITL's battery never runs low (SIM_BAT_MIN_PCT 50)
+            cruise_speed=5.0, cruise_yaw_rate=math.radians(30), max_flight_time=1200.0,
+            camera_hfov=math.radians(72.0), camera_aspect=16 / 9,
+            max_horizontal_jerk=4.0, max_vertical_jerk=4.0,
+        ),
     ]
 }
 
