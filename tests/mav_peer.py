@@ -246,6 +246,7 @@ class Peer:
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
         self.gimbal: list[Record] = []
+        self.param_reads: list[str] = []  # PARAM_REQUEST_READ names, in order
         self.commands: list[Record] = []
         self.requests_sent: list[tuple[str, int]] = []
         self.acks_received: list[int] = []  # MISSION_ACK types the GCS sent
@@ -452,6 +453,7 @@ class Peer:
         self.mav.param_value_send(name.encode(), value, kind, len(self.params), 0)
 
     def _on_PARAM_REQUEST_READ(self, msg, now) -> None:
+        self.param_reads.append(msg.param_id)
         if msg.param_id in self.params:
             self._send_param(msg.param_id)
         elif self.autopilot == PX4:  # ArduPilot says nothing

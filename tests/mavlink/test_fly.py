@@ -382,8 +382,8 @@ def test_rtl_above_the_band_fails_preflight(shot_file):
 
 
 def test_px4_mission_has_no_condition_yaw_and_no_home_item(shot_file):
-    with Peer(PX4) as peer:  # the default profile asks more than PX4's mission limits (MPC_ACC_HOR ...)
-        r = run(shot_file, "--connect", peer.url, "--json", "--accept-timing")
+    with Peer(PX4) as peer:
+        r = run(shot_file, "--connect", peer.url, "--json")
     assert r.exit_code == 0, r.stderr
     commands = [m.command for m in peer.missions[0]]
     assert commands[0] == 22 and 115 not in commands and 82 not in commands
