@@ -17,7 +17,7 @@ from wyfiwyg_cli.mavlink import preflight
 from wyfiwyg_cli.mavlink.link import connect
 from wyfiwyg_cli.mavlink.state import CAPABILITY_PARAMS, VehicleInfo, read_params, survey
 from wyfiwyg_cli.mission import legs
-from wyfiwyg_cli.shotfile.vehicle import G, PROFILES
+from wyfiwyg_cli.shotfile.vehicle import PROFILES, G
 
 pytestmark = [pytest.mark.usefixtures("fast_clock"), pytest.mark.timeout(60)]
 
@@ -83,7 +83,8 @@ def test_a_px4_stream_passes_naming_what_it_was_judged_by(shot_file, tmp_path):
     limits = checks_of(r)["vehicle limits"]["detail"]
     for words in ("(MPC_TILTMAX_AIR)", "(MC_YAWRATE_MAX)", "MNT_MODE_IN 4 (MAVLink gimbal v2)",
                   "gimbal pitch -20..-10 within -45..45 deg (MNT_MIN_PITCH, MNT_MAX_PITCH)",
-                  "within -180..180 deg (MNT_RANGE_YAW)", "gimbal lag 0.0 <= 1 deg behind the plan's angles (MNT_TAU 0 s)"):
+                  "within -180..180 deg (MNT_RANGE_YAW)",
+                  "gimbal lag 0.0 <= 1 deg behind the plan's angles (MNT_TAU 0 s, set for the flight)"):
         assert words in limits
     loss = checks_of(r)["offboard loss"]
     assert loss["status"] == "pass"

@@ -482,7 +482,7 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
     elif cap.get("MNT1_TYPE") == 0:
         check(not moves, "no gimbal (MNT1_TYPE 0)" + (", and the plan moves one" if moves else ""))
     elif "MNT_MODE_IN" in cap:
-        _px4_gimbal(sp, cap, mode, bool(moves), check)
+        _px4_gimbal(sp, cap, mode, bool(moves), check, set(params))
     elif len(pitch):
         for axis, values, lo, hi in (("pitch", pitch, "MNT1_PITCH_MIN", "MNT1_PITCH_MAX"),
                                      ("yaw", yaw, "MNT1_YAW_MIN", "MNT1_YAW_MAX")):
@@ -560,7 +560,7 @@ MNT_MODES_IN = {-1: "disabled", 0: "RC or MAVLink gimbal v2", 1: "RC", 2: "MAVLi
 GIMBAL_LAG_LIMIT = math.radians(1.0)  # how far PX4's AUX output may trail the plan's camera angles
 
 
-def _px4_gimbal(sp, cap, mode: str, moves: bool, check) -> None:
+def _px4_gimbal(sp, cap, mode: str, moves: bool, check, set_by_fly=frozenset()) -> None:
     """PX4's gimbal module (src/modules/gimbal): it takes GIMBAL_MANAGER_SET_PITCHYAW and mission gimbal
     items only in MNT_MODE_IN 4 (or 0, where a pilot's RC takes over); with MNT_MODE_OUT 0 (AUX, no gimbal
     device of its own) it clamps the angles to MNT_MIN_PITCH..MNT_MAX_PITCH and +-MNT_RANGE_YAW/2 and
@@ -589,6 +589,7 @@ def _px4_gimbal(sp, cap, mode: str, moves: bool, check) -> None:
         lag = _lag(sp.t, np.column_stack([pitch, yaw]), tau)
         ok = lag <= GIMBAL_LAG_LIMIT
         need = f"; it needs MNT_TAU <= {tau * GIMBAL_LAG_LIMIT / lag:.2f} s" if not ok else ""
+        need += ", set for the flight" if "MNT_TAU" in set_by_fly else ""
         check(ok, f"gimbal lag {deg(lag):.1f} {'<=' if ok else '>'} {deg(GIMBAL_LAG_LIMIT):.0f} deg behind the "
                   f"plan's angles (MNT_TAU {tau:g} s{need})")
 

@@ -54,7 +54,8 @@ CAPABILITY_PARAMS = {
     "px4": {"MPC_TILTMAX_AIR": math.radians(1), "MC_YAWRATE_MAX": math.radians(1), "MPC_XY_CRUISE": 1.0,
             "MPC_ACC_HOR": 1.0, "MPC_ACC_UP_MAX": 1.0, "MPC_ACC_DOWN_MAX": 1.0, "MPC_JERK_AUTO": 1.0,
             "MPC_Z_V_AUTO_UP": 1.0, "MPC_Z_V_AUTO_DN": 1.0, "MPC_YAWRAUTO_MAX": math.radians(1),
-            "MPC_YAWRAUTO_ACC": math.radians(1),             "NAV_ACC_RAD": 1.0, "COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 1.0, "MNT_MODE_IN": 1.0,
+            "MPC_YAWRAUTO_ACC": math.radians(1), "NAV_ACC_RAD": 1.0, "COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 1.0,
+            "MNT_MODE_IN": 1.0,
             "MNT_MODE_OUT": 1.0, "MNT_MIN_PITCH": math.radians(1), "MNT_MAX_PITCH": math.radians(1),
             "MNT_RANGE_YAW": math.radians(1), "MNT_TAU": 1.0},
 }

@@ -35,7 +35,8 @@ CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing al
 AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
 RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
 RTL_MIN_CONE_SLOPE = 0.5  # ArduCopter flies no cone below this (config.h)
-RTL_DEFAULTS = {"ardupilot": ("RTL_ALT", 15.0), "px4": ("RTL_RETURN_ALT", 60.0)}  # m above home
+# m above home; PX4: a multicopter's (rc.mc_defaults sets 30 over the parameter's own 60, as PX4 SITL reports)
+RTL_DEFAULTS = {"ardupilot": ("RTL_ALT", 15.0), "px4": ("RTL_RETURN_ALT", 30.0)}
 
 
 def object_words(obj) -> str:
