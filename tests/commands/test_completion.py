@@ -37,7 +37,7 @@ def test_profile_names_complete_the_users_too(cwd):
     folder = Path(os.environ["XDG_CONFIG_HOME"]) / "wyfiwyg" / "vehicles"
     folder.mkdir(parents=True)
     (folder / "slowpoke.yaml").write_text("max_horizontal_speed: 3\n")
-    assert complete_profile("") == ["default", "bebop2", "mavic3", "inspire3", "sitl-copter", "slowpoke"]
+    assert complete_profile("") == ["default", "bebop2", "mavic3", "inspire3", "sitl-copter", "px4-sih", "slowpoke"]
     assert complete_profile("s") == ["sitl-copter", "slowpoke"]
     (cwd / "my.yaml").write_text("")
     assert complete_profile("./m") == ["./my.yaml"]

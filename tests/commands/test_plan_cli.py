@@ -79,7 +79,8 @@ BAD_INPUTS = {
                       "found 3"),
     "unknown profile": ("version: 1\nvehicle: mavic\n" + _BODY,
                         "bad.yaml:2:10: vehicle: expected a profile name (default, bebop2, mavic3, "
-                        "inspire3, sitl-copter) or a profile file (NAME.yaml), found 'mavic' (did you mean 'mavic3'?)"),
+                        "inspire3, sitl-copter, px4-sih) or a profile file (NAME.yaml), found 'mavic' "
+                        "(did you mean 'mavic3'?)"),
     "negative mass": ("version: 1\nvehicle: {mass: -1}\n" + _BODY,
                       "bad.yaml:2:17: vehicle.mass: expected a number > 0, found -1"),
     "keyframe outside limits": (

@@ -82,7 +82,7 @@ def test_the_users_profiles_are_listed_and_named_by_shots_and_vehicle(cwd):
     assert listed.exit_code == 2 and "slow: a slow one" in listed.stdout
     assert f"error: {os.path.dirname(path)}/broken.yaml:1:7: mass: expected a number" in listed.stderr
     wrong = run_cli("plan", "other.yaml", "--vehicle", "slwo")
-    assert wrong.exit_code == 2 and "sitl-copter, broken, slow) or a profile file" in wrong.stderr
+    assert wrong.exit_code == 2 and "sitl-copter, px4-sih, broken, slow) or a profile file" in wrong.stderr
     assert "(did you mean 'slow'?)" in wrong.stderr
 
 
