@@ -160,13 +160,7 @@ def _to_wire(link, value: float, param_type: int) -> float:
 
 
 def read_param(link, name: str, timeout: float = 0.5, retries: int = 2) -> float | None:
-    for _ in range(retries + 1):
-        link.mav.param_request_read_send(link.target_system, link.target_component, name.encode(), -1)
-        msg = link.recv("PARAM_VALUE", timeout, condition=lambda m: m.param_id == name)
-        if msg is not None:
-            link.param_types[name] = int(msg.param_type)
-            return param_from_wire(link, msg)
-    return None
+    return read_params(link, [name], timeout, retries).get(name)
 
 
 PARAM_BATCH = 8  # requests in flight at once: ArduPilot queues 20 (GCS_Param), PX4 answers each at once
@@ -286,7 +280,7 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
            on_wait=None) -> VehicleInfo:
     """Everything preflight needs from the vehicle: first what it must report (waiting for a vehicle
     that is still getting ready until `ready_deadline`, by default `timeout` from now), then its
-    parameters, each bounded by `timeout`."""
+    parameters, read together (read_params), each batch's answers waited for up to `timeout` (0.5 s at most)."""
     started = clock.monotonic()
     deadline = started + timeout if ready_deadline is None else ready_deadline
     frame, home, position = wait_until_ready(link, origin, deadline, on_wait)
