@@ -45,10 +45,11 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                         "MPC_YAWRAUTO_ACC": 20.0,
                         "NAV_ACC_RAD": 2.0, "COM_OF_LOSS_T": 1.0, "MNT_MODE_IN": 4, "MNT_MODE_OUT": 0,
                         "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
-                        "MNT_RATE_PITCH": 30.0, "MNT_RATE_YAW": 30.0, "MNT_TAU": 0.3}}
+                        "MNT_RATE_PITCH": 30.0, "MNT_RATE_YAW": 30.0, "MNT_TAU": 0.3, "MNT_DO_STAB": 0}}
 # PX4's integer parameters (MAV_PARAM_TYPE_INT32), whose bytes it packs into PARAM_VALUE's float field;
 # a PARAM_SET in the other type is refused (mavlink_parameters.cpp: "param types mismatch").
-PX4_INT_PARAMS = {"COM_OBL_RC_ACT", "NAV_RCL_ACT", "NAV_DLL_ACT", "MNT_MODE_IN", "MNT_MODE_OUT", "COM_RC_IN_MODE"}
+PX4_INT_PARAMS = {"COM_OBL_RC_ACT", "NAV_RCL_ACT", "NAV_DLL_ACT", "MNT_MODE_IN", "MNT_MODE_OUT", "COM_RC_IN_MODE",
+                  "MNT_DO_STAB"}
 PARAM_ERROR_DOES_NOT_EXIST = 1  # MAV_PARAM_ERROR: PX4 SITL answers a read of an unknown name with it
 INT32, REAL32 = 6, 9
 

@@ -33,6 +33,11 @@ keyframes:
 """
 
 
+# A gimbal that does not level itself: PX4's AUX output then applies the stream's pitch, which is locked to
+# the horizon (with the SITL's own MNT_DO_STAB 0 it stayed level: tested below).
+STAB = {"MNT_DO_STAB": 3}
+
+
 @pytest.fixture(scope="module")
 def shot_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("px4") / "tiny.yaml"
@@ -74,7 +79,7 @@ def test_read_params_asks_again_for_what_went_unanswered():
 
 def test_a_px4_stream_passes_naming_what_it_was_judged_by(shot_file, tmp_path):
     record = tmp_path / "params.json"
-    with Peer(PX4, position=(0.0, 0.0, -10.0)) as peer:
+    with Peer(PX4, params=STAB, position=(0.0, 0.0, -10.0)) as peer:
         r = fly(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--json",
                 "--param-record", record)
         tau = peer.params["MNT_TAU"]
@@ -82,6 +87,7 @@ def test_a_px4_stream_passes_naming_what_it_was_judged_by(shot_file, tmp_path):
     report = json.loads(r.stdout)
     limits = checks_of(r)["vehicle limits"]["detail"]
     for words in ("(MPC_TILTMAX_AIR)", "(MC_YAWRATE_MAX)", "MNT_MODE_IN 4 (MAVLink gimbal v2)",
+                  "MNT_DO_STAB 3 (PX4 stabilises the pitch)",
                   "gimbal pitch -20..-10 within -45..45 deg (MNT_MIN_PITCH, MNT_MAX_PITCH)",
                   "within -180..180 deg (MNT_RANGE_YAW)",
                   "gimbal lag 0.0 <= 1 deg behind the plan's angles (MNT_TAU 0 s, set for the flight)"):
@@ -103,9 +109,11 @@ def test_a_px4_stream_passes_naming_what_it_was_judged_by(shot_file, tmp_path):
     ({"MNT_MODE_IN": 1}, "vehicle limits", "set MNT_MODE_IN 4 (MAVLink gimbal protocol v2"),
     ({"MPC_XY_VEL_MAX": 0.5}, "speeds", "(MPC_XY_VEL_MAX)"),
     ({"COM_OF_LOSS_T": 0.1}, "offboard loss", "a late setpoint or two would trip it (COM_OF_LOSS_T >= 0.30 s"),
+    ({"MNT_DO_STAB": 0}, "vehicle limits", "MNT_DO_STAB 0: PX4's AUX output leaves the camera level under fly's "
+                                           "pitch, which is locked to the horizon; set MNT_DO_STAB 3"),
 ])
 def test_a_px4_stream_beyond_the_vehicle_fails_naming_the_parameter(shot_file, params, check, words):
-    with Peer(PX4, params=params) as peer:
+    with Peer(PX4, params={**STAB, **params}) as peer:
         r = fly(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--json")
         sent = list(peer.setpoints)
     assert r.exit_code == 3
@@ -124,7 +132,7 @@ def test_gimbal_none_flies_no_camera_angles_whatever_the_gimbal_module(shot_file
 
 
 def test_mnt_mode_in_auto_takes_the_commands_too(shot_file):
-    with Peer(PX4, params={"MNT_MODE_IN": 0}) as peer:
+    with Peer(PX4, params={**STAB, "MNT_MODE_IN": 0}) as peer:
         r = fly(shot_file, "--connect", peer.url, "--mode", "stream", "--json")
     limits = checks_of(r)["vehicle limits"]
     assert limits["status"] == "pass" and "MNT_MODE_IN 0 (RC or MAVLink gimbal v2)" in limits["detail"]
@@ -169,7 +177,7 @@ def _ramp(rate_dps: float, hz: float = 20.0, duration: float = 6.0) -> legs.Setp
 
 def _px4_info(**params) -> VehicleInfo:
     scale = CAPABILITY_PARAMS["px4"]
-    cap = {k: v * scale[k] for k, v in {**DEFAULT_PARAMS[PX4], **params}.items() if k in scale}
+    cap = {k: v * scale[k] for k, v in {**DEFAULT_PARAMS[PX4], **STAB, **params}.items() if k in scale}
     return VehicleInfo("px4", False, None, None, None, capabilities=cap)
 
 
@@ -187,7 +195,8 @@ def test_the_gimbal_lag_is_mnt_tau_times_the_rate():
 
 
 def test_a_gimbal_device_keeps_its_own_range():
-    check = preflight._capabilities(_ramp(1.0), _px4_info(MNT_MODE_OUT=2, MNT_MIN_PITCH=0.0), "stream", {})
+    check = preflight._capabilities(_ramp(1.0), _px4_info(MNT_MODE_OUT=2, MNT_MIN_PITCH=0.0, MNT_DO_STAB=0), "stream",
+                                    {})
     assert check.status == "pass" and "MNT_MODE_OUT 2: the angles go to a gimbal device" in check.detail
 
 

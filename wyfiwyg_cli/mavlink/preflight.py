@@ -584,6 +584,15 @@ def _px4_gimbal(sp, cap, mode: str, moves: bool, check, set_by_fly=frozenset()) 
     if "MNT_RANGE_YAW" in cap and len(yaw):
         half = cap["MNT_RANGE_YAW"] / 2
         _gimbal_range(check, "yaw", yaw, -half, half, "MNT_RANGE_YAW")
+    stab = cap.get("MNT_DO_STAB")
+    if mode == "stream" and stab is not None and len(pitch) and np.max(np.abs(pitch)) > 1e-3:
+        # The stream's pitch is locked to the horizon (stream.GIMBAL_FLAGS): OutputBase::_calculate_angle_output
+        # writes an absolute angle only for an axis it stabilises; a mission's items are in the body frame.
+        stabilised = int(stab) in (1, 3)
+        check(stabilised, f"MNT_DO_STAB {stab:g}" + (
+            " (PX4 stabilises the pitch)" if stabilised else
+            ": PX4's AUX output leaves the camera level under fly's pitch, which is locked to the horizon; "
+            "set MNT_DO_STAB 3 (pitch) or 1 (all axes) for a gimbal that does not level itself"))
     tau = cap.get("MNT_TAU")
     if mode == "stream" and tau is not None and len(sp.t) > 1:
         lag = _lag(sp.t, np.column_stack([pitch, yaw]), tau)

@@ -50,14 +50,15 @@ CAPABILITY_PARAMS = {
     # MPC_ACC_DOWN_MAX, MPC_JERK_AUTO, MPC_Z_V_AUTO_UP/DN, MPC_YAWRAUTO_MAX and MPC_YAWRAUTO_ACC. (MPC_ACC_HOR_MAX,
     # MPC_JERK_MAX and MNT_RATE_PITCH/YAW bound only the pilot's sticks.) The gimbal module takes fly's
     # GIMBAL_MANAGER_SET_PITCHYAW with MNT_MODE_IN 4 (or 0); with MNT_MODE_OUT 0 (AUX) it clamps the angles
-    # to MNT_MIN_PITCH..MNT_MAX_PITCH and +-MNT_RANGE_YAW/2 and follows them through a MNT_TAU lag.
+    # to MNT_MIN_PITCH..MNT_MAX_PITCH and +-MNT_RANGE_YAW/2, follows them through a MNT_TAU lag, and applies
+    # an angle locked to the horizon only where MNT_DO_STAB stabilises that axis.
     "px4": {"MPC_TILTMAX_AIR": math.radians(1), "MC_YAWRATE_MAX": math.radians(1), "MPC_XY_CRUISE": 1.0,
             "MPC_ACC_HOR": 1.0, "MPC_ACC_UP_MAX": 1.0, "MPC_ACC_DOWN_MAX": 1.0, "MPC_JERK_AUTO": 1.0,
             "MPC_Z_V_AUTO_UP": 1.0, "MPC_Z_V_AUTO_DN": 1.0, "MPC_YAWRAUTO_MAX": math.radians(1),
             "MPC_YAWRAUTO_ACC": math.radians(1), "NAV_ACC_RAD": 1.0, "COM_OF_LOSS_T": 1.0, "COM_OBL_RC_ACT": 1.0,
             "MNT_MODE_IN": 1.0,
             "MNT_MODE_OUT": 1.0, "MNT_MIN_PITCH": math.radians(1), "MNT_MAX_PITCH": math.radians(1),
-            "MNT_RANGE_YAW": math.radians(1), "MNT_TAU": 1.0},
+            "MNT_RANGE_YAW": math.radians(1), "MNT_TAU": 1.0, "MNT_DO_STAB": 1.0},
 }
 
 # The altitude RTL climbs to (m above home after the scale), 0 = "return at the current altitude".
