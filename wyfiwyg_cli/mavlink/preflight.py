@@ -460,8 +460,7 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
 
     for param in ("ANGLE_MAX", "MPC_TILTMAX_AIR"):
         if param in cap:
-            check(tilt <= cap[param] * (1 + 1e-3), f"tilt {deg(tilt):.1f} {'<=' if tilt <= cap[param] else '>'} "
-                                                   f"{deg(cap[param]):.1f} deg ({param})")
+            _within(check, "tilt", deg(tilt), deg(cap[param]), "deg", param)
     if "WPNAV_ACCEL" in cap and mode == "mission":
         _within(check, "acceleration", accel, cap["WPNAV_ACCEL"], "m/s^2", "WPNAV_ACCEL", 2)
     jerk = _jerk(sp)
