@@ -128,7 +128,7 @@ def test_gimbal_none_flies_no_camera_angles_whatever_the_gimbal_module(shot_file
         gimbal, setpoints = list(peer.gimbal), list(peer.setpoints)
     assert r.exit_code == 0, r.stderr
     assert "the camera's angles are not flown (--gimbal none)" in checks_of(r)["vehicle limits"]["detail"]
-    assert setpoints and not gimbal
+    assert setpoints and not gimbal and "params_set" not in json.loads(r.stdout)  # MNT_TAU left alone
 
 
 def test_mnt_mode_in_auto_takes_the_commands_too(shot_file):

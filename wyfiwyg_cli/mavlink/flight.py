@@ -166,7 +166,7 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                                           tuned)
     if options.mode == "stream" and firmware == "ardupilot":
         params = drag_feedforward(shot.vehicle)
-    if options.mode == "stream" and firmware == "px4":
+    if options.mode == "stream" and firmware == "px4" and options.gimbal != "none":
         params = px4_gimbal_params(info)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
                                   clearance, onboard=onboard is not None, gimbal=options.gimbal,
