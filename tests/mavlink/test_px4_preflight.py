@@ -86,7 +86,7 @@ def test_a_px4_stream_passes_naming_what_it_was_judged_by(shot_file, tmp_path):
     assert r.exit_code == 0, r.stderr
     limits = checks_of(r)["vehicle limits"]["detail"]
     for words in ("(MPC_TILTMAX_AIR)", "(MC_YAWRATE_MAX)", "MNT_MODE_IN 4 (MAVLink gimbal v2)",
-                  "MNT_DO_STAB 3: the angles go locked to the earth where PX4 stabilises them",
+                  "MNT_DO_STAB 3: the angles go locked to the horizon where PX4 stabilises them, the yaw from the nose",
                   "gimbal pitch -20..-10 within -45..45 deg (MNT_MIN_PITCH, MNT_MAX_PITCH)",
                   "within -180..180 deg (MNT_RANGE_YAW)",
                   "MNT_TAU 0.3 s: sent that much ahead"):

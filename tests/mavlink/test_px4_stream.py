@@ -48,14 +48,14 @@ def test_ardupilot_feed_sends_the_plan_as_it_is():
     assert np.array_equal(acc, sp.acceleration)
 
 
-@pytest.mark.parametrize(("stab", "flags"), [(0, 0), (1, 4 | 8 | 16), (2, 16), (3, 8), (None, 0)])
-def test_px4_gimbal_locks_exactly_the_axes_px4_stabilises(stab, flags):
+@pytest.mark.parametrize(("stab", "flags"), [(0, 0), (1, 4 | 8), (2, 0), (3, 8), (None, 0)])
+def test_px4_gimbal_locks_the_roll_and_pitch_px4_stabilises_and_never_the_yaw(stab, flags):
     sp = ramp()
     g = gimbal.px4(sp, stab, 0.0)
     assert g.flags == flags and g.attitude
     k = 10
     later = sp.t[k] + 0.05
-    expected_yaw = (0.5 + 0.1 * later) if flags & 16 else 0.1 * later  # earth heading only when locked
+    expected_yaw = 0.1 * later  # from the nose: PX4 wraps no locked yaw (see mavlink/gimbal.py)
     yaw, pitch = quaternion_yaw_pitch(g.quaternions()[k:k + 1])
     assert float(pitch[0]) == pytest.approx(-0.3 + 0.1 * later)
     assert float(yaw[0]) == pytest.approx(expected_yaw)

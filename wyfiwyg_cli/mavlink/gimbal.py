@@ -11,9 +11,14 @@ PX4 (src/modules/gimbal of the firmware flown) differs in four ways, each seen o
 - an axis flagged as locked (earth frame) is moved only when PX4 stabilises that axis
   (MNT_DO_STAB: 0 none, 1 all, 2 yaw, 3 pitch; OutputBase::_calculate_angle_output): PX4 then
   subtracts the vehicle's Euler angle. A locked axis it does not stabilise keeps its last output
-  for ever. So an axis is locked exactly when PX4 stabilises it; with MNT_DO_STAB 0 (the default)
-  the angles go as the body-frame angles of a gimbal that levels itself, the pitch as planned and
-  the yaw from the nose (`GIMBAL_MANAGER_FLAGS_YAW_LOCK` is dropped: PX4 would freeze the pan);
+  for ever. So roll and pitch are locked exactly when PX4 stabilises them; with MNT_DO_STAB 0 (the
+  default) the angles go as the body-frame angles of a gimbal that levels itself, the pitch as
+  planned;
+- the yaw is never locked (`GIMBAL_MANAGER_FLAGS_YAW_LOCK`, the earth-frame heading ArduPilot
+  gets, is dropped), but sent from the nose: with MNT_DO_STAB 0 PX4 would freeze it, and where PX4
+  stabilises it, it subtracts the two Euler yaws without wrapping and clamps the difference to
+  +-MNT_RANGE_YAW/2: flown on SIH with MNT_DO_STAB 1, the orbit's camera turned away by up to 129 deg
+  where its heading crossed 180 deg (10 deg rms);
 - every output goes through a first-order filter of time constant MNT_TAU (0.3 s by default), which
   would put the camera 0.3 s behind the plan: the angles are sent that much ahead (plus half the
   stream's period, the hold between two setpoints): such a filter then puts them out about on time.
@@ -76,12 +81,12 @@ def ardupilot(sp) -> GimbalStream:
 def px4(sp, stabilise: float | None, tau_s: float | None) -> GimbalStream:
     """The stream's angles for PX4's gimbal with MNT_DO_STAB `stabilise` and MNT_TAU `tau_s` (None:
     the firmware's defaults)."""
-    roll_s, pitch_s, yaw_s = PX4_STABILISED.get(int(stabilise or 0), PX4_STABILISED[0])
-    flags = (ROLL_LOCK if roll_s else 0) | (PITCH_LOCK if pitch_s else 0) | (YAW_LOCK if yaw_s else 0)
+    roll_s, pitch_s, _ = PX4_STABILISED.get(int(stabilise or 0), PX4_STABILISED[0])
+    flags = (ROLL_LOCK if roll_s else 0) | (PITCH_LOCK if pitch_s else 0)
     t = np.asarray(sp.t, float)
     period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     lead = (PX4_DEFAULT_TAU_S if tau_s is None else max(float(tau_s), 0.0)) + period / 2
-    yaw = np.unwrap(np.asarray(sp.yaw, float) + sp.gimbal_yaw_rad) if yaw_s else np.asarray(sp.gimbal_yaw_rad, float)
+    yaw = np.asarray(sp.gimbal_yaw_rad, float)
     return GimbalStream(flags, ahead(t, np.asarray(sp.gimbal_pitch_rad, float), lead),
                         ahead(t, yaw, lead), attitude=True)
 
