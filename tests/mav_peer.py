@@ -35,7 +35,8 @@ DEFAULT_PARAMS = {ARDUPILOT: {"WPNAV_SPEED": 1000.0, "WPNAV_SPEED_UP": 250.0, "W
                               **{f"SERVO{i}_FUNCTION": float({1: 33, 2: 34, 3: 35, 4: 36, 9: 7, 10: 6}.get(i, 0))
                                  for i in range(1, 17)}},
                   PX4: {"MPC_XY_VEL_MAX": 12.0, "MPC_Z_VEL_MAX_UP": 3.0, "MPC_Z_VEL_MAX_DN": 1.5,
-                        "RTL_RETURN_ALT": 30.0, "COM_OBL_RC_ACT": 0, "NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0}}
+                        "RTL_RETURN_ALT": 30.0, "COM_OBL_RC_ACT": 0, "NAV_RCL_ACT": 2, "NAV_DLL_ACT": 0,
+                        "COM_OF_LOSS_T": 1.0}}
 # PX4's integer parameters (MAV_PARAM_TYPE_INT32), whose bytes it packs into PARAM_VALUE's float field;
 # a PARAM_SET in the other type is refused (mavlink_parameters.cpp: "param types mismatch").
 PX4_INT_PARAMS = {"COM_OBL_RC_ACT", "NAV_RCL_ACT", "NAV_DLL_ACT", "MNT_MODE_IN", "MNT_MODE_OUT", "COM_RC_IN_MODE"}
@@ -46,6 +47,18 @@ INT32, REAL32 = 6, 9
 ARDUPILOT_NAN_ALLOWED = {16: 0b1000, 17: 0b1000, 21: 0b1000, 22: 0b1000, 84: 0b1000, 85: 0b1100}
 MAV_MISSION_INVALID_PARAM1 = 5
 
+# PX4 as its SITL showed it (docs/autopilots.md, PX4 readiness): heartbeat system_status UNINIT until
+# its checks pass, then STANDBY (ACTIVE armed, CRITICAL in a failsafe); ESTIMATOR_STATUS flags without
+# a horizontal position until then (0xe5, then 0x3ff); an arm before then TEMPORARILY_REJECTED with
+# its reasons as STATUSTEXT; every DO_SET_MODE acknowledged twice.
+PX4_UNINIT, PX4_STANDBY, PX4_ACTIVE, PX4_CRITICAL = 0, 3, 4, 5
+PX4_FLAGS_SETTLING, PX4_FLAGS_READY = 0xE5, 0x3FF
+PX4_ARM_REFUSED = ("Preflight Fail: heading estimate invalid", "Arming denied: Resolve system health failures first")
+PX4_OFFBOARD, PX4_HOLD, PX4_RTL, PX4_LAND = (6 << 16), (4 | 3 << 8) << 16, (4 | 5 << 8) << 16, (4 | 6 << 8) << 16
+# COM_OBL_RC_ACT -> the mode an OFFBOARD loss goes to (Failsafe::fromOffboardLossActParam); 0-2 need RC,
+# which a vehicle without one replaces by NAV_RCL_ACT (1 Hold, 2 Return, 3 Land).
+PX4_OBL_MODES = {3: PX4_RTL, 4: PX4_LAND, 5: PX4_HOLD}
+PX4_RCL_MODES = {1: PX4_HOLD, 2: PX4_RTL, 3: PX4_LAND}
 MISSION_FLIGHT_S = 0.3  # how long the peer takes to fly a started mission
 TERRAIN_REQUEST_PERIOD_S = 0.1  # AP_Terrain's is 2 s; the tests wait less
 
@@ -212,7 +225,7 @@ class Peer:
                  ekf_origin=(47.3977, 8.5456, 488.0), home_local=(0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0),
                  armed: bool = False, params: dict | None = None, heartbeat_period: float = 0.1,
                  send_origin: bool = True, send_home: bool = True, origin_after: float = 0.0,
-                 position_after: float = 0.0, serial: bool = False):
+                 position_after: float = 0.0, serial: bool = False, estimate_after: float = 0.0):
         self.port = free_udp_port()
         self.autopilot = autopilot
         self.faults = faults or Faults()
@@ -230,7 +243,10 @@ class Peer:
         # local position later (seconds after the peer starts; inf: never).
         self.origin_after = origin_after
         self.position_after = position_after
+        self.estimate_after = estimate_after  # PX4: its heading and position estimate, and so its checks
         self.boot = clock.monotonic()
+        self.last_setpoint: float | None = None
+        self.offboard_lost: tuple[float, int] | None = None  # PX4: (when, mode it went to)
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
         self.gimbal: list[Record] = []
@@ -317,10 +333,15 @@ class Peer:
                     navs = [seq for seq, m in enumerate(self.missions[0]) if m.command == 16]
                     self.mav.mission_item_reached_send(max(navs, default=0))
                     self.mission_started = None
+                if self.autopilot == PX4:
+                    self._px4_offboard_loss(now)
                 beat = now >= next_hb
                 if beat:
                     base = 1 | (128 if self.armed else 0)
-                    self.mav.heartbeat_send(2, self.autopilot, base, self.custom_mode, 4)
+                    self.mav.heartbeat_send(2, self.autopilot, base, self.custom_mode, self._system_status())
+                    if self.autopilot == PX4:
+                        flags = PX4_FLAGS_READY if self._ready(self.estimate_after) else PX4_FLAGS_SETTLING
+                        self.mav.estimator_status_send(int((now - boot) * 1e6), flags, 0, 0, 0, 0, 0, 0, 0, 0)
                     next_hb = now + self.heartbeat_period
                 # A position with every heartbeat: a vehicle falling silent is then always heard last
                 # with a position, so that its silence is judged by its heartbeat, not by a race.
@@ -346,6 +367,24 @@ class Peer:
             handler = getattr(self, "_on_" + msg.get_type(), None)
             if handler is not None:
                 handler(msg, now)
+
+    def _system_status(self) -> int:
+        if self.autopilot != PX4:
+            return 4
+        if self.armed:
+            return PX4_CRITICAL if self.offboard_lost is not None else PX4_ACTIVE
+        return PX4_STANDBY if self._ready(self.estimate_after) else PX4_UNINIT
+
+    def _px4_offboard_loss(self, now: float) -> None:
+        """Commander's offboard loss: no setpoint for COM_OF_LOSS_T in OFFBOARD, and the failsafe mode."""
+        if self.custom_mode != PX4_OFFBOARD or self.last_setpoint is None:
+            return
+        if now - self.last_setpoint <= self.params["COM_OF_LOSS_T"]:
+            return
+        action = int(self.params["COM_OBL_RC_ACT"])
+        mode = PX4_OBL_MODES.get(action, PX4_RCL_MODES.get(int(self.params["NAV_RCL_ACT"]), PX4_HOLD))
+        self.custom_mode = mode
+        self.offboard_lost = (now, mode)
 
     def location_e7(self) -> tuple[int, int]:
         import pymap3d
@@ -392,6 +431,13 @@ class Peer:
     def _ack(self, command: int, result: int = 0) -> None:
         self.mav.command_ack_send(command, result)
 
+    def _statustext(self, severity: int, text: str) -> None:
+        """As PX4 sends a text longer than the field: 50-character chunks of one id."""
+        self._text_id = getattr(self, "_text_id", 0) + 1
+        chunks = [text[i:i + 50] for i in range(0, len(text), 50)]
+        for seq, chunk in enumerate(chunks):
+            self.mav.statustext_send(severity, chunk.encode(), self._text_id if len(chunks) > 1 else 0, seq)
+
     def _on_COMMAND_LONG(self, msg, now) -> None:
         with self._lock:
             self.commands.append(Record(now, msg))
@@ -400,6 +446,13 @@ class Peer:
             self.custom_mode = self._custom_mode(msg)
             if self.autopilot == PX4 and self.custom_mode == (4 << 16) | (4 << 24):  # MISSION flies it
                 self.mission_started = now
+            if self.autopilot == PX4:
+                self._ack(cmd)  # PX4 acknowledges every DO_SET_MODE twice
+        elif cmd == 400 and self.autopilot == PX4 and msg.param1 == 1 and not self._ready(self.estimate_after):
+            for text in PX4_ARM_REFUSED:
+                self._statustext(2, text)  # MAV_SEVERITY_CRITICAL
+            self._ack(cmd, 1)  # MAV_RESULT_TEMPORARILY_REJECTED
+            return
         elif cmd == 400:
             self.armed = msg.param1 == 1
         elif cmd == 22:
@@ -458,6 +511,7 @@ class Peer:
             self.setpoints.append(Record(now, msg))
         if self.first_setpoint is None:
             self.first_setpoint = now
+        self.last_setpoint = now
         if msg.type_mask & 7 == 0:
             self.position = [msg.x, msg.y, msg.z]
 

@@ -172,7 +172,8 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
     terrain = serve(link, result.shot)  # the vehicle asks for its ground from now on, the whole flight
-    info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
+    info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout),
+                  arming=options.arm)
     enabled = {}
     if wants_scripting(options, link, info):
         err("the vehicle does not run Lua scripts (SCR_ENABLE 0), which a mission played on board needs: "
@@ -182,7 +183,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         if terrain is not None:
             terrain.start()  # a rebooted vehicle has forgotten the stream it was asked for
         info = survey(link, result.shot.origin, ready_deadline=clock.monotonic() + ready_timeout,
-                      on_wait=_Waiting(ready_timeout))
+                      on_wait=_Waiting(ready_timeout), arming=options.arm)
     prepared = prepare(result, options, link.firmware, info)
     if not prepared.failed:
         loaded = load_on_vehicle(link, terrain, result.shot, prepared, info, options.end, ready_timeout)
@@ -196,7 +197,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         _print_checks(report["checks"])
     if ask is not None and not _confirm(ask):
         raise WyfiwygError("arming not confirmed: nothing was sent")
-    report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
+    report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held, on_note=err))
     if terrain is not None:
         report["terrain_blocks_sent"] = terrain.sent
     if enabled:

@@ -53,6 +53,11 @@ def command_hold(link) -> str:
     return ("hold command not confirmed (" + "; ".join(refusals) + "); the vehicle's own failsafe applies")
 
 
+def confirmed(held: str) -> bool:
+    """Whether command_hold's answer says the vehicle acknowledged the hold."""
+    return held.startswith("commanded ")
+
+
 @contextlib.contextmanager
 def holds_on_failure(link, on_hold=None):
     """Run a flight step; on any failure or interruption command a hold, then raise LinkError (exit 1)

@@ -18,7 +18,6 @@ MODES = ("mission", "stream")
 FIRMWARE_CHOICES = ("auto", "ardupilot", "px4")
 MIN_RATE_HZ, MAX_RATE_HZ = 10.0, 50.0
 CMD_MISSION_START = 300
-CMD_ARM = 400
 # What an ArduPilot mission flies with: no waypoint re-aims the vehicle (the mission's CONDITION_YAW
 # items hold the heading across waypoints; with the default 2 each NAV item would face the next one).
 ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
@@ -26,6 +25,10 @@ ARDUPILOT_MISSION_PARAMS = {"WP_YAW_BEHAVIOR": 0.0}
 # the profile's linear drag (1/s) there, the drag is held at once instead of by the integrator, which
 # let the vehicle trail its target by up to 0.8 m at the start and end of every fast leg.
 DRAG_FEEDFORWARD_PARAM = "PSC_VELXY_FF"
+# A PX4 without RC that loses OFFBOARD falls through COM_OBL_RC_ACT 0 (Position mode) to NAV_RCL_ACT
+# (2, Return): on its SITL a stream that stopped went to RTL 1.1 s after its last setpoint
+# (COM_OF_LOSS_T 1.0 s), and to HOLD with 5. A stream that dies holds where it is.
+PX4_STREAM_PARAMS = {"COM_OBL_RC_ACT": 5.0}
 DEFAULT_ANGLE_MAX = math.radians(30.0)  # ArduCopter's ANGLE_MAX, for a vehicle that does not say
 
 
@@ -156,8 +159,8 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
             path = np.array([w.position for w in wp.waypoints])
             clearance = mission_clearance(path if onboard is None else np.vstack([path, traj.position]), objects,
                                           tuned)
-    if options.mode == "stream" and firmware == "ardupilot":
-        params = drag_feedforward(shot.vehicle)
+    if options.mode == "stream":
+        params = drag_feedforward(shot.vehicle) if firmware == "ardupilot" else dict(PX4_STREAM_PARAMS)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
                                   clearance, onboard=onboard is not None)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
@@ -235,11 +238,13 @@ def setpoint_rows(sp, origin, every_s: float = 1.0) -> list[dict]:
 
 
 def execute(link, result, prepared: Prepared, options: FlyOptions, info, progress=None, on_hold=None,
-            on_tick=None) -> dict:
+            on_tick=None, on_note=None) -> dict:
     """Send it. Mission: upload, read back, compare (fence too); with --arm, start it. Stream: fly it.
-    Any failure once the vehicle may move commands a hold (exit 1)."""
+    Any failure once the vehicle may move commands a hold (exit 1). `on_note(text)` hears what it
+    waits for (an arm the vehicle refuses for now)."""
     from wyfiwyg_cli.mavlink import mission, params
-    from wyfiwyg_cli.mavlink.abort import holds_on_failure
+    from wyfiwyg_cli.mavlink.abort import confirmed, holds_on_failure
+    from wyfiwyg_cli.mavlink.arming import arm_waiting
     from wyfiwyg_cli.mavlink.fence import upload_fence
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
@@ -271,10 +276,10 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
             with holds_on_failure(link, on_hold):
                 if link.firmware == "ardupilot":
                     set_mode(link, "GUIDED")
-                    link.require(CMD_ARM, (1,), what="arming")
+                    arm_waiting(link, on_note)
                     link.require(CMD_MISSION_START, (0, 0), what="MISSION_START")
                 else:
-                    link.require(CMD_ARM, (1,), what="arming")
+                    arm_waiting(link, on_note)
                     set_mode(link, "MISSION")
                 summary["started"] = True
                 summary.update(_watch(link, prepared, options, info, progress))
@@ -292,13 +297,22 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     changed = params.apply(link, prepared.params, record) if prepared.params else {}
     if changed:
         summary["params_set"] = {name: list(v) for name, v in changed.items()}
+    held: list[str] = []
+
+    def heard(what: str) -> None:
+        held.append(what)
+        if on_hold is not None:
+            on_hold(what)
+
     try:
-        with holds_on_failure(link, on_hold):
+        with holds_on_failure(link, heard):
             report = fly_stream(link, result.trajectory, approach_vehicle(shot.vehicle, info), shot.limits, info,
-                                stream_options, progress, on_tick, keep_out(shot.scene), shot)
+                                stream_options, progress, on_tick, keep_out(shot.scene), shot, on_note)
     finally:
-        # GUIDED has stopped streaming (ended, or told to hold): the gains may go back now.
-        if changed:
+        # The stream has stopped (ended, told to hold, or a pilot took over): the parameters may go back
+        # now; not while a vehicle that never confirmed the hold may still be in GUIDED / OFFBOARD (on PX4
+        # COM_OBL_RC_ACT is what holds it once the setpoints stop), so the next fly restores them.
+        if changed and not (held and not confirmed(held[-1])):
             summary["params_restored"] = params.restore(link, record)
     summary.update(report.as_dict())
     summary["end_action"] = options.end

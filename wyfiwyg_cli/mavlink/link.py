@@ -3,6 +3,7 @@ heartbeat, bounded receives, and the GCS heartbeat we owe the vehicle."""
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import math
 import os
@@ -20,6 +21,7 @@ _TCP_RECONNECT_DELAY = 0.25  # s between pymavlink's attempts to open a tcp: lin
 _PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 _SERIAL_PREFIXES = ("/dev/", "COM", "serial:")
 DEFAULT_BAUD = 57600  # SiK telemetry radios' default
+TEXTS_KEPT = 16  # the vehicle's last STATUSTEXTs, to say why it refused something
 
 
 def mavutil():
@@ -88,6 +90,13 @@ class Link:
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
     url: str = ""  # what connect() opened, for reopen()
     baud: int | None = None
+    _commanded: dict = field(default_factory=dict)  # MAV_CMD -> clock.monotonic() of its last COMMAND_LONG
+    _answered: dict = field(default_factory=dict)  # MAV_CMD -> (clock.monotonic(), result) of its last ACK
+    # (clock.monotonic(), severity, text, id) of the vehicle's last STATUSTEXTs, chunks joined
+    texts: collections.deque = field(default_factory=lambda: collections.deque(maxlen=TEXTS_KEPT))
+
+    def __post_init__(self):
+        self._watch_sends()
 
     @property
     def mav(self):
@@ -107,15 +116,30 @@ class Link:
         fresh = connect(self.url, self.baud, timeout)
         self.conn, self.heartbeat, self.last_heartbeat = fresh.conn, fresh.heartbeat, fresh.last_heartbeat
         self.latest, self.received = dict(fresh.latest), dict(fresh.received)
-        if self._tlog is not None:
-            self.record(self._tlog)
+        self._watch_sends()
 
     def record(self, fh) -> None:
         """Write every message received and sent to `fh` as a .tlog (what ground stations record: each
         message behind its 8-byte big-endian microsecond UNIX time, pymavlink's own format)."""
 
         self._tlog = fh
-        self.mav.set_send_callback(lambda msg, *args, **kwargs: self._log(msg))
+
+    def _watch_sends(self) -> None:
+        self.mav.set_send_callback(lambda msg, *args, **kwargs: self._sent(msg))
+
+    def _sent(self, msg) -> None:
+        if msg.get_type() == "COMMAND_LONG":
+            self._commanded[msg.command] = clock.monotonic()
+        self._log(msg)
+
+    def _duplicate_ack(self, msg) -> bool:
+        """PX4 acknowledges each DO_SET_MODE twice (seen on its SITL): an ACK like the last one of that
+        command, with no COMMAND_LONG of it sent since, answers nothing, and must not be taken as the
+        answer to the next one."""
+        last = self._answered.get(msg.command)
+        self._answered[msg.command] = (clock.monotonic(), msg.result)
+        return (last is not None and last[1] == msg.result
+                and last[0] >= self._commanded.get(msg.command, -math.inf))
 
     def _log(self, msg) -> None:
         if self._tlog is not None:
@@ -137,8 +161,24 @@ class Link:
                 return
             self.heartbeat = msg
             self.last_heartbeat = clock.monotonic()
+        elif kind == "STATUSTEXT":
+            self._note_text(msg)
         self.latest[kind] = msg
         self.received[kind] = clock.monotonic()
+
+    def _note_text(self, msg) -> None:
+        # A text longer than the field comes in chunks of one id (MAVLink 2; PX4 splits at 50 characters).
+        text, text_id, at = msg.text.rstrip("\0"), getattr(msg, "id", 0), clock.monotonic()
+        if text_id and self.texts and self.texts[-1][3] == text_id:
+            at, _, before, _ = self.texts.pop()
+            text = before + text
+        self.texts.append((at, msg.severity, text, text_id))
+
+    def texts_since(self, since: float, severity: int = 4) -> list[str]:
+        """The vehicle's distinct STATUSTEXTs since `since` (monotonic) of `severity` or worse
+        (MAV_SEVERITY_WARNING by default), oldest first."""
+        said = [text.strip() for t, sev, text, _ in self.texts if t >= since and sev <= severity]
+        return list(dict.fromkeys(said))
 
     def poll(self):
         """One message from the vehicle if one is waiting, else None (never blocks)."""
@@ -150,6 +190,8 @@ class Link:
                 continue
             self._log(msg)
             if not self._from_vehicle(msg):
+                continue
+            if msg.get_type() == "COMMAND_ACK" and self._duplicate_ack(msg):
                 continue
             self._note(msg)
             handler = self.handlers.get(msg.get_type())

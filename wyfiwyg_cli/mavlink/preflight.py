@@ -13,7 +13,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from wyfiwyg_cli.base.geo import geodetic_to_enu
-from wyfiwyg_cli.mavlink.state import READY_PARTS
 
 PASS, FAIL, SKIPPED = "pass", "fail", "skipped"
 BAND_TOLERANCE = 1e-3  # of the band's range, as the planner checks its bounds
@@ -490,9 +489,9 @@ def _frame(info) -> Check:
     if info is None:
         return Check(name, SKIPPED, "needs a vehicle (EKF origin, home, local position)")
     if info.missing:
-        have = [w for k, w in READY_PARTS.items() if k not in info.missing]
+        have = info.reported_words()
         return Check(name, FAIL, f"after {info.waited_s:.0f} s the vehicle has not reported "
-                                 f"{info.missing_words()}" + (f"; it has reported {', '.join(have)}" if have else "")
+                                 f"{info.missing_words()}" + (f"; it has reported {have}" if have else "")
                                  + " (wait for its GPS and EKF, or give --ready-timeout more seconds)")
     e, n, u = info.position_enu
     waited = f" after {info.waited_s:.0f} s" if info.waited_s >= 1 else ""

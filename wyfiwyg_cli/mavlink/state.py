@@ -75,14 +75,33 @@ class VehicleFrame:
 
 
 # What a vehicle must report before anything is sent, in the order it comes on an ArduCopter
-# (GPS_GLOBAL_ORIGIN from ~19 s after boot, HOME_POSITION and LOCAL_POSITION_NED from ~35 s).
+# (GPS_GLOBAL_ORIGIN from ~19 s after boot, HOME_POSITION and LOCAL_POSITION_NED from ~35 s). A PX4
+# SITL reports its EKF origin, home and a LOCAL_POSITION_NED within 1.4 s of starting, before it has
+# a horizontal position (it streams LOCAL_POSITION_NED whether valid or not) and refuses to arm until
+# its heading and position estimate pass its checks (~4.4 s): on PX4 the estimate is waited for
+# before the position counts, and, to arm, its arming checks (docs/autopilots.md, PX4 readiness).
 READY_PARTS = {
     "frame": "its EKF origin (GPS_GLOBAL_ORIGIN)",
     "home": "its home (HOME_POSITION)",
+    "estimate": "a horizontal position estimate (ESTIMATOR_STATUS)",
     "position": "a local position (LOCAL_POSITION_NED)",
+    "checks": "its arming checks passing (HEARTBEAT system_status STANDBY)",
 }
+BASIC_PARTS = ("frame", "home", "position")
 READY_POLL_S = 1.0  # between requests for what is still missing
 STREAM_REQUEST_PERIOD_S = 5.0  # ask again for the streams when positions still do not come
+# ESTIMATOR_STATUS flags PX4 must set for a horizontal position: attitude, horizontal velocity, and
+# the relative and absolute horizontal position (EKF2's solution_status_flags).
+PX4_ESTIMATE_FLAGS = 1 | 2 | 8 | 16
+PX4_STREAMS_HZ = {230: 2.0}  # ESTIMATOR_STATUS: 0.5 Hz by default on PX4's GCS link
+MAV_STATE_STANDBY, MAV_STATE_ACTIVE = 3, 4  # PX4: checks pass disarmed / armed without a failsafe
+
+
+def ready_parts(firmware: str, arming: bool = False) -> tuple[str, ...]:
+    """What the vehicle must report before anything is sent (READY_PARTS keys, in order)."""
+    if firmware != "px4":
+        return BASIC_PARTS
+    return ("frame", "home", "estimate", "position", *(("checks",) if arming else ()))
 
 
 @dataclass
@@ -98,11 +117,17 @@ class VehicleInfo:
     capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
     engine_params: dict[str, float] = field(default_factory=dict)  # ArduPilot's waypoint engine, raw units
     servo_mount_without_roll: bool = False  # ArduPilot's servo mount, levelled by subtraction (mount.py)
+    needed: tuple[str, ...] = BASIC_PARTS  # ready_parts: what this vehicle had to report
+    unconfirmed: tuple[str, ...] = ()  # PX4's estimate and checks, when they had not passed
 
     @property
     def missing(self) -> tuple[str, ...]:
         """READY_PARTS keys the vehicle has not reported."""
-        return _missing(self.frame, self.home, self.position_enu)
+        gone = set(_missing(self.frame, self.home, self.position_enu)) | set(self.unconfirmed)
+        return tuple(k for k in self.needed if k in gone)
+
+    def reported_words(self) -> str:
+        return ", ".join(READY_PARTS[k] for k in self.needed if k not in self.missing)
 
     def missing_words(self) -> str:
         return ", ".join(READY_PARTS[k] for k in self.missing)
@@ -173,7 +198,15 @@ def set_param(link, name: str, value: float, timeout: float = 0.5, retries: int 
 
 def _missing(frame, home, position) -> tuple[str, ...]:
     have = {"frame": frame is not None, "home": home is not None, "position": position is not None}
-    return tuple(k for k in READY_PARTS if not have[k])
+    return tuple(k for k in BASIC_PARTS if not have[k])
+
+
+def _unconfirmed(link, needed) -> tuple[str, ...]:
+    """PX4's estimate and arming checks not yet passing, from the last ESTIMATOR_STATUS and HEARTBEAT."""
+    est, beat = link.latest.get("ESTIMATOR_STATUS"), link.heartbeat
+    passed = {"estimate": est is not None and est.flags & PX4_ESTIMATE_FLAGS == PX4_ESTIMATE_FLAGS,
+              "checks": beat is not None and beat.system_status in (MAV_STATE_STANDBY, MAV_STATE_ACTIVE)}
+    return tuple(k for k in needed if k in passed and not passed[k])
 
 
 def _origin_of(msg) -> Origin:
@@ -201,18 +234,19 @@ def current_position(link, frame: VehicleFrame | None, timeout: float = 1.0) -> 
 
 def request_streams(link, timeout: float = 0.5) -> None:
     """Ask for the position and attitude messages; a refusal shows later as a missing position."""
-    for msg_id, rate in STREAMS_HZ.items():
+    for msg_id, rate in {**STREAMS_HZ, **(PX4_STREAMS_HZ if link.firmware == "px4" else {})}.items():
         try:
             link.command(CMD_SET_MESSAGE_INTERVAL, (msg_id, 1e6 / rate), timeout=timeout, retries=1)
         except LinkError:
             continue
 
 
-def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None):
-    """Wait (until the monotonic `deadline`) for the EKF origin, home and a local position, asking
-    again for what is missing every second and telling `on_wait(missing, waited_s)` what it waits
-    for. Returns (frame, home, position_enu), None for what never came; a vehicle that reports its home but never
-    its EKF origin is placed through its home."""
+def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None, needed=BASIC_PARTS):
+    """Wait (until the monotonic `deadline`) for the `needed` parts (ready_parts), asking again for
+    what is missing every second and telling `on_wait(missing, waited_s)` what it waits for.
+    Returns (frame, home, position_enu, unconfirmed), None for what never came and the PX4 parts that
+    never passed; a vehicle that reports its home but never its EKF origin is placed through its home.
+    A PX4's position is taken only once its estimate holds one."""
     start = clock.monotonic()
     ekf = home_msg = None
     position = None
@@ -227,25 +261,27 @@ def wait_until_ready(link, origin: Origin, deadline: float, on_wait=None):
         if home_msg is None:
             home_msg = request_message(link, MSG_HOME_POSITION, "HOME_POSITION", 0.3, retries=0)
         frame = _frame_from(link, origin, ekf, home_msg)
-        if frame is not None and position is None:
+        unconfirmed = _unconfirmed(link, needed)
+        if frame is not None and position is None and "estimate" not in unconfirmed:
             position = current_position(link, frame, 0.3)
-        missing = _missing(frame, home_msg, position)
+        missing = tuple(k for k in needed if k in _missing(frame, home_msg, position) + unconfirmed)
         if not missing or clock.monotonic() >= deadline:
             home = _origin_of(home_msg) if home_msg is not None else None
-            return frame, home, position
+            return frame, home, position, unconfirmed
         if on_wait is not None:
             on_wait(missing, clock.monotonic() - start)
         link.recv("HEARTBEAT", min(READY_POLL_S, max(0.0, deadline - clock.monotonic())))
 
 
 def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | None = None,
-           on_wait=None) -> VehicleInfo:
+           on_wait=None, arming: bool = False) -> VehicleInfo:
     """Everything preflight needs from the vehicle: first what it must report (waiting for a vehicle
-    that is still getting ready until `ready_deadline`, by default `timeout` from now), then its
-    parameters, each bounded by `timeout`."""
+    that is still getting ready until `ready_deadline`, by default `timeout` from now; with `arming`,
+    a PX4's arming checks too), then its parameters, each bounded by `timeout`."""
     started = clock.monotonic()
     deadline = started + timeout if ready_deadline is None else ready_deadline
-    frame, home, position = wait_until_ready(link, origin, deadline, on_wait)
+    needed = ready_parts(link.firmware, arming and not link.armed)
+    frame, home, position, unconfirmed = wait_until_ready(link, origin, deadline, on_wait, needed)
     waited = clock.monotonic() - started
     limits = {}
     for name, (kind, scale) in SPEED_PARAMS.get(link.firmware, {}).items():
@@ -274,4 +310,4 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
     without_roll = servo_mount and not mount.has_roll_servo(
         lambda name: read_param(link, name, timeout=min(timeout, 0.3), retries=1))
     return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine,
-                       without_roll)
+                       without_roll, needed, unconfirmed)

@@ -40,7 +40,6 @@ GIMBAL_FLAGS = 4 | 8
 # yaw trails its target (about 0.08 s on ArduCopter SITL: 2.5-4.5 deg in a 30-47 deg/s turn), so the
 # camera keeps the plan's heading where the body cannot.
 YAW_LOCK = 16
-CMD_ARM = 400
 CMD_TAKEOFF = 22
 SETTLE_S = 1.5  # PX4 engages OFFBOARD only after more than 1 s of setpoints
 MIN_TAKEOFF_ALT_M = 2.5
@@ -178,8 +177,9 @@ def _take_off(link, altitude: float, climb_speed: float) -> None:
 
 
 def _command_streaming(link, command: int, params, what: str, hold_here, frame, options,
-                       retries: int = 3) -> None:
-    """COMMAND_LONG while the setpoints keep flowing: PX4 leaves OFFBOARD as soon as they pause."""
+                       retries: int = 3) -> int:
+    """COMMAND_LONG while the setpoints keep flowing (PX4 leaves OFFBOARD as soon as they pause);
+    returns its MAV_RESULT, raises LinkError when unanswered."""
     for attempt in range(retries + 1):
         sent_at = clock.monotonic()
         link.mav.command_long_send(link.target_system, link.target_component, command, attempt,
@@ -191,10 +191,7 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
 
         stream(link, hold_here(1.0), frame, options, until=acked)
         if acked():
-            result = link.latest["COMMAND_ACK"].result
-            if result != 0:
-                raise LinkError(f"the vehicle refused {what}: {result_words(result)}")
-            return
+            return int(link.latest["COMMAND_ACK"].result)
     raise LinkError(f"no answer to {what} after {retries + 1} attempts")
 
 
@@ -218,10 +215,12 @@ def takeoff_altitude(traj, limits) -> float:
 
 
 def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOptions, progress=None,
-               on_tick=None, objects: list = (), ground=None) -> StreamReport:
+               on_tick=None, objects: list = (), ground=None, on_note=None) -> StreamReport:
     """The whole streamed flight after preflight: mode, optional arm and take-off, approach (over the
-    keep-out `objects` and the `ground`), plan, end action. The caller wraps it in
-    `abort.holds_on_failure`."""
+    keep-out `objects` and the `ground`), plan, end action; `on_note(text)` hears what it waits for.
+    The caller wraps it in `abort.holds_on_failure`."""
+    from wyfiwyg_cli.mavlink.arming import CMD_ARM, arm, arm_waiting
+
     frame = info.frame
     if frame is None or info.position_enu is None:
         raise LinkError("the vehicle reports neither its EKF origin nor its home and position: cannot place "
@@ -236,17 +235,20 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
 
         stream(link, hold_here(SETTLE_S), frame, options)
         name = STREAM_MODE["px4"]
-        _command_streaming(link, CMD_DO_SET_MODE, mode_params("px4", name), f"the {name} mode", hold_here, frame,
-                           options)
+        result = _command_streaming(link, CMD_DO_SET_MODE, mode_params("px4", name), f"the {name} mode", hold_here,
+                                    frame, options)
+        if result != 0:
+            raise LinkError(f"the vehicle refused the {name} mode: {result_words(result)}")
         if options.arm and not link.armed:
-            _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options)
+            arm(link, lambda: _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options),
+                lambda s: stream(link, hold_here(s), frame, options), on_note)
             stream(link, hold_here(5.0), frame, options, until=lambda: link.armed)
             if not link.armed:
                 raise LinkError("the vehicle did not report armed within 5 s")
     else:
         set_mode(link, STREAM_MODE["ardupilot"])
         if options.arm and not link.armed:
-            link.require(CMD_ARM, (1,), what="arming")
+            arm_waiting(link, on_note)
             _wait_armed(link, 5.0)
             altitude = takeoff_altitude(traj, limits)
             _take_off(link, altitude, vehicle.max_ascent_speed)
