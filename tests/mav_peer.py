@@ -212,6 +212,7 @@ class Faults:
     mode_change_after: float | None = None  # seconds after the first setpoint: a pilot switches mode
     mode_change_to: int = 5  # ArduCopter LOITER
     terrain_data_lost: bool = False  # every TERRAIN_DATA is lost on the way (the vehicle keeps asking)
+    refuse_modes: set = field(default_factory=set)  # custom modes a DO_SET_MODE is DENIED (once acknowledged)
 
 
 @dataclass
@@ -225,7 +226,8 @@ class Peer:
                  ekf_origin=(47.3977, 8.5456, 488.0), home_local=(0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0),
                  armed: bool = False, params: dict | None = None, heartbeat_period: float = 0.1,
                  send_origin: bool = True, send_home: bool = True, origin_after: float = 0.0,
-                 position_after: float = 0.0, serial: bool = False, estimate_after: float = 0.0):
+                 position_after: float = 0.0, serial: bool = False, estimate_after: float = 0.0,
+                 checks_after: float | None = None):
         self.port = free_udp_port()
         self.autopilot = autopilot
         self.faults = faults or Faults()
@@ -243,7 +245,8 @@ class Peer:
         # local position later (seconds after the peer starts; inf: never).
         self.origin_after = origin_after
         self.position_after = position_after
-        self.estimate_after = estimate_after  # PX4: its heading and position estimate, and so its checks
+        self.estimate_after = estimate_after  # PX4: its heading and position estimate
+        self.checks_after = estimate_after if checks_after is None else checks_after  # and its arming checks
         self.boot = clock.monotonic()
         self.last_setpoint: float | None = None
         self.offboard_lost: tuple[float, int] | None = None  # PX4: (when, mode it went to)
@@ -253,6 +256,8 @@ class Peer:
         self.commands: list[Record] = []
         self.requests_sent: list[tuple[str, int]] = []
         self.acks_received: list[int] = []  # MISSION_ACK types the GCS sent
+        self.acks_sent: list[int] = []  # the commands of the COMMAND_ACKs sent
+        self.param_sets: list[tuple] = []  # (name, value, when) of each PARAM_SET taken
         self.first_setpoint: float | None = None
         self.intervals: dict[int, float] = {}  # SET_MESSAGE_INTERVAL: message id -> us
         self.terrain = Terrain(int(self.params.get("TERRAIN_SPACING", 100))) if autopilot == ARDUPILOT else None
@@ -373,18 +378,22 @@ class Peer:
             return 4
         if self.armed:
             return PX4_CRITICAL if self.offboard_lost is not None else PX4_ACTIVE
-        return PX4_STANDBY if self._ready(self.estimate_after) else PX4_UNINIT
+        return PX4_STANDBY if self._ready(self.checks_after) else PX4_UNINIT
 
     def _px4_offboard_loss(self, now: float) -> None:
-        """Commander's offboard loss: no setpoint for COM_OF_LOSS_T in OFFBOARD, and the failsafe mode."""
-        if self.custom_mode != PX4_OFFBOARD or self.last_setpoint is None:
-            return
-        if now - self.last_setpoint <= self.params["COM_OF_LOSS_T"]:
-            return
+        """Commander's offboard loss: no setpoint for COM_OF_LOSS_T in OFFBOARD, and the failsafe mode,
+        chosen again from the parameters for as long as it lasts (on PX4 SITL, COM_OBL_RC_ACT set back to
+        0 during the hold turned it into RTL); a mode commanded since ends it."""
         action = int(self.params["COM_OBL_RC_ACT"])
         mode = PX4_OBL_MODES.get(action, PX4_RCL_MODES.get(int(self.params["NAV_RCL_ACT"]), PX4_HOLD))
-        self.custom_mode = mode
-        self.offboard_lost = (now, mode)
+        if self.offboard_lost is not None:
+            self.custom_mode = mode
+            return
+        if self.custom_mode != PX4_OFFBOARD or self.last_setpoint is None:
+            return
+        if now - self.last_setpoint > self.params["COM_OF_LOSS_T"]:
+            self.custom_mode = mode
+            self.offboard_lost = (now, mode)
 
     def location_e7(self) -> tuple[int, int]:
         import pymap3d
@@ -429,6 +438,7 @@ class Peer:
         return x, y, z
 
     def _ack(self, command: int, result: int = 0) -> None:
+        self.acks_sent.append(command)
         self.mav.command_ack_send(command, result)
 
     def _statustext(self, severity: int, text: str) -> None:
@@ -442,13 +452,17 @@ class Peer:
         with self._lock:
             self.commands.append(Record(now, msg))
         cmd = msg.command
+        if cmd == 176 and self._custom_mode(msg) in self.faults.refuse_modes:
+            self._ack(cmd, 2)  # MAV_RESULT_DENIED
+            return
         if cmd == 176:
             self.custom_mode = self._custom_mode(msg)
+            self.offboard_lost = None
             if self.autopilot == PX4 and self.custom_mode == (4 << 16) | (4 << 24):  # MISSION flies it
                 self.mission_started = now
             if self.autopilot == PX4:
                 self._ack(cmd)  # PX4 acknowledges every DO_SET_MODE twice
-        elif cmd == 400 and self.autopilot == PX4 and msg.param1 == 1 and not self._ready(self.estimate_after):
+        elif cmd == 400 and self.autopilot == PX4 and msg.param1 == 1 and not self._ready(self.checks_after):
             for text in PX4_ARM_REFUSED:
                 self._statustext(2, text)  # MAV_SEVERITY_CRITICAL
             self._ack(cmd, 1)  # MAV_RESULT_TEMPORARILY_REJECTED
@@ -504,6 +518,7 @@ class Peer:
         if kind == INT32:
             value = struct.unpack("<i", struct.pack("<f", value))[0]
         self.params[name] = value
+        self.param_sets.append((name, value, now))
         self._send_param(name)
 
     def _on_SET_POSITION_TARGET_LOCAL_NED(self, msg, now) -> None:

@@ -63,7 +63,9 @@ def command(
     video: bool = typer.Option(True, "--video/--no-video", help="Mission: start and stop recording."),
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "
-                                        "local position (an ArduCopter needs about 40 s after boot), s."),
+                                        "local position (an ArduCopter needs about 40 s after boot; a PX4 "
+                                        "its position estimate too and, to arm, its arming checks: about 5 s), "
+                                        "s."),
     accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
                                        "waypoint engine is predicted to miss the plan's timing (duration "
                                        "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
@@ -171,6 +173,9 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if restored:
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
+    if params.in_failsafe(link) and params.pending(link, record):
+        err(f"the vehicle is in a failsafe: parameters an earlier flight changed stay as they are until it "
+            f"has ended ({record})")
     terrain = serve(link, result.shot)  # the vehicle asks for its ground from now on, the whole flight
     info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout),
                   arming=options.arm)

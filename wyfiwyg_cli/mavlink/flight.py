@@ -312,7 +312,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
         # The stream has stopped (ended, told to hold, or a pilot took over): the parameters may go back
         # now; not while a vehicle that never confirmed the hold may still be in GUIDED / OFFBOARD (on PX4
         # COM_OBL_RC_ACT is what holds it once the setpoints stop), so the next fly restores them.
-        if changed and not (held and not confirmed(held[-1])):
+        if params.pending(link, record) and not (held and not confirmed(held[-1])):
             summary["params_restored"] = params.restore(link, record)
     summary.update(report.as_dict())
     summary["end_action"] = options.end

@@ -90,13 +90,8 @@ class Link:
     _tlog: object = None  # binary file the traffic is recorded to (pymavlink records UDP links not at all)
     url: str = ""  # what connect() opened, for reopen()
     baud: int | None = None
-    _commanded: dict = field(default_factory=dict)  # MAV_CMD -> clock.monotonic() of its last COMMAND_LONG
-    _answered: dict = field(default_factory=dict)  # MAV_CMD -> (clock.monotonic(), result) of its last ACK
     # (clock.monotonic(), severity, text, id) of the vehicle's last STATUSTEXTs, chunks joined
     texts: collections.deque = field(default_factory=lambda: collections.deque(maxlen=TEXTS_KEPT))
-
-    def __post_init__(self):
-        self._watch_sends()
 
     @property
     def mav(self):
@@ -116,30 +111,15 @@ class Link:
         fresh = connect(self.url, self.baud, timeout)
         self.conn, self.heartbeat, self.last_heartbeat = fresh.conn, fresh.heartbeat, fresh.last_heartbeat
         self.latest, self.received = dict(fresh.latest), dict(fresh.received)
-        self._watch_sends()
+        if self._tlog is not None:
+            self.record(self._tlog)
 
     def record(self, fh) -> None:
         """Write every message received and sent to `fh` as a .tlog (what ground stations record: each
         message behind its 8-byte big-endian microsecond UNIX time, pymavlink's own format)."""
 
         self._tlog = fh
-
-    def _watch_sends(self) -> None:
-        self.mav.set_send_callback(lambda msg, *args, **kwargs: self._sent(msg))
-
-    def _sent(self, msg) -> None:
-        if msg.get_type() == "COMMAND_LONG":
-            self._commanded[msg.command] = clock.monotonic()
-        self._log(msg)
-
-    def _duplicate_ack(self, msg) -> bool:
-        """PX4 acknowledges each DO_SET_MODE twice (seen on its SITL): an ACK like the last one of that
-        command, with no COMMAND_LONG of it sent since, answers nothing, and must not be taken as the
-        answer to the next one."""
-        last = self._answered.get(msg.command)
-        self._answered[msg.command] = (clock.monotonic(), msg.result)
-        return (last is not None and last[1] == msg.result
-                and last[0] >= self._commanded.get(msg.command, -math.inf))
+        self.mav.set_send_callback(lambda msg, *args, **kwargs: self._log(msg))
 
     def _log(self, msg) -> None:
         if self._tlog is not None:
@@ -191,8 +171,6 @@ class Link:
             self._log(msg)
             if not self._from_vehicle(msg):
                 continue
-            if msg.get_type() == "COMMAND_ACK" and self._duplicate_ack(msg):
-                continue
             self._note(msg)
             handler = self.handlers.get(msg.get_type())
             if handler is not None:
@@ -229,8 +207,12 @@ class Link:
     def command(self, command: int, params=(0, 0, 0, 0, 0, 0, 0), timeout: float = 1.0, retries: int = 3,
                 what: str = "") -> int:
         """COMMAND_LONG with retransmission (confirmation counts up) until COMMAND_ACK; returns the
-        MAV_RESULT. Raises LinkError if the vehicle never answers."""
+        MAV_RESULT. Raises LinkError if the vehicle never answers. What came before the command is read
+        first: an ACK carries no sequence number, and PX4 acknowledges each DO_SET_MODE twice (a few
+        milliseconds apart on its SITL), so only having come first tells an earlier command's from this
+        one's answer."""
         p = list(params) + [0.0] * (7 - len(params))
+        self.drain()
         for attempt in range(retries + 1):
             self.mav.command_long_send(self.target_system, self.target_component, command, attempt, *p)
             ack = self.recv("COMMAND_ACK", timeout, condition=lambda m: m.command == command)

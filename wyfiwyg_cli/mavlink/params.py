@@ -21,6 +21,11 @@ from wyfiwyg_cli.base.fileio import write_json_atomic
 
 RECORD_FORMAT = "wyfiwyg-param-record"
 SAME_VALUE = 1e-4  # relative: PARAM_VALUE carries a float32
+# PX4 applies COM_OBL_RC_ACT again while its OFFBOARD-loss failsafe holds the vehicle: on its SITL, the
+# next fly after a SIGKILLed stream restored the default 0 and the hold became an RTL at once. So it
+# stays in the record while the vehicle is armed in a failsafe (HEARTBEAT system status CRITICAL).
+NOT_IN_FAILSAFE = {"COM_OBL_RC_ACT"}
+MAV_STATE_CRITICAL = 5
 
 
 def default_record_path() -> Path:
@@ -93,9 +98,15 @@ def pending(link, record_path: Path) -> bool:
     return bool(ParamRecord.load(record_path).vehicles.get(str(link.target_system)))
 
 
+def in_failsafe(link) -> bool:
+    beat = link.heartbeat
+    return bool(link.armed and beat.system_status == MAV_STATE_CRITICAL)
+
+
 def restore(link, record_path: Path) -> dict[str, float]:
     """Put back what the record holds for this vehicle; returns name -> restored value. Parameters
-    that no longer hold the value we set are left as they are (and dropped from the record)."""
+    that no longer hold the value we set are left as they are (and dropped from the record); those
+    that would change a failsafe under way (NOT_IN_FAILSAFE) wait in the record."""
     from wyfiwyg_cli.mavlink.state import read_param, set_param
 
     record = ParamRecord.load(record_path)
@@ -104,6 +115,8 @@ def restore(link, record_path: Path) -> dict[str, float]:
         return {}
     restored = {}
     for name, entry in list(mine.items()):
+        if name in NOT_IN_FAILSAFE and in_failsafe(link):
+            continue
         now = read_param(link, name)
         if now is None:
             continue  # not answering now: keep it in the record for the next run

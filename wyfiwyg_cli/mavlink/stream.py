@@ -181,6 +181,7 @@ def _command_streaming(link, command: int, params, what: str, hold_here, frame, 
     """COMMAND_LONG while the setpoints keep flowing (PX4 leaves OFFBOARD as soon as they pause);
     returns its MAV_RESULT, raises LinkError when unanswered."""
     for attempt in range(retries + 1):
+        link.drain()  # an earlier command's late ACK (PX4 sends two for a DO_SET_MODE) is not this one's
         sent_at = clock.monotonic()
         link.mav.command_long_send(link.target_system, link.target_component, command, attempt,
                                    *params, *([0.0] * (7 - len(params))))
