@@ -50,11 +50,14 @@ MAV_MISSION_INVALID_PARAM1 = 5
 # PX4 as its SITL showed it (docs/autopilots.md, PX4 readiness): heartbeat system_status UNINIT until
 # its checks pass, then STANDBY (ACTIVE armed, CRITICAL in a failsafe); ESTIMATOR_STATUS flags without
 # a horizontal position until then (0xe5, then 0x3ff); an arm before then TEMPORARILY_REJECTED with
-# its reasons as STATUSTEXT; every DO_SET_MODE acknowledged twice.
+# its reasons as STATUSTEXT; every DO_SET_MODE acknowledged twice (ACCEPTED by its MAVLink receiver at
+# once, then commander's verdict), MISSION refused for now just after arming.
 PX4_UNINIT, PX4_STANDBY, PX4_ACTIVE, PX4_CRITICAL = 0, 3, 4, 5
 PX4_FLAGS_SETTLING, PX4_FLAGS_READY = 0xE5, 0x3FF
 PX4_ARM_REFUSED = ("Preflight Fail: heading estimate invalid", "Arming denied: Resolve system health failures first")
 PX4_OFFBOARD, PX4_HOLD, PX4_RTL, PX4_LAND = (6 << 16), (4 | 3 << 8) << 16, (4 | 5 << 8) << 16, (4 | 6 << 8) << 16
+PX4_MISSION = (4 | 4 << 8) << 16
+PX4_MISSION_CHECK_S = 0.1  # after arming, until its navigator has checked the mission again (SITL: 0.1 s)
 # COM_OBL_RC_ACT -> the mode an OFFBOARD loss goes to (Failsafe::fromOffboardLossActParam); 0-2 need RC,
 # which a vehicle without one replaces by NAV_RCL_ACT (1 Hold, 2 Return, 3 Land).
 PX4_OBL_MODES = {3: PX4_RTL, 4: PX4_LAND, 5: PX4_HOLD}
@@ -249,6 +252,7 @@ class Peer:
         self.checks_after = estimate_after if checks_after is None else checks_after  # and its arming checks
         self.boot = clock.monotonic()
         self.last_setpoint: float | None = None
+        self.armed_at = -math.inf
         self.offboard_lost: tuple[float, int] | None = None  # PX4: (when, mode it went to)
         self.missions: dict[int, list] = {0: [], 1: []}  # mission_type -> stored MISSION_ITEM_INT fields
         self.setpoints: list[Record] = []
@@ -441,6 +445,18 @@ class Peer:
         self.acks_sent.append(command)
         self.mav.command_ack_send(command, result)
 
+    def _px4_mode_refused(self, mode: int, now: float) -> bool:
+        """Commander's verdict, when a refusal: a fault's DENIED, or MISSION within PX4_MISSION_CHECK_S of
+        arming (its navigator checks the mission again on arming), TEMPORARILY_REJECTED with a STATUSTEXT."""
+        if mode in self.faults.refuse_modes:
+            self._ack(176, 2)  # MAV_RESULT_DENIED
+            return True
+        if mode == PX4_MISSION and self.armed and now - self.armed_at < PX4_MISSION_CHECK_S:
+            self._statustext(2, "Switching to Mission is currently not available")
+            self._ack(176, 1)
+            return True
+        return False
+
     def _statustext(self, severity: int, text: str) -> None:
         """As PX4 sends a text longer than the field: 50-character chunks of one id."""
         self._text_id = getattr(self, "_text_id", 0) + 1
@@ -452,16 +468,18 @@ class Peer:
         with self._lock:
             self.commands.append(Record(now, msg))
         cmd = msg.command
-        if cmd == 176 and self._custom_mode(msg) in self.faults.refuse_modes:
+        if cmd == 176 and self.autopilot == PX4:
+            self._ack(cmd)  # mavlink_receiver's ACCEPTED as it passes the command on; commander's verdict follows
+            if self._px4_mode_refused(self._custom_mode(msg), now):
+                return
+        elif cmd == 176 and self._custom_mode(msg) in self.faults.refuse_modes:
             self._ack(cmd, 2)  # MAV_RESULT_DENIED
             return
         if cmd == 176:
             self.custom_mode = self._custom_mode(msg)
             self.offboard_lost = None
-            if self.autopilot == PX4 and self.custom_mode == (4 << 16) | (4 << 24):  # MISSION flies it
+            if self.autopilot == PX4 and self.custom_mode == PX4_MISSION:  # MISSION flies it
                 self.mission_started = now
-            if self.autopilot == PX4:
-                self._ack(cmd)  # PX4 acknowledges every DO_SET_MODE twice
         elif cmd == 400 and self.autopilot == PX4 and msg.param1 == 1 and not self._ready(self.checks_after):
             for text in PX4_ARM_REFUSED:
                 self._statustext(2, text)  # MAV_SEVERITY_CRITICAL
@@ -469,6 +487,7 @@ class Peer:
             return
         elif cmd == 400:
             self.armed = msg.param1 == 1
+            self.armed_at = now
         elif cmd == 22:
             self.position[2] = -msg.param7 + self.home_local[2]
         elif cmd == 512:

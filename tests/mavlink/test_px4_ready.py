@@ -11,12 +11,12 @@ import threading
 
 import pytest
 
-from tests.mav_peer import PX4, PX4_HOLD, PX4_OFFBOARD, PX4_RTL, Faults, Peer
+from tests.mav_peer import PX4, PX4_HOLD, PX4_MISSION, PX4_OFFBOARD, PX4_RTL, Faults, Peer
 from tests.mavlink.test_fly import EKF, line, run, shot_text
 from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin
-from wyfiwyg_cli.mavlink import arming, params
+from wyfiwyg_cli.mavlink import params, retry
 from wyfiwyg_cli.mavlink.link import connect
 from wyfiwyg_cli.mavlink.modes import set_mode
 from wyfiwyg_cli.mavlink.state import survey
@@ -81,7 +81,7 @@ def test_a_temporarily_rejected_arm_is_tried_again_saying_why():
     with Peer(PX4, estimate_after=2.0) as peer:
         link = connect(peer.url, timeout=3)
         notes = []
-        refused = arming.arm_waiting(link, notes.append)
+        refused = retry.arm(link, notes.append)
         assert peer.armed and refused >= 1
     assert notes[0] == ("arming temporarily rejected (Preflight Fail: heading estimate invalid; Arming denied: "
                         "Resolve system health failures first): trying again (for up to 10 s)")
@@ -92,19 +92,30 @@ def test_an_arm_rejected_for_longer_than_the_retries_fails_with_the_reasons():
         link = connect(peer.url, timeout=3)
         with pytest.raises(LinkError, match=r"refused arming after trying for \d+\.\d s: MAV_RESULT_TEMPORARILY_"
                            r"REJECTED.*\(Preflight Fail: heading estimate invalid; Arming denied"):
-            arming.arm_waiting(link, retry_s=3.0)
+            retry.arm(link, retry_s=3.0)
         assert not peer.armed
 
 
 def test_a_duplicate_mode_ack_never_answers_the_next_mode_command():
-    """PX4 acknowledges DO_SET_MODE twice: the second ACK of OFFBOARD must not pass for HOLD's answer,
-    which here is a refusal."""
+    """PX4 acknowledges DO_SET_MODE twice, ACCEPTED at once and then its verdict: neither the second ACK
+    of OFFBOARD nor the first of HOLD may pass for HOLD's answer, which here is a refusal."""
     with Peer(PX4, faults=Faults(refuse_modes={PX4_HOLD})) as peer:
         link = connect(peer.url, timeout=3)
         set_mode(link, "OFFBOARD")
         peer.wait_until(lambda: peer.acks_sent.count(176) == 2)
         with pytest.raises(LinkError, match="refused the HOLD mode"):
             set_mode(link, "HOLD", retries=0)
+
+
+def test_the_mission_mode_refused_right_after_arming_is_tried_again(shot_file):
+    """PX4 SITL: MISSION 12 ms after the arm got ACCEPTED, then TEMPORARILY_REJECTED ("Switching to
+    Mission is currently not available"): its navigator checks the mission again on arming."""
+    with Peer(PX4, position=(0.0, 0.0, -10.0)) as peer:
+        r = run(shot_file, "--connect", peer.url, "--arm", "--yes", "--json")
+    assert r.exit_code == 0, r.stderr
+    assert ("the MISSION mode temporarily rejected (Switching to Mission is currently not available): trying "
+            "again") in r.stderr
+    assert peer.modes().count(PX4_MISSION) >= 2 and json.loads(r.stdout)["started"]
 
 
 @pytest.mark.parametrize(("obl_act", "lost_to"), [(0, PX4_RTL), (5, PX4_HOLD)])
@@ -176,7 +187,7 @@ def test_the_record_waits_while_px4_holds_in_its_offboard_loss_failsafe(shot_fil
 def test_ctrl_c_on_px4_commands_hold_at_once(shot_file, mode):
     """The hold is the first thing sent after Ctrl-C, well within a second (on PX4 SITL: ...)."""
     pressed = []
-    flying = PX4_OFFBOARD if mode == "stream" else (4 << 16) | (4 << 24)
+    flying = PX4_OFFBOARD if mode == "stream" else PX4_MISSION
     with Peer(PX4, position=(0.0, 0.0, -10.0), armed=True) as peer:
         def press_ctrl_c():
             if peer.wait_until(lambda: peer.custom_mode == flying and len(peer.setpoints) + len(peer.commands) > 8,

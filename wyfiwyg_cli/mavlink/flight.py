@@ -242,9 +242,8 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
     """Send it. Mission: upload, read back, compare (fence too); with --arm, start it. Stream: fly it.
     Any failure once the vehicle may move commands a hold (exit 1). `on_note(text)` hears what it
     waits for (an arm the vehicle refuses for now)."""
-    from wyfiwyg_cli.mavlink import mission, params
+    from wyfiwyg_cli.mavlink import mission, params, retry
     from wyfiwyg_cli.mavlink.abort import confirmed, holds_on_failure
-    from wyfiwyg_cli.mavlink.arming import arm_waiting
     from wyfiwyg_cli.mavlink.fence import upload_fence
     from wyfiwyg_cli.mavlink.modes import set_mode
     from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream
@@ -276,11 +275,11 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
             with holds_on_failure(link, on_hold):
                 if link.firmware == "ardupilot":
                     set_mode(link, "GUIDED")
-                    arm_waiting(link, on_note)
+                    retry.arm(link, on_note)
                     link.require(CMD_MISSION_START, (0, 0), what="MISSION_START")
                 else:
-                    arm_waiting(link, on_note)
-                    set_mode(link, "MISSION")
+                    retry.arm(link, on_note)
+                    retry.set_mode(link, "MISSION", on_note)
                 summary["started"] = True
                 summary.update(_watch(link, prepared, options, info, progress))
                 flown = True

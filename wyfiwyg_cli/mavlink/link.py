@@ -22,6 +22,12 @@ _PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 _SERIAL_PREFIXES = ("/dev/", "COM", "serial:")
 DEFAULT_BAUD = 57600  # SiK telemetry radios' default
 TEXTS_KEPT = 16  # the vehicle's last STATUSTEXTs, to say why it refused something
+ACKS_KEPT = 32
+# PX4 answers a DO_SET_MODE twice (mavlink_receiver.cpp acknowledges it ACCEPTED as it passes it on, then
+# commander gives its verdict: on its SITL 4-12 ms later, a refusal as TEMPORARILY_REJECTED): the last
+# answer counts, once both came, or this long after the first.
+ANSWERED_TWICE = {("px4", 176)}
+SECOND_ACK_S = 0.5
 
 
 def mavutil():
@@ -92,6 +98,7 @@ class Link:
     baud: int | None = None
     # (clock.monotonic(), severity, text, id) of the vehicle's last STATUSTEXTs, chunks joined
     texts: collections.deque = field(default_factory=lambda: collections.deque(maxlen=TEXTS_KEPT))
+    acks: collections.deque = field(default_factory=lambda: collections.deque(maxlen=ACKS_KEPT))  # (t, cmd, result)
 
     @property
     def mav(self):
@@ -143,6 +150,8 @@ class Link:
             self.last_heartbeat = clock.monotonic()
         elif kind == "STATUSTEXT":
             self._note_text(msg)
+        elif kind == "COMMAND_ACK":
+            self.acks.append((clock.monotonic(), msg.command, int(msg.result)))
         self.latest[kind] = msg
         self.received[kind] = clock.monotonic()
 
@@ -204,20 +213,35 @@ class Link:
         while self.poll() is not None:
             pass
 
+    def answer(self, command: int, since: float, final: bool = False) -> int | None:
+        """The MAV_RESULT the vehicle answered `command` with since `since` (monotonic), None while it
+        has not (or, for a command it answers twice, ANSWERED_TWICE, while its verdict may still come,
+        unless `final`)."""
+        got = [(t, result) for t, cmd, result in self.acks if cmd == command and t >= since]
+        if not got:
+            return None
+        twice = (self.firmware, command) in ANSWERED_TWICE
+        if not twice or len(got) >= 2 or final or clock.monotonic() - got[0][0] >= SECOND_ACK_S:
+            return got[-1][1]
+        return None
+
     def command(self, command: int, params=(0, 0, 0, 0, 0, 0, 0), timeout: float = 1.0, retries: int = 3,
                 what: str = "") -> int:
         """COMMAND_LONG with retransmission (confirmation counts up) until COMMAND_ACK; returns the
-        MAV_RESULT. Raises LinkError if the vehicle never answers. What came before the command is read
-        first: an ACK carries no sequence number, and PX4 acknowledges each DO_SET_MODE twice (a few
-        milliseconds apart on its SITL), so only having come first tells an earlier command's from this
-        one's answer."""
+        MAV_RESULT (`answer`). Raises LinkError if the vehicle never answers. What came before the
+        command is read first: an ACK carries no sequence number, so only having come first tells an
+        earlier command's (PX4's second answer to a DO_SET_MODE) from this one's."""
         p = list(params) + [0.0] * (7 - len(params))
         self.drain()
         for attempt in range(retries + 1):
+            sent_at = clock.monotonic()
             self.mav.command_long_send(self.target_system, self.target_component, command, attempt, *p)
-            ack = self.recv("COMMAND_ACK", timeout, condition=lambda m: m.command == command)
-            if ack is not None:
-                return int(ack.result)
+            deadline = sent_at + timeout
+            while (result := self.answer(command, sent_at)) is None and (left := deadline - clock.monotonic()) > 0:
+                self.recv("COMMAND_ACK", left, condition=lambda m: m.command == command)
+            result = self.answer(command, sent_at, final=True) if result is None else result
+            if result is not None:
+                return result
         raise LinkError(f"no answer to {what or command_name(command)} after {retries + 1} attempts")
 
     def require(self, command: int, params=(), timeout: float = 1.0, retries: int = 3, what: str = "") -> None:

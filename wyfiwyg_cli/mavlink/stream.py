@@ -179,20 +179,17 @@ def _take_off(link, altitude: float, climb_speed: float) -> None:
 def _command_streaming(link, command: int, params, what: str, hold_here, frame, options,
                        retries: int = 3) -> int:
     """COMMAND_LONG while the setpoints keep flowing (PX4 leaves OFFBOARD as soon as they pause);
-    returns its MAV_RESULT, raises LinkError when unanswered."""
+    returns its MAV_RESULT (Link.answer), raises LinkError when unanswered."""
     for attempt in range(retries + 1):
         link.drain()  # an earlier command's late ACK (PX4 sends two for a DO_SET_MODE) is not this one's
         sent_at = clock.monotonic()
         link.mav.command_long_send(link.target_system, link.target_component, command, attempt,
                                    *params, *([0.0] * (7 - len(params))))
-
-        def acked(sent_at=sent_at):
-            ack = link.latest.get("COMMAND_ACK")
-            return ack is not None and ack.command == command and link.received["COMMAND_ACK"] >= sent_at
-
-        stream(link, hold_here(1.0), frame, options, until=acked)
-        if acked():
-            return int(link.latest["COMMAND_ACK"].result)
+        stream(link, hold_here(1.0), frame, options,
+               until=lambda sent_at=sent_at: link.answer(command, sent_at) is not None)
+        result = link.answer(command, sent_at, final=True)
+        if result is not None:
+            return result
     raise LinkError(f"no answer to {what} after {retries + 1} attempts")
 
 
@@ -220,7 +217,7 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
     """The whole streamed flight after preflight: mode, optional arm and take-off, approach (over the
     keep-out `objects` and the `ground`), plan, end action; `on_note(text)` hears what it waits for.
     The caller wraps it in `abort.holds_on_failure`."""
-    from wyfiwyg_cli.mavlink.arming import CMD_ARM, arm, arm_waiting
+    from wyfiwyg_cli.mavlink import retry
 
     frame = info.frame
     if frame is None or info.position_enu is None:
@@ -241,15 +238,16 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
         if result != 0:
             raise LinkError(f"the vehicle refused the {name} mode: {result_words(result)}")
         if options.arm and not link.armed:
-            arm(link, lambda: _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options),
-                lambda s: stream(link, hold_here(s), frame, options), on_note)
+            retry.accepted(link, lambda: _command_streaming(link, retry.CMD_ARM, (1,), "arming", hold_here, frame,
+                                                            options),
+                           lambda s: stream(link, hold_here(s), frame, options), "arming", on_note)
             stream(link, hold_here(5.0), frame, options, until=lambda: link.armed)
             if not link.armed:
                 raise LinkError("the vehicle did not report armed within 5 s")
     else:
         set_mode(link, STREAM_MODE["ardupilot"])
         if options.arm and not link.armed:
-            arm_waiting(link, on_note)
+            retry.arm(link, on_note)
             _wait_armed(link, 5.0)
             altitude = takeoff_altitude(traj, limits)
             _take_off(link, altitude, vehicle.max_ascent_speed)
