@@ -16,8 +16,9 @@ TEMPORARILY_REJECTED = 1  # MAV_RESULT
 RETRY_S = 10.0  # how long a temporary refusal is tried again
 MODE_RETRY_S = 3.0  # a mode: PX4 disarms 10 s after an arm without a take-off (COM_DISARM_PRFLT)
 RETRY_PERIOD_S = 1.0
-MODE_RETRY_PERIOD_S = 0.2
+MODE_RETRY_PERIOD_S = 0.25
 TEXTS_BEFORE_S = 5.0  # the vehicle's reasons said this long before the first attempt count too
+REASONS_S = 0.1  # PX4 SITL's STATUSTEXTs came after its refusal: listened for before saying why
 
 
 def accepted(link, attempt, pause, what: str, on_note=None, retry_s: float = RETRY_S,
@@ -31,6 +32,7 @@ def accepted(link, attempt, pause, what: str, on_note=None, retry_s: float = RET
         result = attempt()
         if result == 0:
             return refused
+        pause(REASONS_S)
         said = link.texts_since(start - TEXTS_BEFORE_S)
         why = f" ({'; '.join(said[-3:])})" if said else ""
         waited = clock.monotonic() - start
@@ -40,7 +42,7 @@ def accepted(link, attempt, pause, what: str, on_note=None, retry_s: float = RET
         refused += 1
         if on_note is not None and refused == 1:
             on_note(f"{what} temporarily rejected{why}: trying again (for up to {retry_s:g} s)")
-        pause(period_s)
+        pause(period_s - REASONS_S)
 
 
 def arm(link, on_note=None, retry_s: float = RETRY_S) -> int:
