@@ -17,15 +17,16 @@ RETRY_S = 10.0  # how long a temporary refusal is tried again
 MODE_RETRY_S = 3.0  # a mode: PX4 disarms 10 s after an arm without a take-off (COM_DISARM_PRFLT)
 RETRY_PERIOD_S = 1.0
 MODE_RETRY_PERIOD_S = 0.25
-TEXTS_BEFORE_S = 5.0  # the vehicle's reasons said this long before the first attempt count too
+TEXTS_BEFORE_S = 5.0  # an arm: the vehicle's reasons said this long before the first attempt count too
 REASONS_S = 0.1  # PX4 SITL's STATUSTEXTs came after its refusal: listened for before saying why
 
 
 def accepted(link, attempt, pause, what: str, on_note=None, retry_s: float = RETRY_S,
-             period_s: float = RETRY_PERIOD_S) -> int:
+             period_s: float = RETRY_PERIOD_S, reasons_before_s: float = TEXTS_BEFORE_S) -> int:
     """`attempt()` sends the command once and returns its MAV_RESULT (raises LinkError when
     unanswered); `pause(seconds)` between tries. Returns how many times it was refused before it was
-    accepted; raises LinkError with the vehicle's reasons (its STATUSTEXTs) otherwise."""
+    accepted; raises LinkError with the vehicle's reasons (its STATUSTEXTs from `reasons_before_s`
+    before the first try) otherwise."""
     start = clock.monotonic()
     refused = 0
     while True:
@@ -33,7 +34,7 @@ def accepted(link, attempt, pause, what: str, on_note=None, retry_s: float = RET
         if result == 0:
             return refused
         pause(REASONS_S)
-        said = link.texts_since(start - TEXTS_BEFORE_S)
+        said = link.texts_since(start - reasons_before_s)
         why = f" ({'; '.join(said[-3:])})" if said else ""
         waited = clock.monotonic() - start
         if result != TEMPORARILY_REJECTED or waited + period_s > retry_s:
@@ -55,7 +56,7 @@ def set_mode(link, name: str, on_note=None, retry_s: float = MODE_RETRY_S) -> in
     """`accepted` for a mode (modes.set_mode, tried again while refused for now)."""
     return accepted(link, lambda: link.command(CMD_DO_SET_MODE, mode_params(link.firmware, name),
                                                what=f"the {name} mode"),
-                    lambda s: listen(link, s), f"the {name} mode", on_note, retry_s, MODE_RETRY_PERIOD_S)
+                    lambda s: listen(link, s), f"the {name} mode", on_note, retry_s, MODE_RETRY_PERIOD_S, 0.0)
 
 
 def listen(link, seconds: float) -> None:
