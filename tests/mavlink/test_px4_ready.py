@@ -204,6 +204,7 @@ def test_ctrl_c_on_px4_commands_hold_at_once(shot_file, mode):
         peer.wait_until(lambda: PX4_HOLD in peer.modes())
     assert r.exit_code == 130, r.stderr
     assert "abort: commanded HOLD (acknowledged)" in r.stderr
-    after = [rec for rec in peer.commands if rec.t >= pressed[0]]
-    assert after[0].msg.command == 176 and peer._custom_mode(after[0].msg) == PX4_HOLD
-    assert after[0].t - pressed[0] < 0.5
+    # The peer stamps a message when its loop turns, up to a few milliseconds before reading it.
+    hold = next(rec for rec in peer.commands if rec.msg.command == 176 and peer._custom_mode(rec.msg) == PX4_HOLD)
+    assert -0.05 < hold.t - pressed[0] < 0.5
+    assert all(rec.msg.command in (176, 511, 512) for rec in peer.commands if rec.t > pressed[0] and rec.t < hold.t)
