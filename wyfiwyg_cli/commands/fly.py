@@ -159,7 +159,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     from wyfiwyg_cli.base.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.mavlink.flight import execute, prepare
     from wyfiwyg_cli.mavlink.onboard import enable_scripting, wants_scripting
-    from wyfiwyg_cli.mavlink.state import survey
+    from wyfiwyg_cli.mavlink.state import in_failsafe, survey
     from wyfiwyg_cli.mavlink.terrain import load_on_vehicle, serve
 
     if firmware != "auto" and link.firmware != firmware:
@@ -173,7 +173,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if restored:
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
-    if params.in_failsafe(link) and params.pending(link, record):
+    if in_failsafe(link) and params.pending(link, record):
         err(f"the vehicle is in a failsafe: parameters an earlier flight changed stay as they are until it "
             f"has ended ({record})")
     terrain = serve(link, result.shot)  # the vehicle asks for its ground from now on, the whole flight

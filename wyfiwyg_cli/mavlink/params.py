@@ -23,9 +23,8 @@ RECORD_FORMAT = "wyfiwyg-param-record"
 SAME_VALUE = 1e-4  # relative: PARAM_VALUE carries a float32
 # PX4 applies COM_OBL_RC_ACT again while its OFFBOARD-loss failsafe holds the vehicle: on its SITL, the
 # next fly after a SIGKILLed stream restored the default 0 and the hold became an RTL at once. So it
-# stays in the record while the vehicle is armed in a failsafe (HEARTBEAT system status CRITICAL).
+# stays in the record while the vehicle is armed in a failsafe (state.in_failsafe).
 NOT_IN_FAILSAFE = {"COM_OBL_RC_ACT"}
-MAV_STATE_CRITICAL = 5
 
 
 def default_record_path() -> Path:
@@ -98,16 +97,11 @@ def pending(link, record_path: Path) -> bool:
     return bool(ParamRecord.load(record_path).vehicles.get(str(link.target_system)))
 
 
-def in_failsafe(link) -> bool:
-    beat = link.heartbeat
-    return bool(link.armed and beat.system_status == MAV_STATE_CRITICAL)
-
-
 def restore(link, record_path: Path) -> dict[str, float]:
     """Put back what the record holds for this vehicle; returns name -> restored value. Parameters
     that no longer hold the value we set are left as they are (and dropped from the record); those
     that would change a failsafe under way (NOT_IN_FAILSAFE) wait in the record."""
-    from wyfiwyg_cli.mavlink.state import read_param, set_param
+    from wyfiwyg_cli.mavlink.state import in_failsafe, read_param, set_param
 
     record = ParamRecord.load(record_path)
     mine = record.vehicles.get(str(link.target_system))

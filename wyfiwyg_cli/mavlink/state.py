@@ -94,7 +94,8 @@ STREAM_REQUEST_PERIOD_S = 5.0  # ask again for the streams when positions still 
 # the relative and absolute horizontal position (EKF2's solution_status_flags).
 PX4_ESTIMATE_FLAGS = 1 | 2 | 8 | 16
 PX4_STREAMS_HZ = {230: 2.0}  # ESTIMATOR_STATUS: 0.5 Hz by default on PX4's GCS link
-MAV_STATE_STANDBY, MAV_STATE_ACTIVE = 3, 4  # PX4: checks pass disarmed / armed without a failsafe
+# HEARTBEAT system_status on PX4: its checks pass disarmed / armed without / armed in a failsafe
+MAV_STATE_STANDBY, MAV_STATE_ACTIVE, MAV_STATE_CRITICAL = 3, 4, 5
 
 
 def ready_parts(firmware: str, arming: bool = False) -> tuple[str, ...]:
@@ -207,6 +208,11 @@ def _unconfirmed(link, needed) -> tuple[str, ...]:
     passed = {"estimate": est is not None and est.flags & PX4_ESTIMATE_FLAGS == PX4_ESTIMATE_FLAGS,
               "checks": beat is not None and beat.system_status in (MAV_STATE_STANDBY, MAV_STATE_ACTIVE)}
     return tuple(k for k in needed if k in passed and not passed[k])
+
+
+def in_failsafe(link) -> bool:
+    """Whether the vehicle's last heartbeat says it is armed in a failsafe."""
+    return bool(link.armed and link.heartbeat.system_status == MAV_STATE_CRITICAL)
 
 
 def _origin_of(msg) -> Origin:
