@@ -64,7 +64,9 @@ def command(
     video: bool = typer.Option(True, "--video/--no-video", help="Mission: start and stop recording."),
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "
-                                        "local position (an ArduCopter needs about 40 s after boot), s."),
+                                        "local position (an ArduCopter needs about 40 s after boot; a PX4 "
+                                        "its position estimate too and, to arm, its arming checks: about 5 s), "
+                                        "s."),
     accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
                                        "waypoint engine is predicted to miss the plan's timing (duration "
                                        "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
@@ -158,7 +160,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     from wyfiwyg_cli.base.errors import ResultError, WyfiwygError
     from wyfiwyg_cli.mavlink.flight import execute, prepare
     from wyfiwyg_cli.mavlink.onboard import enable_scripting, wants_scripting
-    from wyfiwyg_cli.mavlink.state import survey
+    from wyfiwyg_cli.mavlink.state import in_failsafe, survey
     from wyfiwyg_cli.mavlink.terrain import load_on_vehicle, serve
 
     if firmware != "auto" and link.firmware != firmware:
@@ -172,8 +174,12 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
     if restored:
         err(f"restored parameters an earlier flight left changed ({record}): "
             + ", ".join(f"{k} = {v:g}" for k, v in restored.items()))
+    if in_failsafe(link) and params.pending(link, record):
+        err(f"the vehicle is in a failsafe: parameters an earlier flight changed stay as they are until it "
+            f"has ended ({record})")
     terrain = serve(link, result.shot)  # the vehicle asks for its ground from now on, the whole flight
-    info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout))
+    info = survey(link, result.shot.origin, ready_deadline=ready_deadline, on_wait=_Waiting(ready_timeout),
+                  arming=options.arm)
     enabled = {}
     if wants_scripting(options, link, info):
         err("the vehicle does not run Lua scripts (SCR_ENABLE 0), which a mission played on board needs: "
@@ -183,7 +189,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         if terrain is not None:
             terrain.start()  # a rebooted vehicle has forgotten the stream it was asked for
         info = survey(link, result.shot.origin, ready_deadline=clock.monotonic() + ready_timeout,
-                      on_wait=_Waiting(ready_timeout))
+                      on_wait=_Waiting(ready_timeout), arming=options.arm)
     prepared = prepare(result, options, link.firmware, info)
     if not prepared.failed:
         loaded = load_on_vehicle(link, terrain, result.shot, prepared, info, options.end, ready_timeout)
@@ -197,7 +203,7 @@ def _fly(link, result, options, firmware: str, ask: str | None, json_out: bool, 
         _print_checks(report["checks"])
     if ask is not None and not _confirm(ask):
         raise WyfiwygError("arming not confirmed: nothing was sent")
-    report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held))
+    report.update(execute(link, result, prepared, options, info, progress=_progress, on_hold=_held, on_note=err))
     if terrain is not None:
         report["terrain_blocks_sent"] = terrain.sent
     if enabled:
