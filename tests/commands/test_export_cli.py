@@ -110,7 +110,7 @@ def test_output_never_overwrites_the_input(files):
 
 def test_px4_mission_has_no_condition_yaw(files):
     out = files["dir"] / "px4.plan"
-    r = run(files["plan"], "--format", "qgc-plan", "--firmware", "px4", "--end", "rtl", "-o", out)
+    r = run(files["plan"], "--format", "qgc-plan", "--firmware", "px4", "--end", "rtl", "-o", out, "--accept-timing")
     assert r.exit_code == 0, r.stderr
     mission = json.loads(out.read_text())["mission"]
     commands = [i["command"] for i in mission["items"]]

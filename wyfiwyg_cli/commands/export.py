@@ -55,16 +55,16 @@ def command(
                                "manager, mount (legacy DO_MOUNT_CONTROL) or none."),
     end: str = typer.Option("hold", "--end", help="After the last waypoint: hold, rtl or land."),
     video: bool = typer.Option(True, "--video/--no-video", help="Start and stop recording with the shot."),
-    params: Path | None = typer.Option(None, "--params", help="ArduPilot parameter file (NAME VALUE lines) of "
-                                       "the vehicle that will fly the mission, for the predicted flight "
-                                       "(default: ArduCopter's default parameters)."),
+    params: Path | None = typer.Option(None, "--params", help="Parameter file (NAME VALUE lines) of the vehicle "
+                                       "that will fly the mission, ArduPilot's or PX4's, for the predicted "
+                                       "flight (default: the firmware's default parameters)."),
     terrain: str | None = terrain_option(),
-    widen_tolerance: bool = typer.Option(False, "--widen-tolerance", help="ArduPilot missions (qgc-plan, wpl): "
+    widen_tolerance: bool = typer.Option(False, "--widen-tolerance", help="ArduPilot and PX4 missions (qgc-plan, wpl): "
                                          "also try the waypoints of coarser multiples of the tolerances (2, 3, 5, "
                                          "8 times), keeping the one predicted to fly closest to the plan's "
                                          "timing; the tolerance kept is reported."),
-    accept_timing: bool = typer.Option(False, "--accept-timing", help="ArduPilot missions: write the mission even "
-                                       "when ArduCopter's waypoint engine is predicted to miss the plan's timing "
+    accept_timing: bool = typer.Option(False, "--accept-timing", help="ArduPilot and PX4 missions: write the mission "
+                                       "even when the firmware's mission engine is predicted to miss the plan's timing "
                                        "(duration off by more than 5%, or more than 1 m rms from the plan at "
                                        "equal time), as fly --accept-timing flies it."),
     json_out: bool = typer.Option(False, "--json", help="Print the summary as JSON."),
@@ -102,10 +102,10 @@ def command(
     for text in result.notes:
         note(source, text)
     options = ExportOptions(firmware, tolerance_m, tolerance_deg, max_waypoints, gimbal, end, video, vehicle_params,
-                            widen_tolerance)
+                            widen_tolerance, shot.vehicle.drag)
     exported = export_trajectory(result.trajectory, fmt, shot.origin, shot.name, shot.limits, options,
                                  keep_out(shot.scene), ground=shot)
-    late = _timing_missed(exported, tolerance_m)  # what ArduCopter's engine is predicted to lose of the plan's pace
+    late = _timing_missed(exported, tolerance_m)  # what the mission engine is predicted to lose of the plan's pace
     writes = exported.within_tolerance and (late is None or accept_timing)
     if writes:
         # Written before the summary, which must not claim a file that a failed write never produced.
@@ -132,13 +132,15 @@ def command(
     if _tuned(exported) and exported.plan.tolerance_m > tolerance_m * (1 + 1e-9):
         note(source, f"--widen-tolerance: the waypoints kept are those of {exported.plan.tolerance_m:g} m and "
                      f"{exported.plan.tolerance_deg:g} deg, {exported.plan.tolerance_m / tolerance_m:g} times the "
-                     "tolerance asked: ArduCopter's engine is predicted to keep the plan's pace better with them")
+                     f"tolerance asked: {exported.prediction.engine} is predicted to keep the plan's pace better "
+                     "with them")
     if late is not None:
-        fix = (f"{late}: ArduCopter's waypoint engine does not keep the plan's timing with this mission; "
-               f"`--format ardupilot-onboard` plays the plan on board on its own clock (ArduPilot with "
-               f"SCR_ENABLE 1; fly does so by itself)"
-               + ("" if widen_tolerance else ", --widen-tolerance tries coarser waypoints that may keep the pace")
-               + ", and fly --mode stream keeps it too")
+        onboard = ("`--format ardupilot-onboard` plays the plan on board on its own clock (ArduPilot with "
+                   "SCR_ENABLE 1; fly does so by itself), " if firmware == "ardupilot" else "")
+        fix = (f"{late}: {exported.prediction.engine} does not keep the plan's timing with this mission; "
+               + onboard + ("" if widen_tolerance else "--widen-tolerance tries coarser waypoints that may keep the "
+                                                       "pace, ")
+               + "and fly --mode stream keeps it")
         if not accept_timing:
             raise ResultError(f"{path}: not written: {fix}; or pass --accept-timing to write it as it is")
         warn(source, f"{fix}; written as it is (--accept-timing)")
@@ -147,12 +149,12 @@ def command(
 
 
 def _tuned(exported) -> bool:
-    """An ArduPilot waypoint mission, whose waypoints and leg speeds are fitted to its engine."""
+    """An ArduPilot or PX4 waypoint mission, whose waypoints and leg speeds are fitted to its engine."""
     return exported.prediction is not None and not exported.prediction.onboard
 
 
 def _timing_missed(exported, tolerance_m: float) -> str | None:
-    """Why an ArduPilot waypoint mission is predicted to miss the plan's timing, or None (judged as fly's
+    """Why an ArduPilot or PX4 waypoint mission is predicted to miss the plan's timing, or None (judged as fly's
     preflight judges it, against the tolerance asked)."""
     if not _tuned(exported):
         return None
@@ -185,7 +187,7 @@ def _print_table(summary: dict) -> None:
         rows.append(("predicted flight", f"played on board: {p['duration_s']:.1f} s, on the plan's clock (copy the "
                                          "zip's APM/scripts files to the SD card, SCR_ENABLE 1, reboot)"))
     elif p is not None:
-        rows.append(("predicted flight", f"ArduCopter's engine: {p['duration_s']:.1f} s of "
+        rows.append(("predicted flight", f"{p['engine']}: {p['duration_s']:.1f} s of "
                                          f"{p['plan_duration_s']:.1f} s ({100 * p['duration_error']:+.0f}%), "
                                          f"{p['position_rms_m']:.2f} m rms and {p['position_max_m']:.2f} m at most "
                                          "from the plan at equal time"))

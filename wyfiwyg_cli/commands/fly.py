@@ -64,9 +64,10 @@ def command(
     ready_timeout: float = typer.Option(60.0, "--ready-timeout", "--connect-timeout", help="Wait this long "
                                         "for the vehicle to be ready: its heartbeat, EKF origin, home and "
                                         "local position (an ArduCopter needs about 40 s after boot), s."),
-    accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when ArduCopter's "
-                                       "waypoint engine is predicted to miss the plan's timing (duration "
-                                       "off by more than 5%, or more than 1 m rms from the plan at equal time)."),
+    accept_timing: bool = typer.Option(False, "--accept-timing", help="Mission: fly it even when the firmware's "
+                                       "mission engine (ArduCopter's, PX4's) is predicted to miss the plan's "
+                                       "timing (duration off by more than 5%, or more than 1 m rms from the plan "
+                                       "at equal time)."),
     accept_missed: bool = typer.Option(False, "--accept-missed", help="Fly a plan even when it misses keyframes "
                                        "beyond the tolerance it was planned with (0.5 m, 3 deg unless planned "
                                        "with others): the flight is then not the shot asked."),

@@ -71,13 +71,14 @@ class Prediction:
     duration_s: float  # first waypoint to last waypoint, as the engine flies it
     plan_duration_s: float
     onboard: bool = False  # the setpoints played on board (ardupilot_script), not the waypoint engine
+    engine: str = "ArduCopter's engine"  # whose mission engine flew it (the verdict names it)
 
     @property
     def duration_error(self) -> float:
         return self.duration_s / self.plan_duration_s - 1.0 if self.plan_duration_s > 0 else 0.0
 
     def as_dict(self) -> dict:
-        out = {k: v if isinstance(v, bool) else round(v, 3) for k, v in dataclasses.asdict(self).items()}
+        out = {k: v if isinstance(v, (bool, str)) else round(v, 3) for k, v in dataclasses.asdict(self).items()}
         out["duration_error"] = round(self.duration_error, 4)
         return out
 
@@ -85,8 +86,8 @@ class Prediction:
 @dataclass(frozen=True)
 class TunedMission:
     plan: WaypointPlan  # the waypoints with their fitted leg speeds
-    engine: WpnavParams  # what the engine flies with (the vehicle's parameters and `params`)
-    params: dict[str, float]  # raw ArduPilot parameters to set for the flight (only raised ones)
+    engine: object  # what the engine flies with: WpnavParams (the vehicle's and `params`) or a px4_mission.Px4Engine
+    params: dict[str, float]  # raw parameters to set for the flight (only raised ones)
     prediction: Prediction
     tolerance_factor: float = 1.0  # the waypoints are those of this multiple of the tolerances
     clearance: object = None  # scene.Approach: the engine's flight's closest to a keep-out object
@@ -129,8 +130,12 @@ def _first_departure(plan: WaypointPlan) -> float:
     return w0.t + w0.hold_s
 
 
-def _engine_flight(plan: WaypointPlan, speeds, engine: WpnavParams, holds=None):
+def _engine_flight(plan: WaypointPlan, speeds, engine, holds=None):
+    """The engine's flight of the waypoints at these leg speeds and holds: ArduCopter's (WpnavParams),
+    or another engine's (an object with fly_plan, px4_mission.Px4Engine)."""
     holds = [w.hold_s for w in plan.waypoints[1:]] if holds is None else holds
+    if not isinstance(engine, WpnavParams):
+        return engine.fly_plan(plan, speeds, holds, ENGINE_DT)
     return fly(plan.waypoints[0].position, _legs(plan, speeds, holds), engine, dt=ENGINE_DT)
 
 
@@ -152,10 +157,10 @@ def _leg_times(flight, plan: WaypointPlan) -> tuple[np.ndarray, np.ndarray]:
     return flight.arrival - engine_depart, np.maximum(plan_arrive - plan_depart, 1e-3)
 
 
-FIT_TASK = "fitting leg speeds to ArduPilot's engine"  # what the progress line says
+FIT_TASK = "fitting leg speeds to the mission engine"  # what the progress line says
 
 
-def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
+def fit_speeds(plan: WaypointPlan, traj, engine, top_speed: float,
                budget_s: float = SPEED_FIT_BUDGET_S) -> tuple[WaypointPlan, object, Prediction]:
     """The plan's waypoints with the leg speeds whose engine flight stays closest to the plan at equal
     time (rms), the engine's flight and its prediction. Each leg's speed is scaled by how much longer
@@ -163,7 +168,7 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
     every leg); a leg's speed also moves its neighbours' corners, so the best iterate is kept, not
     the last. Long missions get fewer tries (`budget_s` of simulated mission)."""
     if len(plan.waypoints) < 2:
-        return plan, None, predict(plan, None, traj)
+        return plan, None, predict(plan, None, traj, _engine_name(engine))
     cap = max(SPEED_CAP_FACTOR * top_speed, MIN_SPEED)
     flights = int(budget_s // max(plan.waypoints[-1].t - plan.waypoints[0].t, 1.0))
     starts = [np.array([w.speed for w in plan.waypoints[1:]]), np.full(len(plan.waypoints) - 1, top_speed)]
@@ -176,7 +181,7 @@ def fit_speeds(plan: WaypointPlan, traj, engine: WpnavParams, top_speed: float,
         for i in range(iterations):
             progress.report(FIT_TASK, k * iterations + i + 1, len(starts) * iterations)
             flight = _engine_flight(plan, speeds, engine, holds)
-            guess = predict(plan, flight, traj)
+            guess = predict(plan, flight, traj, _engine_name(engine))
             if best is None or guess.position_rms_m < best[3].position_rms_m:
                 best = (speeds.copy(), holds.copy(), flight, guess)
             took, wanted = _leg_times(flight, plan)
@@ -193,13 +198,19 @@ def _wrap180(deg):
     return (np.asarray(deg, float) + 180.0) % 360.0 - 180.0
 
 
-def predict(plan: WaypointPlan, flight, traj) -> Prediction:
-    """The engine's `flight` of `plan` against the plan's trajectory at equal shot time."""
+def _engine_name(engine) -> str:
+    return "ArduCopter's engine" if isinstance(engine, WpnavParams) else engine.name
+
+
+def predict(plan: WaypointPlan, flight, traj, engine: str = "ArduCopter's engine") -> Prediction:
+    """The engine's `flight` of `plan` against the plan's trajectory at equal shot time. A flight with
+    its own heading (PX4's: each waypoint's yaw, smoothed) is judged by it; ArduCopter's by the
+    CONDITION_YAW each leg starts."""
     wps = plan.waypoints
     t0, t_end = wps[0].t, wps[-1].t
     shift = _first_departure(plan)  # engine time 0 is this plan time
     if flight is None:
-        return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_end - t0)
+        return Prediction(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, t_end - t0, engine=engine)
     t_plan = traj.t[(traj.t >= t0) & (traj.t <= t_end)]
     tau = np.clip(t_plan - shift, 0.0, flight.t[-1])
     pos = np.column_stack([np.interp(tau, flight.t, flight.position[:, k]) for k in range(3)])
@@ -210,11 +221,16 @@ def predict(plan: WaypointPlan, flight, traj) -> Prediction:
     depart = np.concatenate([[0.0], flight.hold_end[:-1]])
     leg = np.clip(np.searchsorted(depart, tau, side="right") - 1, 0, len(depart) - 1)
     head = np.array([w.heading_deg for w in wps])
-    pitch = np.trunc(np.array([w.gimbal_pitch_deg for w in wps]))
-    plan_leg = np.maximum(np.array([wps[i + 1].t - wps[i].t - wps[i].hold_s for i in range(len(wps) - 1)]), 1e-3)
-    change = _wrap180(head[1:] - head[:-1])
-    turned = np.minimum(np.abs(change[leg]), np.abs(change[leg]) / plan_leg[leg] * (tau - depart[leg]))
-    heading = head[leg] + np.sign(change[leg]) * turned
+    own_heading = getattr(flight, "heading", None)
+    pitch = np.array([w.gimbal_pitch_deg for w in wps])
+    if own_heading is not None:  # PX4 keeps the pitch as sent
+        heading = np.degrees(np.interp(tau, flight.t, own_heading))
+    else:
+        pitch = np.trunc(pitch)
+        plan_leg = np.maximum(np.array([wps[i + 1].t - wps[i].t - wps[i].hold_s for i in range(len(wps) - 1)]), 1e-3)
+        change = _wrap180(head[1:] - head[:-1])
+        turned = np.minimum(np.abs(change[leg]), np.abs(change[leg]) / plan_leg[leg] * (tau - depart[leg]))
+        heading = head[leg] + np.sign(change[leg]) * turned
     gimbal = np.where(tau > 0, pitch[leg + 1], pitch[0])
     d_head = np.abs(_wrap180(heading - np.degrees(sample.heading_rad)))
     d_pitch = np.abs(gimbal - np.degrees(sample.pitch_rad))
@@ -224,7 +240,7 @@ def predict(plan: WaypointPlan, flight, traj) -> Prediction:
         return float(np.sqrt(np.mean(x ** 2))) if len(x) else 0.0
 
     return Prediction(rms(dist), float(np.max(dist, initial=0.0)), rms(d_head), float(np.max(d_head, initial=0.0)),
-                      rms(d_pitch), float(np.max(d_pitch, initial=0.0)), duration, t_end - t0)
+                      rms(d_pitch), float(np.max(d_pitch, initial=0.0)), duration, t_end - t0, engine=engine)
 
 
 def score(p: Prediction) -> float:
@@ -250,10 +266,18 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     with `widen` the waypoints of the tolerances are only where the search starts: coarser ones (LADDER
     times the tolerances) often keep the plan's pace far better, and the one that scores best is kept;
     without it, the tolerances asked are the tolerances kept."""
-    from wyfiwyg_cli.shotfile.scene import clips
-
     params = flight_params(traj, vehicle_params, angle_max_rad) if raise_limits else {}
     engine = WpnavParams.from_params({**(vehicle_params or {}), **params})
+    return search(traj, engine, "ardupilot", params, tolerance_m, tolerance_deg, max_waypoints, objects, widen)
+
+
+def search(traj, engine, firmware: str, params: dict[str, float], tolerance_m: float = 1.0,
+           tolerance_deg: float = 3.0, max_waypoints: int | None = None, objects: list = (),
+           widen: bool = True) -> TunedMission:
+    """The waypoints (of the tolerances, with `widen` also of LADDER multiples of them), leg speeds and
+    holds whose flight by `engine` (a mission of `firmware`) scores best, with its prediction."""
+    from wyfiwyg_cli.shotfile.scene import clips
+
     top = float(np.max(np.linalg.norm(traj.velocity[:, :2], axis=1), initial=0.0))
     # A quarter of the budget screens the ladder; then the tolerances' own waypoints get the whole
     # budget (a screening's few flights undersell waypoints that need many speed changes), and the
@@ -264,7 +288,7 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
     ladder = LADDER if widen and traj.duration * (len(LADDER) + FINALISTS) <= LADDER_BUDGET_S else (1.0,)
     for factor in ladder:
         plan = choose_waypoints(traj, factor * tolerance_m, factor * tolerance_deg, max_waypoints,
-                                mission_engine("ardupilot"), objects)
+                                mission_engine(firmware), objects)
         key = tuple(w.t for w in plan.waypoints)
         if key in seen:
             continue
@@ -286,13 +310,13 @@ def tune(traj, tolerance_m: float = 1.0, tolerance_deg: float = 3.0, max_waypoin
 
 
 def timing_verdict(prediction: Prediction, tolerance_m: float) -> tuple[bool, str]:
-    """Whether a mission keeps the plan's timing as ArduCopter's engine is predicted to fly it (the
+    """Whether a mission keeps the plan's timing as its engine (ArduCopter's, PX4's) is predicted to fly it (the
     duration within GOAL_DURATION, and the position at equal time within GOAL_RMS_M rms, or the mission
     tolerance when that is larger), and the figures that say so: `fly`'s preflight and `export` alike."""
     limit = max(GOAL_RMS_M, tolerance_m)
     p = prediction
     ok = abs(p.duration_error) <= GOAL_DURATION and p.position_rms_m <= limit
-    return ok, (f"ArduCopter's engine flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
+    return ok, (f"{p.engine} flies the shot in {p.duration_s:.1f} s of {p.plan_duration_s:.1f} s "
                 f"({100 * p.duration_error:+.0f}%, limit {100 * GOAL_DURATION:g}%), {p.position_rms_m:.2f} m rms and "
                 f"{p.position_max_m:.2f} m at most from the plan at equal time (limit {limit:g} m rms), heading "
                 f"{p.heading_rms_deg:.1f} deg rms")

@@ -50,8 +50,9 @@ class ExportOptions:
     gimbal: str = "auto"
     end: str = "hold"
     video: bool = True
-    vehicle_params: dict | None = None  # ArduPilot parameters the mission flies with (None: the defaults)
-    widen_tolerance: bool = False  # ArduPilot missions: also try coarser multiples of the tolerances
+    vehicle_params: dict | None = None  # the firmware's parameters the mission flies with (None: the defaults)
+    widen_tolerance: bool = False  # ArduPilot and PX4 missions: also try coarser multiples of the tolerances
+    drag: float = 0.0  # 1/s, the vehicle profile's: PX4's engine model flies the airframe with it
 
 
 @dataclass(frozen=True)
@@ -142,10 +143,11 @@ def mission_clearance(path: np.ndarray, objects: list, tuned=None):
     return near
 
 
-def clearance_words(near, engine: bool) -> str:
+def clearance_words(near, engine: bool | str) -> str:
     """Why a mission's flight (scene.Approach of it) is too close to an object; `engine`: as predicted
-    for ArduCopter's waypoint engine."""
-    model = ("as ArduCopter's waypoint engine is predicted to fly it" if engine else
+    for the firmware's mission engine (True: ArduCopter's, or its name)."""
+    name = "ArduCopter's waypoint engine" if engine is True else engine
+    model = (f"as {name} is predicted to fly it" if engine else
              "flown straight between its waypoints")
     from wyfiwyg_cli.mission.route import object_words
 
@@ -189,6 +191,12 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
                      objects=objects, widen=opts.widen_tolerance)
         plan, prediction = tuned.plan, tuned.prediction
         suggested = flight_params(traj, opts.vehicle_params)
+    elif mavlink and opts.firmware == "px4":
+        from wyfiwyg_cli.export import px4_mission
+
+        tuned = px4_mission.tune(traj, opts.tolerance_m, opts.tolerance_deg, cap, opts.vehicle_params, opts.drag,
+                                 objects, widen=opts.widen_tolerance)
+        plan, prediction = tuned.plan, tuned.prediction
     elif fmt.waypoints:
         engine = mission_engine(opts.firmware) if mavlink else "straight"
         plan = choose_waypoints(traj, opts.tolerance_m, opts.tolerance_deg, cap, engine, objects)
@@ -236,7 +244,7 @@ def export_trajectory(traj: Trajectory, fmt: Format, origin, name: str, limits=N
         if plan is not None else None
     clearance = mission_clearance(path, objects, tuned) if path is not None else None
     if clips(clearance):
-        problems += (clearance_words(clearance, tuned is not None),)
+        problems += (clearance_words(clearance, tuned is not None and tuned.prediction.engine),)
     # Over the ground: the mission's legs from the top of the take-off's climb (its crossing, the shot).
     over = lowest_over_ground(np.vstack([route.points[1:-1], path]) if route is not None else path, ground) \
         if path is not None else None

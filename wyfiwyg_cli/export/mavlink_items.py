@@ -37,6 +37,7 @@ CONDITION_YAW = 115
 DO_CHANGE_SPEED = 178
 DO_MOUNT_CONTROL = 205
 DO_GIMBAL_MANAGER_PITCHYAW = 1000
+DO_GIMBAL_MANAGER_CONFIGURE = 1001
 VIDEO_START_CAPTURE = 2500
 NAV_SCRIPT_TIME = 42702
 VIDEO_STOP_CAPTURE = 2501
@@ -46,6 +47,7 @@ COMMAND_NAMES = {
     NAV_TAKEOFF: "NAV_TAKEOFF", NAV_DELAY: "NAV_DELAY", CONDITION_YAW: "CONDITION_YAW",
     DO_CHANGE_SPEED: "DO_CHANGE_SPEED",
     DO_MOUNT_CONTROL: "DO_MOUNT_CONTROL", DO_GIMBAL_MANAGER_PITCHYAW: "DO_GIMBAL_MANAGER_PITCHYAW",
+    DO_GIMBAL_MANAGER_CONFIGURE: "DO_GIMBAL_MANAGER_CONFIGURE",
     VIDEO_START_CAPTURE: "VIDEO_START_CAPTURE", VIDEO_STOP_CAPTURE: "VIDEO_STOP_CAPTURE",
     NAV_SCRIPT_TIME: "NAV_SCRIPT_TIME",
 }
@@ -70,6 +72,13 @@ NAN = float("nan")
 # (3 s). With 2 s the valley mission left its first waypoint still 50 deg short, and the next, slow,
 # CONDITION_YAW turned from there: 38 deg off for two minutes.
 ARDUPILOT_SETTLE_S = 5.0
+# MAVLink's DO_GIMBAL_MANAGER_CONFIGURE "set itself": the autopilot (MAV_SYS_ID, MAV_COMP_ID) in control.
+SET_ITSELF = -2.0
+# PX4: the first waypoint's hold (param1) before the shot starts. Without one PX4 flies through it (the
+# next waypoint shapes the corner) and counts it reached within NAV_ACC_RAD: on PX4 SITL the shot began
+# 2 m short of it, still at 2 m/s towards the take-off's side, and ran 4 s late. A hold brakes there
+# (mission.cpp brake_for_hold) and turns to its yaw (MIS_YAW_ERR) before the hold counts.
+PX4_SETTLE_S = 5.0
 ROUTE_HOLD_S = 1.0  # at a waypoint of the take-off's route over keep-out objects (whole seconds: AP_Mission)
 
 
@@ -120,6 +129,11 @@ def mission_items(
 
     items = [MissionItem(NAV_TAKEOFF, FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, headings[0]),
                          x=origin.lat, y=origin.lon, z=max(takeoff, MIN_TAKEOFF_ALT_M))]
+    if firmware == "px4" and gimbal_kind == "manager":
+        # PX4's gimbal manager denies a mission's DO_GIMBAL_MANAGER_PITCHYAW (sent as the autopilot, 1/1)
+        # unless the autopilot is its primary control: on PX4 SITL every one was ("GIMBAL_MANAGER_PITCHYAW
+        # from 1/1 denied, in control: 0/0") and the camera kept the take-off's angles.
+        items.append(MissionItem(DO_GIMBAL_MANAGER_CONFIGURE, FRAME_MISSION, (SET_ITSELF, SET_ITSELF, -1.0, -1.0)))
     # Stopped at (a hold), not flown through: a waypoint flown through is a corner cut, towards the object.
     items += [MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (ROUTE_HOLD_S, 0.0, 0.0, headings[0]),
                           x=float(lat[k]), y=float(lon[k]), z=float(up[k])) for k in range(len(via))]
@@ -137,7 +151,7 @@ def mission_items(
         # ArduPilot stores NAV_WAYPOINT's hold as whole seconds (AP_Mission cmd.p1), NAV_DELAY's as a float.
         start_video = i == 0 and video
         delay = start_video or (firmware == "ardupilot" and (i == 0 or abs(w.hold_s - round(w.hold_s)) > 1e-3))
-        hold = 0.0 if delay else w.hold_s
+        hold = (0.0 if delay else w.hold_s) + (PX4_SETTLE_S if i == 0 and firmware == "px4" else 0.0)
         wait = w.hold_s
         items.append(MissionItem(NAV_WAYPOINT, FRAME_GLOBAL_RELATIVE_ALT, (hold, 0.0, 0.0, headings[i]),
                                  x=float(lat[i]), y=float(lon[i]), z=float(up[i])))

@@ -71,7 +71,7 @@ class Prepared:
     waypoint_plan: object = None
     items: list | None = None  # mission mode: exactly what is uploaded (ArduPilot home at seq 0)
     params: dict[str, float] = field(default_factory=dict)  # set for the flight, restored after it
-    prediction: object = None  # ArduPilot missions: ardupilot_mission.Prediction of the engine's flight
+    prediction: object = None  # ardupilot_mission.Prediction of the mission engine's flight (ArduPilot, PX4)
     route: object = None  # route.Route: the approach over the keep-out objects
     excluded: list = field(default_factory=list)  # --fence: keep-out objects uploaded as exclusion zones
     fence_notes: list[str] = field(default_factory=list)  # --fence: why the others are not
@@ -142,6 +142,13 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
                          objects=objects)
             wp, prediction = tuned.plan, tuned.prediction
             params = {**ARDUPILOT_MISSION_PARAMS, **tuned.params}
+        elif firmware == "px4":
+            from wyfiwyg_cli.export import px4_mission
+
+            tuned = px4_mission.tune(traj, options.tolerance_m, options.tolerance_deg,
+                                     vehicle_params=info.engine_params if info is not None else {},
+                                     drag=shot.vehicle.drag, objects=objects)
+            wp, prediction = tuned.plan, tuned.prediction
         else:
             wp = choose_waypoints(traj, options.tolerance_m, options.tolerance_deg, engine=mission_engine(firmware),
                                   objects=objects)

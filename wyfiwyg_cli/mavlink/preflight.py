@@ -215,7 +215,8 @@ def _keep_out(flight, home: np.ndarray) -> Check:
     if clips(mission):
         from wyfiwyg_cli.export.formats import clearance_words
 
-        return Check(name, FAIL, clearance_words(mission, flight.firmware == "ardupilot")
+        engine = {"ardupilot": True, "px4": "PX4's mission engine"}.get(flight.firmware, False)
+        return Check(name, FAIL, clearance_words(mission, engine)
                      + ", or fly --mode stream")
     if mission is not None and mission.margin < near.margin:
         near = mission
@@ -443,7 +444,7 @@ def _capabilities(sp, info, mode: str, params: dict[str, float], drag: float = 0
 
 
 def _timing(prediction, tolerance_m: float, accept: bool) -> Check:
-    """What a mission keeps of the plan's timing as ArduCopter's engine is predicted to fly it: the
+    """What a mission keeps of the plan's timing as its engine (ArduCopter's, PX4's) is predicted to fly it: the
     duration, and the position at equal time (the mission tolerance, when that is larger)."""
     from wyfiwyg_cli.export.ardupilot_mission import timing_verdict
     from wyfiwyg_cli.export.ardupilot_script import SCRIPT_WORDS

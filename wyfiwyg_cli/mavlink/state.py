@@ -96,7 +96,7 @@ class VehicleInfo:
     rtl_altitude: tuple[str, float] | None = None  # (param, m above home)
     waited_s: float = 0.0  # how long it took to get ready (or to give up)
     capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
-    engine_params: dict[str, float] = field(default_factory=dict)  # ArduPilot's waypoint engine, raw units
+    engine_params: dict[str, float] = field(default_factory=dict)  # the mission engine's parameters, raw units
     servo_mount_without_roll: bool = False  # ArduPilot's servo mount, levelled by subtraction (mount.py)
 
     @property
@@ -263,15 +263,25 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
         if value is not None:
             capabilities[name] = value * scale
     engine = {}
-    if link.firmware == "ardupilot":
-        from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
-
-        for name in WpnavParams.PARAM_NAMES:
-            value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)
-            if value is not None:
-                engine[name] = value
+    for name in _engine_param_names(link.firmware):
+        value = read_param(link, name, timeout=min(timeout, 0.3), retries=1)
+        if value is not None:
+            engine[name] = value
     servo_mount = link.firmware == "ardupilot" and capabilities.get("MNT1_TYPE") == mount.SERVO_MOUNT
     without_roll = servo_mount and not mount.has_roll_servo(
         lambda name: read_param(link, name, timeout=min(timeout, 0.3), retries=1))
     return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine,
                        without_roll)
+
+
+def _engine_param_names(firmware: str) -> tuple[str, ...]:
+    """The parameters the firmware's mission engine model reads."""
+    if firmware == "ardupilot":
+        from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
+
+        return tuple(WpnavParams.PARAM_NAMES)
+    if firmware == "px4":
+        from wyfiwyg_cli.mission.px4_engine import Px4Params
+
+        return Px4Params.names()
+    return ()

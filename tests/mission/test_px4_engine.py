@@ -1,0 +1,117 @@
+"""PX4's mission engine model against a mission PX4 SITL flew, and the timing judgement it gives fly
+and export (tests/data/px4_mission_dolly_sitl.json says where the figures come from)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tests.conftest import TESTS
+from wyfiwyg_cli.mission.px4_engine import Leg, Px4Params, fly
+
+SITL = json.loads((TESTS / "data" / "px4_mission_dolly_sitl.json").read_text())
+
+
+def _sitl_flight():
+    params = Px4Params.from_params(SITL["params"], SITL["sih_drag_per_s"])
+    wps = SITL["waypoints"]
+    legs = [Leg(w["position"], w["speed"], w["hold_s"], math.radians(w["heading_deg"])) for w in wps[1:]]
+    return fly(SITL["flown"]["start"], legs, params, math.radians(wps[0]["heading_deg"]), dt=0.1)
+
+
+def test_the_sitls_parameters_are_the_models_defaults():
+    """The model's defaults are what PX4 SITL's multicopter reported (NAV_ACC_RAD 2, not the 10 of
+    navigator_params.yaml: rc.mc_defaults sets it)."""
+    from wyfiwyg_cli.mission.px4_engine.params import _PARAMS
+
+    defaults, sitl = Px4Params(), Px4Params.from_params(SITL["params"])
+    for name in SITL["params"]:
+        field = _PARAMS[name][0]
+        assert getattr(sitl, field) == pytest.approx(getattr(defaults, field), rel=1e-6), name
+
+
+def test_the_model_flies_the_mission_as_px4_sitl_did():
+    """Measured: the model 0.81 m rms from the flown positions at equal time, its shot 27.7 s against
+    the 28.1 s flown (the plan's is 26.8 s, the flight 2.7 m rms from the plan)."""
+    flight = _sitl_flight()
+    flown_t = np.array(SITL["flown"]["t_s"])
+    flown = np.array(SITL["flown"]["position_enu_m"])
+    model = np.column_stack([np.interp(flown_t, flight.t, flight.position[:, k]) for k in range(3)])
+    err = np.linalg.norm(model - flown, axis=1)
+    assert math.sqrt(np.mean(err ** 2)) < 1.0 and err.max() < 2.5
+    done = SITL["flown"]["hold_end_s"]
+    assert flight.hold_end[-1] == pytest.approx(done[-1], rel=0.03)
+    heading = np.degrees(np.interp(flown_t, flight.t, flight.heading))
+    d_head = (heading - np.array(SITL["flown"]["heading_deg"]) + 180) % 360 - 180
+    assert math.sqrt(np.mean(d_head ** 2)) < 2.0
+
+
+def test_without_the_airframes_drag_the_model_is_faster():
+    """SIH's drag (1/s) holds the vehicle back against its setpoints, and PX4 slows the setpoints with
+    it (MPC_XY_ERR_MAX): without it the model finishes the same mission sooner."""
+    wps = SITL["waypoints"]
+    legs = [Leg(w["position"], w["speed"], w["hold_s"], math.radians(w["heading_deg"])) for w in wps[1:]]
+    no_drag = fly(wps[0]["position"], legs, Px4Params(), math.radians(wps[0]["heading_deg"]))
+    assert no_drag.hold_end[-1] < _sitl_flight().hold_end[-1] - 0.5
+
+
+def test_a_corner_slows_the_leg_and_a_straight_waypoint_does_not():
+    params = Px4Params()
+    straight = fly([0, 0, 10], [Leg([30, 0, 10], 5.0), Leg([60, 0, 10], 5.0)], params)
+    corner = fly([0, 0, 10], [Leg([30, 0, 10], 5.0), Leg([30, 30, 10], 5.0)], params)
+
+    def speed_at(flight, x):
+        k = int(np.argmin(np.linalg.norm(flight.position[:, :2] - x, axis=1)))
+        return float(np.linalg.norm(flight.velocity[k, :2]))
+
+    assert speed_at(straight, [30, 0]) > 4.5
+    assert speed_at(corner, [30, 0]) < 3.0
+    # a waypoint with a hold is a stop, and its yaw is reached before it counts
+    stop = fly([0, 0, 10], [Leg([20, 0, 10], 5.0, 2.0, math.radians(90)), Leg([40, 0, 10], 5.0)], params)
+    k = np.searchsorted(stop.t, stop.hold_end[0] - 0.05)
+    assert np.linalg.norm(stop.velocity[k, :2]) < 0.5 and np.linalg.norm(stop.position[k, :2] - [20, 0]) < 1.0
+    assert abs(math.degrees(stop.heading[k]) - 90) < math.degrees(params.yaw_error)
+
+
+def test_a_px4_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
+    """As on ArduPilot: exit 3 naming PX4's engine and the stream, unless --accept-timing."""
+    from tests.mav_peer import PX4, Peer
+    from tests.mavlink.test_fly import run, shot_text
+
+    shot_file = tmp_path / "tight.yaml"
+    shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
+                                                        "default"))
+    r = run(shot_file, "--dry-run", "--json", "--firmware", "px4", timing=True)
+    assert r.exit_code == 3, r.stdout
+    check = {c["name"]: c for c in json.loads(r.stdout)["checks"]}["mission timing"]
+    assert check["status"] == "fail" and "PX4's mission engine" in check["detail"]
+    assert "fly --mode stream" in check["detail"] and "--accept-timing" in check["detail"]
+    assert json.loads(r.stdout)["predicted"]["engine"] == "PX4's mission engine"
+    with Peer(PX4) as peer:
+        r = run(shot_file, "--connect", peer.url, "--json", timing=True)
+        assert r.exit_code == 3 and not peer.missions[0]
+        r = run(shot_file, "--connect", peer.url, "--json")
+    assert r.exit_code == 0, r.stderr
+    assert "accepted (--accept-timing)" in r.stdout and peer.missions[0]
+
+
+def test_a_px4_qgc_plan_export_gets_the_same_judgement(tmp_path):
+    from typer.testing import CliRunner
+
+    from tests.mavlink.test_fly import shot_text
+    from wyfiwyg_cli.cli import app
+
+    shot_file = tmp_path / "tight.yaml"
+    shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
+                                                        "default"))
+    out = tmp_path / "tight.plan"
+    args = ["export", str(shot_file), "--format", "qgc-plan", "--firmware", "px4", "-o", str(out)]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 3 and "PX4's mission engine does not keep the plan's timing" in r.stderr
+    assert "ardupilot-onboard" not in r.stderr and not out.exists()
+    r = CliRunner().invoke(app, [*args, "--accept-timing", "--json"])
+    assert r.exit_code == 0 and out.exists()
+    assert json.loads(r.stdout)["predicted"]["engine"] == "PX4's mission engine"
