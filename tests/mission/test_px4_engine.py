@@ -76,14 +76,22 @@ def test_a_corner_slows_the_leg_and_a_straight_waypoint_does_not():
     assert abs(math.degrees(stop.heading[k]) - 90) < math.degrees(params.yaw_error)
 
 
+def _tight_shot(tmp_path):
+    """test_fly's tiny shot without a jerk bound: faster than PX4's engine can follow."""
+    from tests.mavlink.test_fly import shot_text
+
+    path = tmp_path / "tight.yaml"
+    path.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
+                                                   "default"))
+    return path
+
+
 def test_a_px4_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_path):
     """As on ArduPilot: exit 3 naming PX4's engine and the stream, unless --accept-timing."""
     from tests.mav_peer import PX4, Peer
-    from tests.mavlink.test_fly import run, shot_text
+    from tests.mavlink.test_fly import run
 
-    shot_file = tmp_path / "tight.yaml"
-    shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
-                                                        "default"))
+    shot_file = _tight_shot(tmp_path)
     r = run(shot_file, "--dry-run", "--json", "--firmware", "px4", timing=True)
     assert r.exit_code == 3, r.stdout
     check = {c["name"]: c for c in json.loads(r.stdout)["checks"]}["mission timing"]
@@ -101,12 +109,9 @@ def test_a_px4_mission_that_cannot_keep_the_plans_timing_fails_preflight(tmp_pat
 def test_a_px4_qgc_plan_export_gets_the_same_judgement(tmp_path):
     from typer.testing import CliRunner
 
-    from tests.mavlink.test_fly import shot_text
     from wyfiwyg_cli.cli import app
 
-    shot_file = tmp_path / "tight.yaml"
-    shot_file.write_text(shot_text(time_b=2.5).replace("{base: default, max_horizontal_jerk: 5, max_vertical_jerk: 5}",
-                                                        "default"))
+    shot_file = _tight_shot(tmp_path)
     out = tmp_path / "tight.plan"
     args = ["export", str(shot_file), "--format", "qgc-plan", "--firmware", "px4", "-o", str(out)]
     r = CliRunner().invoke(app, args)
