@@ -34,14 +34,14 @@ def test_the_sitls_parameters_are_the_models_defaults():
 
 
 def test_the_model_flies_the_mission_as_px4_sitl_did():
-    """Measured: the model 0.81 m rms from the flown positions at equal time, its shot 27.7 s against
-    the 28.1 s flown (the plan's is 26.8 s, the flight 2.7 m rms from the plan)."""
+    """Measured: the model 0.5 m rms (1.1 m at most) from the flown positions at equal time, its shot
+    27.9 s against the 28.1 s flown (the plan's is 26.8 s, the flight 2.7 m rms from the plan)."""
     flight = _sitl_flight()
     flown_t = np.array(SITL["flown"]["t_s"])
     flown = np.array(SITL["flown"]["position_enu_m"])
     model = np.column_stack([np.interp(flown_t, flight.t, flight.position[:, k]) for k in range(3)])
     err = np.linalg.norm(model - flown, axis=1)
-    assert math.sqrt(np.mean(err ** 2)) < 1.0 and err.max() < 2.5
+    assert math.sqrt(np.mean(err ** 2)) < 0.8 and err.max() < 2.0
     done = SITL["flown"]["hold_end_s"]
     assert flight.hold_end[-1] == pytest.approx(done[-1], rel=0.03)
     heading = np.degrees(np.interp(flown_t, flight.t, flight.heading))

@@ -48,6 +48,17 @@ def in_mission_mode(link) -> bool:
     return link.heartbeat.custom_mode == custom_mode(link.firmware, MISSION_MODE[link.firmware])
 
 
+def _why_not(link) -> str:
+    """What the vehicle says instead: its mode and its last status text (PX4 names a refused mission
+    there, and its heartbeat comes once a second, so a mode it left at once is never seen)."""
+    words = ""
+    if link.heartbeat is not None:
+        words += f" (it is in {mode_name(link.firmware, link.heartbeat.custom_mode)}"
+        text = link.latest.get("STATUSTEXT")
+        words += f"; it said: {text.text.strip()})" if text is not None else ")"
+    return words
+
+
 def last_nav_seq(items) -> int:
     """The shot's last NAV item: its last waypoint, or the script that flies the shot on board."""
     return max(seq for seq, it in enumerate(items) if it.command in (NAV_WAYPOINT, NAV_SCRIPT_TIME))
@@ -81,7 +92,8 @@ def watch_mission(link, frame, path: np.ndarray, last_seq: int, expected_s: floa
                                     f"t = {elapsed:.1f} s: someone else has control, watch stopped")
             in_mode = in_mode or now_mode == expected_mode
         if not in_mode and elapsed > MODE_GRACE_S:
-            raise LinkError(f"the vehicle did not enter {mode} within {MODE_GRACE_S:g} s of MISSION_START")
+            raise LinkError(f"the vehicle did not enter {mode} within {MODE_GRACE_S:g} s of MISSION_START"
+                            + _why_not(link))
         position = link.latest.get("LOCAL_POSITION_NED")
         age = clock.monotonic() - link.received.get("LOCAL_POSITION_NED", t0)
         if age > link_timeout_s:

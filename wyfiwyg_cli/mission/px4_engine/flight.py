@@ -119,7 +119,7 @@ def fly(start: Sequence[float], legs: Sequence[Leg], params: Px4Params, start_ya
             i += 1
             if i < len(legs):
                 deadline = t + STUCK_S + math.dist(previous, targets[i]) / max(legs[i].speed or smooth.cruise, 0.1)
-        elif t > deadline:
+        elif reached_at is None and t > deadline:
             raise RuntimeError(f"waypoint {i} was never reached (engine model)")
     arr = np.asarray(out, dtype=float)
     perm = [1, 0, 2]

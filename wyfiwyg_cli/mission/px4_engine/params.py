@@ -65,7 +65,7 @@ class Px4Params:
     vel_i_z: float = 2.0  # MPC_Z_VEL_I_ACC
     tilt_max: float = math.radians(45.0)  # MPC_TILTMAX_AIR
     drag: float = 0.0  # 1/s, the airframe's linear drag (the vehicle profile's; SIH: SIH_KDV / SIH_MASS = 1)
-    loop_hz: float = 50.0  # the model's step (FlightTaskAuto runs on each local position estimate)
+    loop_hz: float = 100.0  # the model's step (FlightTaskAuto runs on each local position estimate, 125 Hz on SIH)
 
     @classmethod
     def from_params(cls, params: Mapping[str, float], drag: float = 0.0) -> Px4Params:
