@@ -199,6 +199,7 @@ class Faults:
     mode_change_after: float | None = None  # seconds after the first setpoint: a pilot switches mode
     mode_change_to: int = 5  # ArduCopter LOITER
     terrain_data_lost: bool = False  # every TERRAIN_DATA is lost on the way (the vehicle keeps asking)
+    mission_check_s: float = 0.0  # PX4: the uploaded mission is checked (MISSION available) this long after
 
 
 @dataclass
@@ -225,6 +226,7 @@ class Peer:
         self.heartbeat_period = heartbeat_period
         self.send_origin = send_origin
         self.mission_started: float | None = None
+        self.mission_checked_at: float | None = None  # PX4: when MISSION_CURRENT reports the upload
         self.send_home = send_home
         # A vehicle getting ready, as an ArduCopter after boot: its EKF origin comes first, its home and
         # local position later (seconds after the peer starts; inf: never).
@@ -317,6 +319,10 @@ class Peer:
                     navs = [seq for seq, m in enumerate(self.missions[0]) if m.command == 16]
                     self.mav.mission_item_reached_send(max(navs, default=0))
                     self.mission_started = None
+                if self.mission_checked_at is not None and now >= self.mission_checked_at and self.missions[0]:
+                    # PX4 SITL reports the checked mission: its item count, MISSION_STATE_NOT_STARTED
+                    self.mav.mission_current_send(0, len(self.missions[0]), 2, 2)
+                    self.mission_checked_at = None
                 beat = now >= next_hb
                 if beat:
                     base = 1 | (128 if self.armed else 0)
@@ -396,6 +402,12 @@ class Peer:
         with self._lock:
             self.commands.append(Record(now, msg))
         cmd = msg.command
+        if cmd == 176 and self._mission_unchecked(msg, now):
+            # PX4 SITL: ACCEPTED, then TEMPORARILY_REJECTED, and the mode stays
+            self._ack(cmd)
+            self.mav.statustext_send(4, b"Switching to Mission is currently not available")
+            self._ack(cmd, 1)
+            return
         if cmd == 176:
             self.custom_mode = self._custom_mode(msg)
             if self.autopilot == PX4 and self.custom_mode == (4 << 16) | (4 << 24):  # MISSION flies it
@@ -413,6 +425,13 @@ class Peer:
             self.custom_mode = 3 if self.autopilot == ARDUPILOT else (4 << 16) | (4 << 24)
             self.mission_started = now
         self._ack(cmd)
+        if cmd == 176 and self.autopilot == PX4:
+            self._ack(cmd)  # PX4 SITL acknowledged every DO_SET_MODE twice, 0 to 12 ms apart
+
+    def _mission_unchecked(self, msg, now: float) -> bool:
+        """A PX4 told to fly MISSION before it has checked the mission just uploaded."""
+        return (self.autopilot == PX4 and self._custom_mode(msg) == (4 << 16) | (4 << 24)
+                and self.mission_checked_at is not None and now < self.mission_checked_at)
 
     def _send_requested(self, msg_id: int) -> None:
         lat, lon, alt = self.ekf_origin
@@ -517,6 +536,8 @@ class Peer:
             self.missions[up["type"]] = up["items"]
             self._upload = None
             self.mav.mission_ack_send(255, 190, 0, msg.mission_type)
+            if self.autopilot == PX4 and up["type"] == 0:
+                self.mission_checked_at = now + self.faults.mission_check_s
         else:
             self._request(expected + 1, up["type"])
 

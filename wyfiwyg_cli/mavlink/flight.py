@@ -281,8 +281,9 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
                     link.require(CMD_ARM, (1,), what="arming")
                     link.require(CMD_MISSION_START, (0, 0), what="MISSION_START")
                 else:
-                    link.require(CMD_ARM, (1,), what="arming")
-                    set_mode(link, "MISSION")
+                    from wyfiwyg_cli.mavlink.px4_start import start_mission
+
+                    start_mission(link, len(prepared.items))
                 summary["started"] = True
                 summary.update(_watch(link, prepared, options, info, progress))
                 flown = True
