@@ -19,6 +19,9 @@ engine never reached the plan's speeds between waypoints a few metres apart. So:
    before anything flies.
 The shot's clock starts at the first waypoint, once the vehicle has settled there (where recording
 starts); it waits for the first keyframe's hold, then flies the legs.
+
+The fit (`search`, `fit_speeds`), the prediction and `timing_verdict` serve PX4's missions too: given
+an engine with `fly_plan` and a `name` (px4_mission.Px4Engine) instead of WpnavParams.
 """
 
 from __future__ import annotations
