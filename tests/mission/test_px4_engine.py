@@ -120,3 +120,26 @@ def test_a_px4_qgc_plan_export_gets_the_same_judgement(tmp_path):
     r = CliRunner().invoke(app, [*args, "--accept-timing", "--json"])
     assert r.exit_code == 0 and out.exists()
     assert json.loads(r.stdout)["predicted"]["engine"] == "PX4's mission engine"
+
+
+def test_a_qgroundcontrol_px4_parameter_file_feeds_the_export_prediction(tmp_path):
+    """`export --params` reads PX4's parameters as QGroundControl saves them; a vehicle with twice
+    MPC_JERK_AUTO and MPC_ACC_HOR is predicted to keep the pace better."""
+    from typer.testing import CliRunner
+
+    from wyfiwyg_cli.cli import app
+    from wyfiwyg_cli.export.param_file import read_param_file
+
+    params = tmp_path / "px4.params"
+    params.write_text("# Onboard parameters for Vehicle 1\n1\t1\tMPC_JERK_AUTO\t8.000000000000000000\t9\n"
+                      "1\t1\tMPC_ACC_HOR\t6.0\t9\n1\t1\tNAV_ACC_RAD\t2.0\t9\n")
+    assert read_param_file(params) == {"MPC_JERK_AUTO": 8.0, "MPC_ACC_HOR": 6.0, "NAV_ACC_RAD": 2.0}
+    shot_file = _tight_shot(tmp_path)
+    predicted = {}
+    for name, extra in (("defaults", []), ("brisk", ["--params", str(params)])):
+        out = tmp_path / f"{name}.plan"
+        r = CliRunner().invoke(app, ["export", str(shot_file), "--format", "qgc-plan", "--firmware", "px4", "-o",
+                                     str(out), "--accept-timing", "--json", *extra])
+        assert r.exit_code == 0, r.stderr
+        predicted[name] = json.loads(r.stdout)["predicted"]
+    assert predicted["brisk"]["position_rms_m"] < predicted["defaults"]["position_rms_m"]

@@ -1,6 +1,7 @@
-"""ArduPilot parameter files, as Mission Planner, MAVProxy and SITL's --defaults write them: one
-`NAME VALUE` (or `NAME,VALUE`, or `NAME<TAB>VALUE`) a line, `#` comments. Used to predict how a vehicle
-with those parameters flies an exported mission."""
+"""Parameter files: ArduPilot's, as Mission Planner, MAVProxy and SITL's --defaults write them (one
+`NAME VALUE`, or `NAME,VALUE`, or `NAME<TAB>VALUE` a line, `#` comments), and PX4's as QGroundControl
+saves them (`SYSID COMPID NAME VALUE TYPE` a line). Used to predict how a vehicle with those
+parameters flies an exported mission."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ MAX_BYTES = 4 << 20
 def read_param_file(path) -> dict[str, float]:
     from wyfiwyg_cli.base.fileio import read_input
 
-    data = read_input(path, "an ArduPilot parameter file", cap=MAX_BYTES)
+    data = read_input(path, "a parameter file", cap=MAX_BYTES)
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -27,8 +28,11 @@ def read_param_file(path) -> dict[str, float]:
         if not line:
             continue
         parts = re.split(r"[\s,]+", line)
+        if len(parts) >= 4 and parts[0].isdigit() and parts[1].isdigit() and _NAME.match(parts[2]):
+            parts = parts[2:]  # QGroundControl's PX4 file: system and component first
         if len(parts) < 2 or not _NAME.match(parts[0]):
-            raise InputError(f"{path}:{line_no}:1: expected NAME VALUE (an ArduPilot parameter), found {raw[:60]!r}")
+            raise InputError(f"{path}:{line_no}:1: expected NAME VALUE (an ArduPilot parameter) or SYSID COMPID "
+                             f"NAME VALUE TYPE (PX4's, as QGroundControl saves them), found {raw[:60]!r}")
         try:
             value = float(parts[1])
         except ValueError:
