@@ -1,5 +1,5 @@
-"""PX4's mission engine model against a mission PX4 SITL flew, and the timing judgement it gives fly
-and export (tests/data/px4_mission_dolly_sitl.json says where the figures come from)."""
+"""PX4's mission engine model against missions PX4 SITL flew, and the timing judgement it gives fly
+and export (tests/data/px4_mission_*_sitl.json say where the figures come from)."""
 
 from __future__ import annotations
 
@@ -12,14 +12,21 @@ import pytest
 from tests.conftest import TESTS
 from wyfiwyg_cli.mission.px4_engine import Leg, Px4Params, fly
 
-SITL = json.loads((TESTS / "data" / "px4_mission_dolly_sitl.json").read_text())
+
+def _sitl(name: str) -> dict:
+    return json.loads((TESTS / "data" / f"px4_mission_{name}_sitl.json").read_text())
 
 
-def _sitl_flight():
-    params = Px4Params.from_params(SITL["params"], SITL["sih_drag_per_s"])
-    wps = SITL["waypoints"]
-    legs = [Leg(w["position"], w["speed"], w["hold_s"], math.radians(w["heading_deg"])) for w in wps[1:]]
-    return fly(SITL["flown"]["start"], legs, params, math.radians(wps[0]["heading_deg"]), dt=0.1)
+SITL = _sitl("dolly")
+
+
+def _legs(sitl):
+    return [Leg(w["position"], w["speed"], w["hold_s"], math.radians(w["heading_deg"])) for w in sitl["waypoints"][1:]]
+
+
+def _sitl_flight(sitl=SITL):
+    params = Px4Params.from_params(sitl["params"], sitl["sih_drag_per_s"])
+    return fly(sitl["flown"]["start"], _legs(sitl), params, math.radians(sitl["waypoints"][0]["heading_deg"]), dt=0.1)
 
 
 def test_the_sitls_parameters_are_the_models_defaults():
@@ -33,28 +40,33 @@ def test_the_sitls_parameters_are_the_models_defaults():
         assert getattr(sitl, field) == pytest.approx(getattr(defaults, field), rel=1e-6), name
 
 
-def test_the_model_flies_the_mission_as_px4_sitl_did():
-    """Measured: the model 0.5 m rms (1.1 m at most) from the flown positions at equal time, its shot
-    27.9 s against the 28.1 s flown (the plan's is 26.8 s, the flight 2.7 m rms from the plan)."""
-    flight = _sitl_flight()
-    flown_t = np.array(SITL["flown"]["t_s"])
-    flown = np.array(SITL["flown"]["position_enu_m"])
+# (flight, position rms and max from the flown at equal time, duration's relative error, heading rms)
+# Measured: dolly 0.51 / 1.14 m, 27.9 s of 28.1 s flown, heading 0.8 deg rms; topdown 3.55 / 5.06 m, 26.8
+# s of 27.8 s, heading 5.4 deg rms (the model is ahead from the first leg, where SIH accelerated slower
+# than modelled, so it turns to each waypoint's yaw about a second early).
+FIDELITY = [("dolly", 0.8, 2.0, 0.03, 2.0), ("topdown", 4.0, 6.0, 0.05, 6.5)]
+
+
+@pytest.mark.parametrize("name,rms_m,max_m,duration,heading_deg", FIDELITY)
+def test_the_model_flies_the_mission_as_px4_sitl_did(name, rms_m, max_m, duration, heading_deg):
+    sitl = _sitl(name)
+    flight = _sitl_flight(sitl)
+    flown_t = np.array(sitl["flown"]["t_s"])
+    flown = np.array(sitl["flown"]["position_enu_m"])
     model = np.column_stack([np.interp(flown_t, flight.t, flight.position[:, k]) for k in range(3)])
     err = np.linalg.norm(model - flown, axis=1)
-    assert math.sqrt(np.mean(err ** 2)) < 0.8 and err.max() < 2.0
-    done = SITL["flown"]["hold_end_s"]
-    assert flight.hold_end[-1] == pytest.approx(done[-1], rel=0.03)
+    assert math.sqrt(np.mean(err ** 2)) < rms_m and err.max() < max_m
+    assert flight.hold_end[-1] == pytest.approx(sitl["flown"]["hold_end_s"][-1], rel=duration)
     heading = np.degrees(np.interp(flown_t, flight.t, flight.heading))
-    d_head = (heading - np.array(SITL["flown"]["heading_deg"]) + 180) % 360 - 180
-    assert math.sqrt(np.mean(d_head ** 2)) < 2.0
+    d_head = (heading - np.array(sitl["flown"]["heading_deg"]) + 180) % 360 - 180
+    assert math.sqrt(np.mean(d_head ** 2)) < heading_deg
 
 
 def test_without_the_airframes_drag_the_model_is_faster():
     """SIH's drag (1/s) holds the vehicle back against its setpoints, and PX4 slows the setpoints with
     it (MPC_XY_ERR_MAX): without it the model finishes the same mission sooner."""
     wps = SITL["waypoints"]
-    legs = [Leg(w["position"], w["speed"], w["hold_s"], math.radians(w["heading_deg"])) for w in wps[1:]]
-    no_drag = fly(wps[0]["position"], legs, Px4Params(), math.radians(wps[0]["heading_deg"]))
+    no_drag = fly(wps[0]["position"], _legs(SITL), Px4Params(), math.radians(wps[0]["heading_deg"]))
     assert no_drag.hold_end[-1] < _sitl_flight().hold_end[-1] - 0.5
 
 

@@ -72,6 +72,11 @@ def fly(start: Sequence[float], legs: Sequence[Leg], params: Px4Params, start_ya
     radius and NAV_MC_ALT_RAD, its yaw within MIS_YAW_ERR), `hold_end` when the mission moves on."""
     if not legs:
         raise ValueError("a mission needs at least one leg")
+    values = [*start, *start_velocity, start_yaw, dt]
+    for leg in legs:
+        values += [*leg.position, leg.hold_s, leg.speed or 0.0, leg.yaw or 0.0, leg.acceptance_m or 0.0]
+    if not all(math.isfinite(v) for v in values) or dt <= 0 or any(leg.hold_s < 0 for leg in legs):
+        raise ValueError("the mission's positions, speeds, holds and yaws must be finite (holds >= 0, dt > 0)")
     step = 1.0 / params.loop_hz
     smooth = PositionSmoothing(params, _ned(start))
     for ax, v in zip(smooth.axes, _ned(start_velocity), strict=True):
