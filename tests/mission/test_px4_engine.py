@@ -155,3 +155,26 @@ def test_a_qgroundcontrol_px4_parameter_file_feeds_the_export_prediction(tmp_pat
         assert r.exit_code == 0, r.stderr
         predicted[name] = json.loads(r.stdout)["predicted"]
     assert predicted["brisk"]["position_rms_m"] < predicted["defaults"]["position_rms_m"]
+
+
+def test_a_waypoint_the_model_never_reaches_is_an_error_in_words():
+    """Past a waypoint at speed while turning, PositionSmoothing's L1 point runs on along the leg: the
+    model gives up on it (StuckError), and a fit meeting one says so (exit 3), not a traceback."""
+    from wyfiwyg_cli.base.errors import ResultError
+    from wyfiwyg_cli.export.px4_mission import engine_for
+    from wyfiwyg_cli.export.waypoints import Waypoint, WaypointPlan
+    from wyfiwyg_cli.mission.px4_engine import StuckError
+    from wyfiwyg_cli.mission.px4_engine import flight as engine_flight
+
+    legs = [Leg([20, 0, 10], 5.0), Leg([40, 0, 10], 5.0)]
+    real = engine_flight.STUCK_S
+    try:
+        engine_flight.STUCK_S = -10.0  # no time at all for the first waypoint
+        with pytest.raises(StuckError):
+            fly([0, 0, 10], legs, Px4Params())
+        wps = [Waypoint(0.0, np.array([0.0, 0, 10]), 0.0, 0.0, 0.0),
+               Waypoint(4.0, np.array([20.0, 0, 10]), 5.0, 0.0, 0.0)]
+        with pytest.raises(ResultError, match="never reaches waypoint 1 .*fly --mode stream"):
+            engine_for().fly_plan(WaypointPlan(wps, 0.0, 0.0, True), [5.0], [0.0], 0.1)
+    finally:
+        engine_flight.STUCK_S = real

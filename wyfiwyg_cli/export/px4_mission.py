@@ -14,9 +14,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from wyfiwyg_cli.base.errors import ResultError
 from wyfiwyg_cli.export.ardupilot_mission import TunedMission, search
 from wyfiwyg_cli.export.waypoints import WaypointPlan
-from wyfiwyg_cli.mission.px4_engine import Leg, Px4Params, fly
+from wyfiwyg_cli.mission.px4_engine import Leg, Px4Params, StuckError, fly
 
 ENGINE_NAME = "PX4's mission engine"
 
@@ -33,7 +34,11 @@ class Px4Engine:
         w0 = plan.waypoints[0]
         legs = [Leg(w.position, float(s), float(h), math.radians(w.heading_deg))
                 for w, s, h in zip(plan.waypoints[1:], speeds, holds, strict=True)]
-        return fly(w0.position, legs, self.params, math.radians(w0.heading_deg), dt)
+        try:
+            return fly(w0.position, legs, self.params, math.radians(w0.heading_deg), dt)
+        except StuckError as exc:
+            raise ResultError(f"{self.name} (as modelled) never reaches waypoint {exc.waypoint + 1} of the mission "
+                              "fitted to it: fly --mode stream flies the plan itself") from None
 
 
 def engine_for(vehicle_params: dict[str, float] | None = None, drag: float = 0.0) -> Px4Engine:

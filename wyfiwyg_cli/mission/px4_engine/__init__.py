@@ -23,7 +23,7 @@ the DO items between waypoints take no time, no weathervane, no ROI, no terrain,
 shot's frame. Public frame: ENU metres; inside, NED as PX4.
 """
 
-from wyfiwyg_cli.mission.px4_engine.flight import Leg, Px4Flight, fly
+from wyfiwyg_cli.mission.px4_engine.flight import Leg, Px4Flight, StuckError, fly
 from wyfiwyg_cli.mission.px4_engine.params import Px4Params
 
-__all__ = ["Leg", "Px4Flight", "Px4Params", "fly"]
+__all__ = ["Leg", "Px4Flight", "Px4Params", "StuckError", "fly"]

@@ -18,6 +18,15 @@ from wyfiwyg_cli.mission.px4_engine.smoothing import PositionSmoothing, Vehicle,
 STUCK_S = 30.0
 
 
+class StuckError(RuntimeError):
+    """The model never reaches a waypoint (past it at speed while turning, PositionSmoothing's L1 point
+    runs on along the leg): PX4 would not either."""
+
+    def __init__(self, waypoint: int):
+        super().__init__(f"waypoint {waypoint} was never reached")
+        self.waypoint = waypoint
+
+
 @dataclass(frozen=True)
 class Leg:
     """One NAV_WAYPOINT: where (ENU m), the leg's DO_CHANGE_SPEED (m/s, None: unchanged), its hold
@@ -125,7 +134,7 @@ def fly(start: Sequence[float], legs: Sequence[Leg], params: Px4Params, start_ya
             if i < len(legs):
                 deadline = t + STUCK_S + math.dist(previous, targets[i]) / max(legs[i].speed or smooth.cruise, 0.1)
         elif reached_at is None and t > deadline:
-            raise RuntimeError(f"waypoint {i} was never reached (engine model)")
+            raise StuckError(i)
     arr = np.asarray(out, dtype=float)
     perm = [1, 0, 2]
     sign = np.array([1.0, 1.0, -1.0])
