@@ -187,8 +187,8 @@ def test_a_waypoint_mission_that_misses_the_plans_timing_is_exit_3_unless_accept
     assert "warning: ArduCopter's engine flies the shot in" in r.stderr and "(--accept-timing)" in r.stderr
 
 
-@pytest.mark.parametrize("args", [["--format", "ardupilot-onboard"], ["--format", "qgc-plan", "--firmware", "px4"],
-                                  ["--format", "litchi"]])
+# (PX4's qgc-plan is judged by PX4's engine: tests/mission/test_px4_engine.py)
+@pytest.mark.parametrize("args", [["--format", "ardupilot-onboard"], ["--format", "litchi"]])
 def test_formats_without_ardupilots_engine_are_not_judged_by_it(reveal, tmp_path, args):
     r = run_cli("export", reveal, *args, "-o", tmp_path / "out")
     assert r.exit_code == 0, r.stderr

@@ -137,7 +137,8 @@ def command(
     if late is not None:
         onboard = ("`--format ardupilot-onboard` plays the plan on board on its own clock (ArduPilot with "
                    "SCR_ENABLE 1; fly does so by itself), " if firmware == "ardupilot" else "")
-        fix = (f"{late}: {exported.prediction.engine} does not keep the plan's timing with this mission; "
+        engine = "ArduCopter's waypoint engine" if firmware == "ardupilot" else exported.prediction.engine
+        fix = (f"{late}: {engine} does not keep the plan's timing with this mission; "
                + onboard + ("" if widen_tolerance else "--widen-tolerance tries coarser waypoints that may keep the "
                                                        "pace, ")
                + "and fly --mode stream keeps it")
