@@ -191,6 +191,7 @@ class PositionSmoothing:
         self.p = params
         self.axes = [VelocitySmoothing(0.0, 0.0, float(c)) for c in position]
         self.max_speed_previous = 0.0
+        self.going_up = False  # the last velocity target climbed: MPC_ACC_UP_MAX and MPC_Z_V_AUTO_UP apply
         self.cruise = params.cruise
         self.acceptance = params.acceptance_radius
         for ax in self.axes[:2]:
@@ -266,8 +267,7 @@ class PositionSmoothing:
         z = self.axes[2]
         target = waypoints[1]
         # FlightTaskAuto::_updateTrajConstraints: up or down by the previous target's sign (NED).
-        up = getattr(self, "_going_up", False)
-        z.max_vel, z.max_accel = (self.p.vel_up, self.p.acc_up) if up else (self.p.vel_down, self.p.acc_down)
+        z.max_vel, z.max_accel = (self.p.vel_up, self.p.acc_up) if self.going_up else (self.p.vel_down, self.p.acc_down)
         if stop:
             vel = [0.0, 0.0, 0.0]
         else:
@@ -283,7 +283,7 @@ class PositionSmoothing:
                 self.max_speed_previous = xy_speed
             norm = math.sqrt(xy_speed * xy_speed + z_speed * z_speed)
             vel = _clamp([u[k] * norm for k in range(3)], xy_speed, z_speed)
-        self._going_up = vel[2] < 0.0
+        self.going_up = vel[2] < 0.0
         stretch = 1.0
         if vehicle is not None and self.p.err_max > EPS:
             ex, ey = self.axes[0].x - vehicle[0], self.axes[1].x - vehicle[1]
