@@ -228,6 +228,7 @@ class Faults:
     mode_change_to: int = 5  # ArduCopter LOITER
     terrain_data_lost: bool = False  # every TERRAIN_DATA is lost on the way (the vehicle keeps asking)
     refuse_modes: set = field(default_factory=set)  # custom modes a DO_SET_MODE is DENIED (once acknowledged)
+    mission_check_s: float = 0.0  # PX4: the uploaded mission is checked (MISSION available) this long after
 
 
 @dataclass
@@ -256,6 +257,7 @@ class Peer:
         self.heartbeat_period = heartbeat_period
         self.send_origin = send_origin
         self.mission_started: float | None = None
+        self.mission_checked_at: float | None = None  # PX4: when MISSION_CURRENT reports the upload
         self.send_home = send_home
         # A vehicle getting ready, as an ArduCopter after boot: its EKF origin comes first, its home and
         # local position later (seconds after the peer starts; inf: never).
@@ -359,6 +361,10 @@ class Peer:
                     self.mission_started = None
                 if self.autopilot == PX4:
                     self._px4_offboard_loss(now)
+                if self.mission_checked_at is not None and now >= self.mission_checked_at and self.missions[0]:
+                    # PX4 SITL reports the checked mission: its item count, MISSION_STATE_NOT_STARTED
+                    self.mav.mission_current_send(0, len(self.missions[0]), 2, 2)
+                    self.mission_checked_at = None
                 beat = now >= next_hb
                 if beat:
                     base = 1 | (128 if self.armed else 0)
@@ -466,7 +472,9 @@ class Peer:
         if mode in self.faults.refuse_modes:
             self._ack(176, 2)  # MAV_RESULT_DENIED
             return True
-        if mode == PX4_MISSION and self.armed and now - self.armed_at < PX4_MISSION_CHECK_S:
+        just_armed = self.armed and now - self.armed_at < PX4_MISSION_CHECK_S
+        unchecked = self.mission_checked_at is not None and now < self.mission_checked_at  # just uploaded
+        if mode == PX4_MISSION and (just_armed or unchecked):
             self._statustext(2, "Switching to Mission is currently not available")
             self._ack(176, 1)
             return True
@@ -636,6 +644,8 @@ class Peer:
             self.missions[up["type"]] = up["items"]
             self._upload = None
             self.mav.mission_ack_send(255, 190, 0, msg.mission_type)
+            if self.autopilot == PX4 and up["type"] == 0:
+                self.mission_checked_at = now + self.faults.mission_check_s
         else:
             self._request(expected + 1, up["type"])
 

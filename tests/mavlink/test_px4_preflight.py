@@ -150,8 +150,8 @@ def test_a_px4_mission_is_judged_by_its_engines_limits(tmp_path):
     assert "accepted (--accept-timing)" in checks_of(r)["mission limits"]["detail"]
     roomy = {"MPC_ACC_HOR": 10.0, "MPC_JERK_AUTO": 20.0, "MPC_YAWRAUTO_ACC": 720.0, "MPC_ACC_UP_MAX": 10.0,
              "MPC_ACC_DOWN_MAX": 10.0}
-    with Peer(PX4, params=roomy) as peer:
-        r = fly(shot_file, "--connect", peer.url, "--json")
+    with Peer(PX4, params=roomy) as peer:  # (the engine's predicted timing is judged on its own: accepted)
+        r = fly(shot_file, "--connect", peer.url, "--json", "--accept-timing")
     assert r.exit_code == 0, r.stderr
     passed = checks_of(r)["mission limits"]
     assert passed["status"] == "pass"

@@ -131,7 +131,7 @@ class VehicleInfo:
     rtl_altitude: tuple[str, float] | None = None  # (param, m above home)
     waited_s: float = 0.0  # how long it took to get ready (or to give up)
     capabilities: dict[str, float] = field(default_factory=dict)  # CAPABILITY_PARAMS name -> SI value
-    engine_params: dict[str, float] = field(default_factory=dict)  # ArduPilot's waypoint engine, raw units
+    engine_params: dict[str, float] = field(default_factory=dict)  # the mission engine's parameters, raw units
     servo_mount_without_roll: bool = False  # ArduPilot's servo mount, levelled by subtraction (mount.py)
     needed: tuple[str, ...] = BASIC_PARTS  # ready_parts: what this vehicle had to report
     unconfirmed: tuple[str, ...] = ()  # PX4's estimate and checks, when they had not passed
@@ -333,13 +333,9 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
     speeds = SPEED_PARAMS.get(link.firmware, {})
     rtl_param = RTL_ALTITUDE_PARAM.get(link.firmware)
     scales = CAPABILITY_PARAMS.get(link.firmware, {})
-    engine_names = ()
-    if link.firmware == "ardupilot":
-        from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
-
-        engine_names = WpnavParams.PARAM_NAMES
-    read = read_params(link, [*speeds, *([rtl_param[0]] if rtl_param else []), *scales, *engine_names],
-                       timeout=min(timeout, 0.5))
+    engine_names = _engine_param_names(link.firmware)
+    names = [*speeds, *([rtl_param[0]] if rtl_param else []), *scales, *engine_names]
+    read = read_params(link, list(dict.fromkeys(names)), timeout=min(timeout, 0.5))
     limits = {name: (kind, read[name] * scale) for name, (kind, scale) in speeds.items() if name in read}
     rtl = (rtl_param[0], read[rtl_param[0]] * rtl_param[1]) if rtl_param and rtl_param[0] in read else None
     capabilities = {name: read[name] * scale for name, scale in scales.items() if name in read}
@@ -349,3 +345,17 @@ def survey(link, origin: Origin, timeout: float = 1.0, ready_deadline: float | N
         lambda name: read_param(link, name, timeout=min(timeout, 0.3), retries=1))
     return VehicleInfo(link.firmware, link.armed, frame, home, position, limits, rtl, waited, capabilities, engine,
                        without_roll, needed, unconfirmed)
+
+
+def _engine_param_names(firmware: str) -> tuple[str, ...]:
+    """The parameters the firmware's mission engine model reads."""
+    if firmware == "ardupilot":
+        from wyfiwyg_cli.mission.ardupilot_engine import WpnavParams
+
+        return tuple(WpnavParams.PARAM_NAMES)
+    if firmware == "px4":
+        from wyfiwyg_cli.mission.px4_engine import Px4Params
+
+        return Px4Params.names()
+    return ()
+
