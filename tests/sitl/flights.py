@@ -25,9 +25,23 @@ import threading
 import time
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
-ROOT = HERE.parents[1]
-WYFIWYG = [sys.executable, "-m", "wyfiwyg_cli"]
+if __package__ in (None, ""):  # run as a script: the repository's root, for tests.sitl.common
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+from tests.sitl.common import (
+    HERE,
+    ROOT,
+    WYFIWYG,
+    columns,
+    compare,
+    fly,
+    last_line,
+    origin_args,
+    plan_shots,
+    run,
+    shot_home,
+    table,
+)
+
 DEFAULT_HOME = (-35.363261, 149.165230, 584.0)  # ArduPilot's own SITL field (CMAC), for shots without origin
 BASE_PORT = 5760
 # Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_ALT 15 m, in
@@ -47,20 +61,6 @@ then run: make sitl-test SITL_DIR=/path/to/ardupilot"""
 
 def binary(sitl_dir: Path) -> Path:
     return sitl_dir / "build" / "sitl" / "bin" / "arducopter"
-
-
-def shot_home(shot: Path) -> tuple[tuple[float, float, float], bool]:
-    """Where the SITL starts: the shot's origin, or DEFAULT_HOME (then fly gets it as --origin). Over
-    a terrain model, at the model's ground there: SITL's own ground is its terrain database's
-    (SIM_TERRAIN 1), which fly fills from the model, moved to put home on its --home altitude."""
-    from wyfiwyg_cli.shotfile.load import load_shot
-
-    s = load_shot(shot)
-    o = s.origin
-    if o is None:
-        return DEFAULT_HOME, False
-    alt = float(s.terrain.height(0.0, 0.0)) if s.terrain is not None else o.alt
-    return (o.lat, o.lon, alt), True
 
 
 class Sitl:
@@ -138,18 +138,6 @@ class Watcher(threading.Thread):
         conn.close()
 
 
-def run(cmd: list, timeout: float, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=timeout, cwd=ROOT,
-                          **kwargs)
-
-
-def compare(plan: Path, log: Path, origin: list[str]) -> dict:
-    r = run([*WYFIWYG, "compare", plan, log, "--json", *origin], 300)
-    if r.returncode != 0:
-        return {"error": (r.stderr.strip().splitlines() or ["?"])[-1]}
-    return json.loads(r.stdout)
-
-
 def flown_clearance(shot: Path, log: Path, home) -> dict | None:
     """The whole flight's closest approach (take-off, approach and end too) to the shot's keep-out
     objects, from the autopilot's own log: what `fly` routed, not only the shot that compare measures."""
@@ -172,33 +160,14 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
             fence: bool = False) -> dict:
     name = f"{plan.name.removesuffix('.plan.json')}-{mode}" + ("-wind" if air else "")
     work = out / name
-    home, has_origin = shot_home(shot)
-    origin = [] if has_origin else ["--origin", ",".join(f"{v:.7f}" for v in home)]
+    home, has_origin = shot_home(shot, DEFAULT_HOME)
+    origin = origin_args(home, has_origin)
     sitl = Sitl(sitl_dir, work, instance, home, {**SHOT_PARAMS.get(shot.stem, {}), **air})
     watcher = Watcher(sitl.port + 2, work / "watch.tlog")
     watcher.start()
-    duration = json.loads(plan.read_text())["summary"]["duration_s"]
     row = {"flight": name, "shot": str(shot), "mode": mode, "wind": bool(air)}
     try:
-        t0 = time.monotonic()
-        r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", mode, "--arm", "--yes",
-                 "--json", "--tlog", work / "fly.tlog", "--param-record", work / "params.json",
-                 "--ready-timeout", "120", *(["--accept-timing"] if mode == "mission" else []),
-                 *(["--fence"] if fence else []),
-                 *origin],
-                timeout=240 + 4 * duration)
-        row["fly_exit"] = r.returncode
-        row["fly_s"] = round(time.monotonic() - t0, 1)
-        (work / "fly.out").write_text(r.stdout + "\n--- stderr\n" + r.stderr)
-        if r.returncode == 0:
-            report = json.loads(r.stdout)
-            row["predicted"] = report.get("predicted")
-            row["params_set"] = report.get("params_set")
-        else:
-            row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
-        time.sleep(3)  # the hold at the end, in the logs
-    except subprocess.TimeoutExpired:
-        row["error"] = "fly timed out"
+        fly(plan, f"tcp:127.0.0.1:{sitl.port}", mode, work, [*(["--fence"] if fence else []), *origin], row)
     finally:
         watcher.stop_event.set()
         watcher.join(5)
@@ -282,7 +251,7 @@ def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dic
     row = {"flight": work.name, "shot": str(shot), "mode": "stream", "expected_exit": 3}
     r = run([*WYFIWYG, "plan", shot, "--vehicle", "sitl-copter", "-o", plan], 600)
     if r.returncode != 0:
-        return {**row, "error": (r.stderr.strip().splitlines() or ["?"])[-1]}
+        return {**row, "error": last_line(r)}
     sitl = Sitl(sitl_dir, work, instance, (-35.363261, 149.165230, 585.0), {})
     try:
         r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", "stream", "--arm",
@@ -294,42 +263,8 @@ def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dic
     try:
         row["failed"] = [f"{c['name']}: {c['detail']}" for c in json.loads(r.stdout)["checks"] if c["status"] == "fail"]
     except (ValueError, KeyError):
-        row["error"] = (r.stderr.strip().splitlines() or ["?"])[-1]
+        row["error"] = last_line(r)
     return row
-
-
-FIGURES = (("position_error_m", "pos m"), ("path_distance_m", "path m"), ("heading_error_deg", "head deg"),
-           ("pitch_error_deg", "pitch deg"))
-
-
-def _cell(c: dict, key: str) -> str:
-    e = c.get(key)
-    return f"{e['rms']:.2f}/{e['max']:.2f}" if isinstance(e, dict) and "rms" in e else "-"
-
-
-def table(rows: list[dict]) -> str:
-    head = ["flight", "log", *[label + " rms/max" for _, label in FIGURES], "duration plan/flown s",
-            "predicted (mission)"]
-    lines = [head]
-    for row in rows:
-        if "expected_exit" in row:
-            continue  # a refusal: no flight to measure (_terrain_table says it)
-        for source in ("dataflash", "tlog"):
-            c = row.get(source, {})
-            if "error" in c or "error" in row and source == "dataflash":
-                lines.append([row["flight"], source, c.get("error") or row.get("error", ""), "", "", "", "", ""])
-                continue
-            dur = c.get("duration_s") or {}
-            duration = "/".join("-" if dur.get(k) is None else f"{dur[k]:.1f}" for k in ("plan", "flown"))
-            pred = row.get("predicted")
-            predicted = (f"{pred['position_rms_m']:.2f} m rms, {pred['duration_s']:.1f} s" if pred else "-")
-            lines.append([row["flight"], source, *[_cell(c, k) for k, _ in FIGURES], duration, predicted])
-    return _columns(lines) + _terrain_table(rows)
-
-
-def _columns(lines: list[list]) -> str:
-    widths = [max(len(str(r[i])) for r in lines) for i in range(len(lines[0]))]
-    return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in lines)
 
 
 def _terrain_table(rows: list[dict]) -> str:
@@ -346,7 +281,7 @@ def _terrain_table(rows: list[dict]) -> str:
                           t.get("terr_samples", 0)])
     refused = [f"{row['flight']}: fly --terrain exit {row.get('fly_exit')} (expected {row['expected_exit']}): "
                + "; ".join(row.get("failed") or [row.get("error", "")]) for row in rows if "expected_exit" in row]
-    return ("" if len(lines) == 1 else "\n\nover the terrain model:\n" + _columns(lines)) + \
+    return ("" if len(lines) == 1 else "\n\nover the terrain model:\n" + columns(lines)) + \
         "".join(f"\n{line}" for line in refused)
 
 
@@ -370,9 +305,7 @@ def main(argv=None) -> int:
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     plans = args.out / "plans"
-    r = run([*WYFIWYG, "plan", *args.shots, "--vehicle", "sitl-copter", "--out-dir", plans], 600)
-    if r.returncode not in (0, 3):
-        print(r.stderr, file=sys.stderr)
+    if not plan_shots(args.shots, "sitl-copter", plans):
         return 1
     flights = [(shot, mode, CALM) for shot in args.shots for mode in args.modes]
     if args.wind:
@@ -382,12 +315,12 @@ def main(argv=None) -> int:
         plan = plans / f"{shot.stem}.plan.json"
         print(f"[{k}/{len(flights)}] {shot.name} {mode}{' wind' if air else ''}", file=sys.stderr, flush=True)
         rows.append(fly_one(sitl_dir, shot, plan, mode, args.out, args.instance, air, args.fence))
-        print(table(rows[-1:]), file=sys.stderr, flush=True)
+        print(table(rows[-1:]) + _terrain_table(rows[-1:]), file=sys.stderr, flush=True)
     terrain = [shot for shot in args.shots if shot.stem == "hillside"]
     if terrain:
         print(f"[+] {FLAT_WEST.splitlines()[1]} planned flat, fly --terrain", file=sys.stderr, flush=True)
         rows.append(flat_refused(sitl_dir, ROOT / "shots" / "terrain" / "S36E149.hgt.zip", args.out, args.instance))
-    print(table(rows))
+    print(table(rows) + _terrain_table(rows))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2))
     return 0 if all(r.get("fly_exit") == r.get("expected_exit", 0) for r in rows) else 1

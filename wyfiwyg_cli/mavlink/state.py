@@ -9,12 +9,11 @@ projection (mavlink/projection.py). Nothing is assumed.
 from __future__ import annotations
 
 import math
-import struct
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from wyfiwyg_cli.base import clock
+from wyfiwyg_cli.base import clock, mavparam
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic, geodetic_to_enu
 from wyfiwyg_cli.mavlink.projection import from_north_east, to_north_east
@@ -119,31 +118,13 @@ def request_message(link, msg_id: int, kind: str, timeout: float = 1.0, retries:
     return link.latest.get(kind)
 
 
-# MAV_PARAM_TYPE integer types -> struct code of their bytes: PX4 packs them into PARAM_VALUE's float
-# field byte for byte (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE); ArduPilot sends the number as a float.
-_INT_TYPES = {1: "<B", 2: "<b", 3: "<H", 4: "<h", 5: "<I", 6: "<i"}
-_REAL32 = 9
-
-
 def _bytewise(link) -> bool:
     return link.firmware == "px4"
 
 
 def param_from_wire(link, msg) -> float:
     """A PARAM_VALUE's value as a number, whichever encoding the firmware uses."""
-    code = _INT_TYPES.get(msg.param_type)
-    if code is None or not _bytewise(link):
-        return float(msg.param_value)
-    raw = struct.pack("<f", msg.param_value)
-    return float(struct.unpack_from(code, raw)[0])
-
-
-def _to_wire(link, value: float, param_type: int) -> float:
-    code = _INT_TYPES.get(param_type)
-    if code is None or not _bytewise(link):
-        return float(value)
-    raw = struct.pack(code, int(round(value))).ljust(4, b"\0")
-    return struct.unpack("<f", raw)[0]
+    return mavparam.from_wire(msg.param_value, msg.param_type, _bytewise(link))
 
 
 def read_param(link, name: str, timeout: float = 0.5, retries: int = 2) -> float | None:
@@ -161,10 +142,10 @@ def set_param(link, name: str, value: float, timeout: float = 0.5, retries: int 
     an INT32 parameter), confirmed by the PARAM_VALUE the vehicle echoes; returns the stored value or None."""
     if _bytewise(link) and name not in link.param_types and read_param(link, name, timeout, retries) is None:
         return None
-    param_type = link.param_types.get(name, _REAL32)
+    param_type = link.param_types.get(name, mavparam.REAL32)
     for _ in range(retries + 1):
         link.mav.param_set_send(link.target_system, link.target_component, name.encode(),
-                                _to_wire(link, value, param_type), param_type)
+                                mavparam.to_wire(value, param_type, _bytewise(link)), param_type)
         msg = link.recv("PARAM_VALUE", timeout, condition=lambda m: m.param_id == name)
         if msg is not None:
             return param_from_wire(link, msg)

@@ -151,11 +151,14 @@ def interp_finite(t: np.ndarray, ts: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.interp(t, ts, v)
 
 
-def body_yaw(q: np.ndarray) -> np.ndarray:
-    """(M, 4) [w, x, y, z] FRD -> NED quaternions of a vehicle to its heading: the ZYX yaw, rad
-    clockwise from north (roll and pitch do not turn it)."""
+def body_attitude(t: np.ndarray, q: np.ndarray) -> Attitude:
+    """The vehicle's attitude from (M, 4) [w, x, y, z] FRD -> NED quaternions: ZYX Euler angles, the
+    yaw clockwise from north (roll and pitch do not turn it)."""
     w, x, y, z = (q[:, i] for i in range(4))
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    return Attitude(t, yaw, roll, pitch)
 
 
 def camera_heading(fwd_n, fwd_e, up_n, up_e, pitch) -> np.ndarray:

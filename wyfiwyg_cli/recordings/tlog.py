@@ -20,7 +20,7 @@ import struct
 
 import numpy as np
 
-from wyfiwyg_cli.base import geo
+from wyfiwyg_cli.base import geo, mavparam
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.angles import (
@@ -43,7 +43,7 @@ TYPES = [
     "HEARTBEAT",
     "PARAM_VALUE",
 ]
-MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_AUTOPILOT_ARDUPILOTMEGA, MAV_AUTOPILOT_PX4 = 3, 12
 UNIX_2000, UNIX_2100 = 946684800, 4102444800
 POSITION_TYPES = ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED")
 # A step back of the records' wall clock longer than this is reported.
@@ -66,7 +66,8 @@ def read(path: str, default_pitch: float) -> Track:
     notes: list[str] = []
     rows: dict[str, list] = {k: [] for k in TYPES}
     ardupilot: set[tuple[int, int]] = set()  # (system, component) of ArduPilot autopilots
-    params: dict[str, float] = {}
+    px4: set[tuple[int, int]] = set()  # and of PX4 ones, whose integer parameters come bytewise
+    param_values = []
     with library_chatter(notes, "MAVLink"):
         try:
             log = mavutil.mavmmaplog(path)
@@ -78,14 +79,18 @@ def read(path: str, default_pitch: float) -> Track:
             while (msg := log.recv_match(type=TYPES, blocking=False)) is not None:
                 kind = msg.get_type()
                 if kind == "HEARTBEAT":
+                    source = (msg.get_srcSystem(), msg.get_srcComponent())
                     if msg.autopilot == MAV_AUTOPILOT_ARDUPILOTMEGA:
-                        ardupilot.add((msg.get_srcSystem(), msg.get_srcComponent()))
+                        ardupilot.add(source)
+                    elif msg.autopilot == MAV_AUTOPILOT_PX4:
+                        px4.add(source)
                 elif kind == "PARAM_VALUE":
-                    params[msg.param_id] = msg.param_value
+                    param_values.append(msg)
                 elif (boot := clock.time(msg)) is not None:
                     rows[kind].append((boot, msg))
         finally:
             log.close()
+    params = parameters(param_values, px4)
     pos = rows["GLOBAL_POSITION_INT"]
     fixed = [(b, m) for b, m in pos if m.lat != 0 or m.lon != 0]
     if not fixed and not rows["LOCAL_POSITION_NED"]:
@@ -158,6 +163,15 @@ def read(path: str, default_pitch: float) -> Track:
         notes=notes,
         **where,
     )
+
+
+def parameters(param_values: list, px4: set[tuple[int, int]]) -> dict[str, float]:
+    """The PARAM_VALUEs' numbers by name, the last one of each: those from a PX4 autopilot (its system
+    and component among `px4`) decoded bytewise. Decoded after reading, once the heartbeats have said
+    which firmware sent them: a log may open with parameters."""
+    return {m.param_id: mavparam.from_wire(m.param_value, m.param_type,
+                                           (m.get_srcSystem(), m.get_srcComponent()) in px4)
+            for m in param_values}
 
 
 class _BootClock:

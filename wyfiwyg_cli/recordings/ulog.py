@@ -1,7 +1,16 @@
 """PX4 ULog (.ulg) through pyulog. Positions from vehicle_local_position (NED metres from the EKF
 origin ref_lat/ref_lon/ref_alt, the take-off point) or else vehicle_global_position; the body from
-vehicle_attitude, the camera from gimbal_device_attitude_status (flags as in MAVLink: roll and pitch
-to the horizon, yaw in the earth frame or from the vehicle's heading)."""
+vehicle_attitude. The camera, from what the log has of PX4's gimbal module (src/modules/gimbal):
+
+- gimbal_device_attitude_status (flags as in MAVLink: roll and pitch to the horizon, yaw in the earth
+  frame or from the vehicle's heading), where it is logged: not among PX4's default logged topics
+  (src/modules/logger/logged_topics.cpp), so only with a logger_topics.txt or an older profile;
+- else gimbal_controls, what the gimbal module commanded its AUX outputs (MNT_MODE_OUT 0), logged by
+  default at 5 Hz: each axis in [-1, 1] of its range (output_rc.cpp, anglesMappedToOutput: pitch
+  MNT_MIN_PITCH..MNT_MAX_PITCH, roll and yaw +-MNT_RANGE_ROLL/2 and +-MNT_RANGE_YAW/2, the log's own
+  parameters), body-frame angles: with MNT_DO_STAB the vehicle's attitude is taken out of the
+  earth-frame ones (output.cpp, _calculate_angle_output). Without MNT_DO_STAB an earth-frame
+  (locked) angle is not passed to the outputs at all, which the angle source says."""
 
 from __future__ import annotations
 
@@ -10,7 +19,15 @@ import numpy as np
 from wyfiwyg_cli.base import geo
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
-from wyfiwyg_cli.recordings.angles import Attitude, Gimbal, body_yaw, camera_angles, flag_frames
+from wyfiwyg_cli.recordings.angles import (
+    BODY,
+    Attitude,
+    Gimbal,
+    body_attitude,
+    camera_angles,
+    euler_quaternion,
+    flag_frames,
+)
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
 
@@ -19,7 +36,12 @@ TOPICS = [
     "vehicle_global_position",
     "vehicle_attitude",
     "gimbal_device_attitude_status",
+    "gimbal_controls",
 ]
+# PX4's gimbal module's defaults (src/modules/gimbal/gimbal_params.yaml), for a log without them.
+MOUNT_DEFAULTS = {"MNT_RANGE_ROLL": 90.0, "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
+                  "MNT_MODE_OUT": 0, "MNT_DO_STAB": 0}
+MNT_DO_STAB = {0: "not stabilised", 1: "stabilised on all axes", 2: "yaw stabilised", 3: "pitch stabilised"}
 MAGIC = b"ULog\x01\x12\x35"
 
 
@@ -64,6 +86,20 @@ def _ekf_frame(local: dict, enu: np.ndarray, notes: list[str]) -> tuple[np.ndarr
     return enu, origin
 
 
+def _aux_gimbal(aux: dict, params: dict) -> Gimbal:
+    """The angles PX4's gimbal module commanded its AUX outputs, from gimbal_controls' [-1, 1]."""
+    p = {**MOUNT_DEFAULTS, **{k: v for k, v in params.items() if k in MOUNT_DEFAULTS}}
+    roll, pitch, yaw = (np.asarray(aux[f"control[{i}]"], float) for i in range(3))
+    pitch_span = np.where(pitch >= 0, p["MNT_MAX_PITCH"], -p["MNT_MIN_PITCH"])
+    angles = np.radians([roll * p["MNT_RANGE_ROLL"] / 2, pitch * pitch_span, yaw * p["MNT_RANGE_YAW"] / 2])
+    stab = int(p["MNT_DO_STAB"])
+    what = (f"PX4's commanded gimbal outputs (gimbal_controls, MNT_MODE_OUT {int(p['MNT_MODE_OUT'])}, MNT_DO_STAB "
+            f"{stab}: {MNT_DO_STAB.get(stab, 'unknown')}"
+            + ("; an earth-frame angle reaches the outputs only with MNT_DO_STAB" if stab == 0 else "") + ")")
+    t = aux["timestamp"] * 1e-6
+    return Gimbal(t, euler_quaternion(angles[2], angles[1], angles[0]), np.full(len(t), BODY), what)
+
+
 def read(path: str, default_pitch: float) -> Track:
     from pyulog import ULog
 
@@ -93,13 +129,16 @@ def read(path: str, default_pitch: float) -> Track:
     body = None
     att = data.get("vehicle_attitude")
     if att is not None and len(att["timestamp"]):
-        body = Attitude(att["timestamp"] * 1e-6, body_yaw(_quat(att)))
+        body = body_attitude(att["timestamp"] * 1e-6, _quat(att))
     elif local is not None and "heading" in local:
         body = Attitude(local["timestamp"] * 1e-6, local["heading"].astype(float))
     gimbal = None
-    gim = data.get("gimbal_device_attitude_status")
+    gim, aux = data.get("gimbal_device_attitude_status"), data.get("gimbal_controls")
     if gim is not None and len(gim["timestamp"]):
-        gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]))
+        gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]),
+                        "the gimbal (PX4's gimbal_device_attitude_status)")
+    elif aux is not None and len(aux["timestamp"]):
+        gimbal = _aux_gimbal(aux, log.initial_parameters)
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,
