@@ -38,12 +38,24 @@ bench: $(STAMP)
 images: $(STAMP)
 	$(BIN)/python docs/make_images.py
 
-# Flies every bundled shot on ArduPilot's own firmware: needs a built SITL (SITL_DIR=path/to/ardupilot,
-# with build/sitl/bin/arducopter); without one it says how to get one. Not part of `make test`.
+# Flies every bundled shot on the autopilots' own firmware: ArduCopter SITL (SITL_DIR=path/to/ardupilot, with
+# build/sitl/bin/arducopter) and/or PX4 SITL (PX4_DIR=path/to/PX4-Autopilot, with build/px4_sitl_offline/bin/px4
+# or build/px4_sitl_default/bin/px4; run as root, for its network namespace). Without either it says how to get
+# them (docs/autopilots.md). Not part of `make test`.
 SITL_DIR ?=
 SITL_ARGS ?= --wind
+PX4_DIR ?=
+PX4_ARGS ?=
 sitl-test: $(STAMP)
-	$(BIN)/python tests/sitl/flights.py --sitl-dir "$(SITL_DIR)" --json out/sitl/flights.json $(SITL_ARGS)
+	@if [ -z "$(SITL_DIR)$(PX4_DIR)" ]; then \
+		echo "make sitl-test needs SITL_DIR=path/to/ardupilot (ArduCopter SITL) and/or PX4_DIR=path/to/PX4-Autopilot" \
+			"(PX4 SITL): docs/autopilots.md says how to build each" >&2; exit 2; fi
+	@rc=0; \
+	if [ -n "$(SITL_DIR)" ]; then $(BIN)/python tests/sitl/flights.py --sitl-dir "$(SITL_DIR)" \
+		--json out/sitl/flights.json $(SITL_ARGS) || rc=$$?; fi; \
+	if [ -n "$(PX4_DIR)" ]; then $(BIN)/python tests/sitl/px4.py --px4-dir "$(PX4_DIR)" \
+		--json out/px4/flights.json $(PX4_ARGS) || rc=$$?; fi; \
+	exit $$rc
 
 clean:
 	rm -rf out .pytest_cache .ruff_cache .hypothesis

@@ -21,8 +21,11 @@ def run(cmd: list, timeout: float, **kwargs) -> subprocess.CompletedProcess:
                           **kwargs)
 
 
-def last_line(r: subprocess.CompletedProcess) -> str:
-    return (r.stderr.strip().splitlines() or ["?"])[-1]
+def why_failed(r: subprocess.CompletedProcess) -> str:
+    """Why a command failed: its first error (a failed flight's hold follows as another), else its
+    last line."""
+    lines = r.stderr.strip().splitlines() or ["?"]
+    return next((line for line in lines if line.startswith("error:")), lines[-1])
 
 
 def plan_shots(shots: list[Path], vehicle: str, plans: Path) -> bool:
@@ -36,7 +39,7 @@ def plan_shots(shots: list[Path], vehicle: str, plans: Path) -> bool:
 def compare(plan: Path, log: Path, origin: list[str]) -> dict:
     r = run([*WYFIWYG, "compare", plan, log, "--json", *origin], 300)
     if r.returncode != 0:
-        return {"error": last_line(r)}
+        return {"error": why_failed(r)}
     return json.loads(r.stdout)
 
 
@@ -79,7 +82,7 @@ def fly(plan: Path, connect: str, mode: str, work: Path, extra: list, row: dict)
         row["predicted"] = report.get("predicted")
         row["params_set"] = report.get("params_set")
     else:
-        row["error"] = last_line(r)
+        row["error"] = why_failed(r)
     time.sleep(3)  # the hold at the end, in the logs
 
 

@@ -34,12 +34,12 @@ from tests.sitl.common import (
     columns,
     compare,
     fly,
-    last_line,
     origin_args,
     plan_shots,
     run,
     shot_home,
     table,
+    why_failed,
 )
 
 DEFAULT_HOME = (-35.363261, 149.165230, 584.0)  # ArduPilot's own SITL field (CMAC), for shots without origin
@@ -251,7 +251,7 @@ def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dic
     row = {"flight": work.name, "shot": str(shot), "mode": "stream", "expected_exit": 3}
     r = run([*WYFIWYG, "plan", shot, "--vehicle", "sitl-copter", "-o", plan], 600)
     if r.returncode != 0:
-        return {**row, "error": last_line(r)}
+        return {**row, "error": why_failed(r)}
     sitl = Sitl(sitl_dir, work, instance, (-35.363261, 149.165230, 585.0), {})
     try:
         r = run([*WYFIWYG, "fly", plan, "--connect", f"tcp:127.0.0.1:{sitl.port}", "--mode", "stream", "--arm",
@@ -263,7 +263,7 @@ def flat_refused(sitl_dir: Path, terrain: Path, out: Path, instance: int) -> dic
     try:
         row["failed"] = [f"{c['name']}: {c['detail']}" for c in json.loads(r.stdout)["checks"] if c["status"] == "fail"]
     except (ValueError, KeyError):
-        row["error"] = last_line(r)
+        row["error"] = why_failed(r)
     return row
 
 

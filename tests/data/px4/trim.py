@@ -4,7 +4,9 @@ tests/sitl/px4.py, then cut its ULogs and fly's tlogs down to what the readers r
     .venv/bin/python tests/data/px4/trim.py --px4-dir PATH/TO/PX4-Autopilot [--lock FILE]   # fly, then trim
     .venv/bin/python tests/data/px4/trim.py --flights DIR                                  # trim only
 
-DIR is the --out folder of `tests/sitl/px4.py` (out/px4-logs when this script flies). The tests
+DIR is the --out folder of `tests/sitl/px4.py` (out/px4-logs when this script flies). Flying, it
+also runs gimbal_probe.py on one more fresh PX4 (the gimbal pointed at known angles on the ground:
+no shot of the current code commands PX4's gimbal) into DIR/gimbal-probe. The tests
 (tests/e2e/test_px4_logs.py) read the trimmed copies and never run this script.
 
 A ULog is a header (16 bytes: magic, version, start time), then messages of a uint16 size, a uint8
@@ -20,6 +22,7 @@ fly set) and the logged texts of that window.
 from __future__ import annotations
 
 import argparse
+import json
 import struct
 import sys
 from pathlib import Path
@@ -33,6 +36,7 @@ ROOT = HERE.parents[2]
 # Flown by this script, in both modes: short shots with an origin (PX4's home is put there).
 SHOTS = ("dolly_facade",)
 MODES = ("stream", "mission")
+PROBE = "gimbal-probe"
 # Topic -> the highest rate kept (Hz): the SITL logs vehicle_attitude at 250 Hz, far more than
 # compare resamples (10 Hz) needs; None keeps every sample.
 KEEP = {"vehicle_local_position": 10.0, "vehicle_global_position": 2.0, "vehicle_attitude": 20.0,
@@ -64,7 +68,7 @@ def _flight_window(path: Path) -> tuple[float, float]:
     local = ULog(str(path), ["vehicle_local_position"]).get_dataset("vehicle_local_position").data
     t, up = local["timestamp"] * 1e-6, -(local["z"] - local["z"][0])
     airborne = t[up > AIRBORNE]
-    if not len(airborne):
+    if not len(airborne):  # the gimbal probe: all of it
         return float(np.min(t)), float(np.max(t))
     return float(airborne[0]) - FLIGHT_PAD, float(airborne[-1]) + FLIGHT_PAD
 
@@ -138,36 +142,74 @@ def trim_ulog(src: Path, dst: Path) -> None:
     dst.write_bytes(bytes(out))
 
 
-def trim_flights(flights: Path) -> list[tuple[Path, Path]]:
-    done = []
+def probe_gimbal(px4_dir: str, flights: Path, lock: Path | None) -> None:
+    """gimbal_probe.py next to a fresh PX4 in a network namespace of its own: its ULog is
+    flights/gimbal-probe/flight.ulg."""
+    import shutil
+    import subprocess
+
+    from tests.sitl import px4
+
+    why = px4.isolate()
+    if why:
+        raise SystemExit(f"no network namespace for PX4: {why}")
+    work = flights / PROBE
+    work.mkdir(parents=True, exist_ok=True)
+    with px4.flight_lock(lock):
+        sitl = px4.Px4(px4.binary(Path(px4_dir)), work, px4.DEFAULT_HOME, px4.PARAMS)
+        try:
+            if sitl.wait_ready():
+                subprocess.run([sys.executable, str(HERE / "gimbal_probe.py"), px4.CONNECT], timeout=120, check=True)
+        finally:
+            sitl.stop()
+    shutil.copy(sitl.ulog(), work / "flight.ulg")
+
+
+def trim_flights(flights: Path) -> tuple[list[tuple[Path, Path]], list[str]]:
+    """Every flight of SHOTS and MODES that fly flew (its ULog, fly's tlog and the plan), and the
+    gimbal probe; the (source, copy) pairs written, and the flights that failed, whose copies stay."""
+    rows = {r["flight"]: r for r in json.loads((flights / "flights.json").read_text())}
+    done, failed = [], []
+    if (flights / PROBE / "flight.ulg").exists():
+        trim_ulog(flights / PROBE / "flight.ulg", HERE / f"{PROBE}.trimmed.ulg")
+        done.append((flights / PROBE / "flight.ulg", HERE / f"{PROBE}.trimmed.ulg"))
     for shot in SHOTS:
         for mode in MODES:
+            row = rows.get(f"{shot}-{mode}", {})
+            if row.get("fly_exit") != 0:
+                failed.append(f"{shot}-{mode}: {row.get('error', 'not flown')}")
+                continue
             folder = flights / f"{shot}-{mode}"
             for src, dst, trim in ((folder / "flight.ulg", HERE / f"{shot}-{mode}.trimmed.ulg", trim_ulog),
                                    (folder / "fly.tlog", HERE / f"{shot}-{mode}.trimmed.tlog", trim_tlog)):
                 trim(src, dst)
                 done.append((src, dst))
             (HERE / f"{shot}.plan.json").write_bytes((flights / "plans" / f"{shot}.plan.json").read_bytes())
-    return done
+    return done, failed
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--px4-dir", help="fly the shots on this PX4 checkout first (tests/sitl/px4.py)")
     ap.add_argument("--flights", type=Path, default=ROOT / "out" / "px4-logs")
-    ap.add_argument("--lock", help="passed to tests/sitl/px4.py")
+    ap.add_argument("--lock", type=Path, help="an flock held during each flight (tests/sitl/px4.py --lock)")
     args = ap.parse_args(argv)
     if args.px4_dir:
         from tests.sitl import px4
 
+        lock = ["--lock", str(args.lock)] if args.lock else []
         rc = px4.main(["--px4-dir", args.px4_dir, "--out", str(args.flights), "--shots",
                        *[str(ROOT / "shots" / f"{s}.yaml") for s in SHOTS], "--modes", *MODES,
-                       "--json", str(args.flights / "flights.json"), *(["--lock", args.lock] if args.lock else [])])
+                       "--json", str(args.flights / "flights.json"), *lock])
         if rc == 2:
             return rc
-    for src, dst in trim_flights(args.flights):
+        probe_gimbal(args.px4_dir, args.flights, args.lock)
+    done, failed = trim_flights(args.flights)
+    for src, dst in done:
         print(f"{dst}: {dst.stat().st_size} bytes (from {src.stat().st_size})")
-    return 0
+    for flight in failed:
+        print(f"not trimmed, fly failed (fly it again): {flight}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

@@ -1,0 +1,110 @@
+"""compare and import-flight on logs PX4's own firmware wrote (PX4 SITL with SIH, PX4 main 254f4515e6,
+MNT_MODE_IN 4, MNT_MODE_OUT 0, MNT_DO_STAB 1): trimmed copies in tests/data/px4 of flights of
+shots/dolly_facade.yaml by `tests/sitl/px4.py` (PX4's ULog and fly's tlog), and of the gimbal probe,
+re-created by `tests/data/px4/trim.py --px4-dir PATH`; its README says what each is."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tests.conftest import TESTS
+from tests.data.px4.gimbal_probe import SEGMENTS
+from wyfiwyg_cli.cli import app
+from wyfiwyg_cli.recordings import read_track
+
+DATA = TESTS / "data" / "px4"
+PLAN = DATA / "dolly_facade.plan.json"
+STREAM = {kind: DATA / f"dolly_facade-stream.trimmed.{kind}" for kind in ("ulg", "tlog")}
+MISSION = {kind: DATA / f"dolly_facade-mission.trimmed.{kind}" for kind in ("ulg", "tlog")}
+PROBE = DATA / "gimbal-probe.trimmed.ulg"
+# With the code of 2026-12-24 no PX4 mission flew (3 of 3 tries: fly's MISSION_START came before PX4's
+# check had marked the uploaded mission valid, "Switching to Mission is currently not available"), so
+# there is no mission log yet; trim.py writes one once a mission flies, and these tests then read it.
+NOT_FLOWN = pytest.mark.skipif(not MISSION["ulg"].exists(), reason="no PX4 mission has flown yet (tests/data/px4)")
+LOGS = [p for p in [*STREAM.values(), *MISSION.values(), PROBE] if p.exists()]
+MNT_MIN_PITCH = -45.0  # deg, the SITL's default: where PX4's outputs stop
+
+
+def _compare(log) -> dict:
+    r = CliRunner().invoke(app, ["compare", str(PLAN), str(log), "--json"])
+    assert r.exit_code == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_the_trimmed_logs_stay_small():
+    assert len(LOGS) >= 3
+    assert all(p.stat().st_size < 400_000 for p in LOGS)
+    assert sum(p.stat().st_size for p in LOGS) < 2e6
+
+
+@pytest.mark.parametrize("log", [*STREAM.values(), *[pytest.param(p, marks=NOT_FLOWN) for p in MISSION.values()]],
+                         ids=lambda p: p.name)
+def test_import_flight_of_a_real_px4_log(tmp_path, log):
+    from wyfiwyg_cli.shotfile.load import load_shot
+
+    out = tmp_path / "flown.yaml"
+    r = CliRunner().invoke(app, ["import-flight", str(log), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.stderr
+    shot = load_shot(out)
+    where = np.array([k.position for k in shot.keyframes])
+    assert len(shot.keyframes) >= 10
+    # dolly_facade: from the take-off point to 15 m in front of the facade (north -15), 45 m either
+    # side of it, 12 to 12.5 m up. Measured: east -46.5 to 47.0 (overshooting both ends), up 12.6.
+    assert where[0, 2] < 1.0
+    assert where[:, 0].min() == pytest.approx(-45.0, abs=3.0) and where[:, 0].max() == pytest.approx(45.0, abs=3.0)
+    assert where[:, 1].min() == pytest.approx(-15.0, abs=1.0)
+    assert where[:, 2].max() == pytest.approx(12.5, abs=1.0)
+
+
+@pytest.mark.parametrize("log", STREAM.values(), ids=lambda p: p.suffix)
+def test_compare_the_streamed_dolly_on_px4(log):
+    """Measured (ULog, tlog): position 1.08 and 1.15 m rms (peaks 1.99), path 0.42 and 0.47 m rms,
+    26.2 s flown of 26.8 s planned."""
+    s = _compare(log)
+    assert s["coverage"] > 0.95
+    assert s["position_error_m"]["rms"] < 1.5 and s["position_error_m"]["max"] < 2.5
+    assert s["path_distance_m"]["rms"] < 0.7
+    assert s["duration_s"]["ratio"] == pytest.approx(1.0, abs=0.05)
+
+
+def test_the_ulog_camera_is_what_px4_commanded_its_gimbal():
+    s = _compare(STREAM["ulg"])
+    assert "gimbal_controls" in s["angle_source"] and "MNT_DO_STAB 1" in s["angle_source"]
+
+
+def _on_common_times(a, b):
+    t = np.arange(max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1]), 0.1)
+    return [np.interp(t, x.t, np.unwrap(getattr(x, k))) for x in (a, b) for k in ("heading_rad", "pitch_rad")]
+
+
+def test_the_ulog_and_the_tlog_see_the_same_camera():
+    """Both logs are timed by PX4's boot clock: the camera read from the ULog's commanded outputs
+    (body-frame, composed with the vehicle's attitude) and from the tlog's GIMBAL_DEVICE_ATTITUDE_STATUS
+    (to the horizon) agree. Measured: pitch within 0.77 deg, heading 0.95 deg rms, 2.2 max."""
+    ulog, tlog = read_track(str(STREAM["ulg"])), read_track(str(STREAM["tlog"]))
+    uh, up, th, tp = _on_common_times(ulog, tlog)
+    assert len(uh) > 400
+    assert np.degrees(np.abs(up - tp)).max() < 1.5
+    assert np.degrees(np.sqrt(np.mean((uh - th) ** 2))) < 1.5
+
+
+def test_the_gimbal_probe_reads_back_the_angles_asked():
+    """On the ground, PX4's gimbal asked pitch -30 / yaw 20 deg, then -60 / -40 (yaw from the nose):
+    read from gimbal_controls, the camera holds -30 deg and the vehicle's heading + 20, then stops at
+    MNT_MIN_PITCH -45 and heading - 40. Measured: -30.0 and 22.2 (the vehicle at 2.2), -44.9 and
+    -37.8."""
+    track = read_track(str(PROBE))
+    heading, pitch = np.degrees(np.unwrap(track.heading_rad)), np.degrees(track.pitch_rad)
+    # The last second before any angle was asked (the gimbal level): the vehicle's heading, which
+    # turned by 2 deg when PX4's estimator aligned it.
+    nose = np.median(heading[np.abs(pitch) < 1.0][-10:])
+    for asked_pitch, asked_yaw in SEGMENTS:
+        held = np.abs(pitch - max(asked_pitch, MNT_MIN_PITCH)) < 0.5
+        assert held.sum() > 20  # 2 s of the 5 s asked, at the 10 Hz of the positions
+        assert np.median(heading[held]) - nose == pytest.approx(asked_yaw, abs=1.5)
+    assert math.isclose(np.min(pitch), MNT_MIN_PITCH, abs_tol=0.5)
