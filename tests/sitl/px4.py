@@ -30,7 +30,7 @@ import struct
 import subprocess
 import sys
 import time
-from contextlib import contextmanager, nullcontext
+from contextlib import contextmanager
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: the repository's root, for tests.sitl.common
@@ -82,8 +82,7 @@ def isolate() -> str | None:
 def flight_lock(path: Path | None):
     """One flight at a time on a machine shared with other SITL runners: an flock on `path`."""
     if path is None:
-        with nullcontext():
-            yield
+        yield
         return
     with open(path, "a") as f:
         fcntl.flock(f, fcntl.LOCK_EX)

@@ -4,7 +4,7 @@ vehicle_attitude. The camera, from what the log has of PX4's gimbal module (src/
 
 - gimbal_device_attitude_status (flags as in MAVLink: roll and pitch to the horizon, yaw in the earth
   frame or from the vehicle's heading), where it is logged: not among PX4's default logged topics
-  (src/modules/logger/logged_topics.cpp), so only with a logger_topics.txt or an older profile;
+  (src/modules/logger/logged_topics.cpp), so only with a logger_topics.txt that names it;
 - else gimbal_controls, what the gimbal module commanded its AUX outputs (MNT_MODE_OUT 0), logged by
   default at 5 Hz: each axis in [-1, 1] of its range (output_rc.cpp, anglesMappedToOutput: pitch
   MNT_MIN_PITCH..MNT_MAX_PITCH, roll and yaw +-MNT_RANGE_ROLL/2 and +-MNT_RANGE_YAW/2, the log's own
