@@ -43,6 +43,21 @@ def compare(plan: Path, log: Path, origin: list[str]) -> dict:
     return json.loads(r.stdout)
 
 
+REFUSED = 3  # fly's exit when its checks fail: nothing flew
+
+
+def measure(row: dict, plan: Path, logs: dict[str, Path | None], origin: list[str]) -> None:
+    """`compare` of the plan with each log (source -> path, None when there is none), into row; a
+    flight that fly refused before take-off has nothing to measure."""
+    for source, log in logs.items():
+        if row.get("fly_exit") == REFUSED:
+            row[source] = {"error": "not flown"}
+        elif log is None or not log.exists():
+            row[source] = {"error": f"no {source} log"}
+        else:
+            row[source] = compare(plan, log, origin)
+
+
 def shot_home(shot: Path, default_home: tuple[float, float, float]) -> tuple[tuple[float, float, float], bool]:
     """Where the SITL starts: the shot's origin, or default_home (then fly gets it as --origin). Over
     a terrain model, at the model's ground there."""

@@ -32,8 +32,8 @@ from tests.sitl.common import (
     ROOT,
     WYFIWYG,
     columns,
-    compare,
     fly,
+    measure,
     origin_args,
     plan_shots,
     run,
@@ -173,8 +173,7 @@ def fly_one(sitl_dir: Path, shot: Path, plan: Path, mode: str, out: Path, instan
         watcher.join(5)
         sitl.stop()
     log = sitl.dataflash()
-    row["dataflash"] = compare(plan, log, origin) if log else {"error": "no DataFlash log"}
-    row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
+    measure(row, plan, {"dataflash": log, "tlog": work / "fly.tlog"}, origin)
     if log:
         row["flown_clearance"] = flown_clearance(shot, log, home)
         row["terrain"] = terrain_figures(shot, log)

@@ -35,7 +35,7 @@ from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: the repository's root, for tests.sitl.common
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from tests.sitl.common import ROOT, compare, fly, origin_args, plan_shots, shot_home, table
+from tests.sitl.common import ROOT, fly, measure, origin_args, plan_shots, shot_home, table
 
 DEFAULT_HOME = (47.39774, 8.54559, 489.4)  # PX4's own SITL default (Zurich), for shots without origin
 BUILDS = ("px4_sitl_offline", "px4_sitl_default")  # the docs' offline overlay, or PX4's own SITL target
@@ -44,6 +44,9 @@ AIRFRAME, MODEL = "10040", "sihsim_quadx"
 # attitude taken out (a servo gimbal): SIH simulates no gimbal, so the camera is judged by what PX4
 # commanded, the gimbal_controls it logs.
 PARAMS = {"MNT_MODE_IN": 4, "MNT_MODE_OUT": 0, "MNT_DO_STAB": 1}
+# Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_RETURN_ALT
+# 30 m would cross a silo (fly's preflight says so and names the 33 m it needs).
+SHOT_PARAMS = {"silos": {"RTL_RETURN_ALT": 35.0}}
 CONNECT = "udpin:127.0.0.1:14550"  # PX4's GCS link sends from 18570 to 14550
 # PX4 sets home about 2 s after start and accepts an arming from about 4.5 s ("heading estimate
 # invalid" before): fly starts once the console says "home set", and this long after.
@@ -140,7 +143,7 @@ def fly_one(exe: Path, shot: Path, plan: Path, mode: str, out: Path, lock: Path 
     origin = origin_args(home, has_origin)
     row = {"flight": name, "shot": str(shot), "mode": mode, "home": list(home)}
     with flight_lock(lock):
-        px4 = Px4(exe, work, home, PARAMS)
+        px4 = Px4(exe, work, home, {**PARAMS, **SHOT_PARAMS.get(shot.stem, {})})
         try:
             if px4.wait_ready():
                 fly(plan, CONNECT, mode, work, origin, row)
@@ -151,8 +154,7 @@ def fly_one(exe: Path, shot: Path, plan: Path, mode: str, out: Path, lock: Path 
     log = px4.ulog()
     if log is not None:
         shutil.copy(log, work / "flight.ulg")  # beside fly's tlog, where trim.py looks
-    row["ulog"] = compare(plan, work / "flight.ulg", origin) if log else {"error": "no ULog"}
-    row["tlog"] = compare(plan, work / "fly.tlog", origin) if (work / "fly.tlog").exists() else {"error": "no tlog"}
+    measure(row, plan, {"ulog": work / "flight.ulg" if log else None, "tlog": work / "fly.tlog"}, origin)
     return row
 
 
