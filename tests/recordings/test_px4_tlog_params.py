@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 import struct
 
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from wyfiwyg_cli.base import mavparam
@@ -16,9 +16,16 @@ from wyfiwyg_cli.recordings import tlog
 RANGES = {1: (0, 255), 2: (-128, 127), 3: (0, 65535), 4: (-32768, 32767), 5: (0, 2**32 - 1), 6: (-(2**31), 2**31 - 1)}
 
 
+def _signalling_nan(value: int, param_type: int) -> bool:
+    """Bytes that are a signalling NaN as a float: a Python float quiets it (base/mavparam.py)."""
+    bits = value & 0xFFFFFFFF if param_type in (5, 6) else 0
+    return bits & 0x7F800000 == 0x7F800000 and bits & 0x007FFFFF and not bits & 0x00400000
+
+
 @given(st.sampled_from(sorted(RANGES)).flatmap(lambda t: st.tuples(st.just(t), st.integers(*RANGES[t]))))
 def test_integers_survive_the_float_field_bytewise(case):
     param_type, value = case
+    assume(not _signalling_nan(value, param_type))
     wire = mavparam.to_wire(value, param_type, bytewise=True)
     assert mavparam.from_wire(wire, param_type, bytewise=True) == value
 
@@ -28,6 +35,13 @@ def test_real32_and_ardupilot_values_are_the_number_itself(value):
     assert mavparam.from_wire(value, mavparam.REAL32, bytewise=True) == value
     assert mavparam.to_wire(value, 6, bytewise=False) == value
     assert mavparam.from_wire(value, 6, bytewise=False) == value
+
+
+def test_the_signalling_nan_integers_are_the_ones_lost():
+    lost = [v for v in (-8388607, -4194305, 2139095041, 2143289343)
+            if mavparam.from_wire(mavparam.to_wire(v, 6, True), 6, True) != v]
+    assert lost and all(_signalling_nan(v, 6) for v in lost)
+    assert not _signalling_nan(-4194304, 6) and not _signalling_nan(-8388608, 6) and not _signalling_nan(-1, 6)
 
 
 def _tlog(path, sources):

@@ -1,7 +1,11 @@
 """MAVLink parameter values as they travel in PARAM_VALUE and PARAM_SET's float field: PX4 packs its
 integer parameters into it byte for byte (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE, as its
 mavlink_parameters.cpp does); ArduPilot sends the number itself as a float. Shared by the link
-(mavlink/state.py) and the .tlog reader (recordings/tlog.py)."""
+(mavlink/state.py) and the .tlog reader (recordings/tlog.py).
+
+The 32-bit integers whose bytes are a signalling NaN (-8 388 607 to -4 194 305, 2 139 095 041 to
+2 143 289 343) do not survive: pymavlink hands the field over as a Python float, and CPython quiets
+the NaN on the way. None of PX4 SITL's 917 parameters holds one."""
 
 from __future__ import annotations
 
