@@ -22,7 +22,7 @@ PLAN = DATA / "dolly_facade.plan.json"
 STREAM = {kind: DATA / f"dolly_facade-stream.trimmed.{kind}" for kind in ("ulg", "tlog")}
 MISSION = {kind: DATA / f"dolly_facade-mission.trimmed.{kind}" for kind in ("ulg", "tlog")}
 PROBE = DATA / "gimbal-probe.trimmed.ulg"
-# With the code of 2026-12-24 no PX4 mission flew (4 of 4 tries: fly's MISSION_START came before PX4's
+# With the code of 2026-12-24 no PX4 mission flew (5 of 5 tries: fly's MISSION_START came before PX4's
 # check had marked the uploaded mission valid, "Switching to Mission is currently not available"), so
 # there is no mission log yet; trim.py writes one once a mission flies, and these tests then read it.
 NOT_FLOWN = pytest.mark.skipif(not MISSION["ulg"].exists(), reason="no PX4 mission has flown yet (tests/data/px4)")
