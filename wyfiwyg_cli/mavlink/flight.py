@@ -159,7 +159,8 @@ def prepare(result, options: FlyOptions, firmware: str, info=None) -> Prepared:
     if options.mode == "stream" and firmware == "ardupilot":
         params = drag_feedforward(shot.vehicle)
     flight = preflight.FlightPlan(setpoints, options.end, options.mode, options.arm, objects, route, firmware,
-                                  clearance, onboard=onboard is not None)
+                                  clearance, onboard=onboard is not None, gimbal=options.gimbal,
+                                  link_timeout_s=options.link_timeout_s)
     checks = preflight.run(shot, flight, info, options.max_home_distance_m, None if onboard else wp, params,
                            prediction, options.accept_timing, options.tolerance_m, result, options.accept_missed)
     prepared = Prepared(firmware, setpoints, checks, wp, items, params, prediction, route, onboard=onboard)
@@ -288,7 +289,7 @@ def execute(link, result, prepared: Prepared, options: FlyOptions, info, progres
                     summary["params_restored"] = restored
         return summary
     stream_options = StreamOptions(options.rate_hz, options.corridor_m, options.link_timeout_s, options.end,
-                                   options.arm)
+                                   options.arm, options.gimbal != "none")
     changed = params.apply(link, prepared.params, record) if prepared.params else {}
     if changed:
         summary["params_set"] = {name: list(v) for name, v in changed.items()}

@@ -1,16 +1,10 @@
 """PX4 ULog (.ulg) through pyulog. Positions from vehicle_local_position (NED metres from the EKF
 origin ref_lat/ref_lon/ref_alt, the take-off point) or else vehicle_global_position; the body from
-vehicle_attitude. The camera, from what the log has of PX4's gimbal module (src/modules/gimbal):
-
-- gimbal_device_attitude_status (flags as in MAVLink: roll and pitch to the horizon, yaw in the earth
-  frame or from the vehicle's heading), where it is logged: not among PX4's default logged topics
-  (src/modules/logger/logged_topics.cpp), so only with a logger_topics.txt that names it;
-- else gimbal_controls, what the gimbal module commanded its AUX outputs (MNT_MODE_OUT 0), logged by
-  default at 5 Hz: each axis in [-1, 1] of its range (output_rc.cpp, anglesMappedToOutput: pitch
-  MNT_MIN_PITCH..MNT_MAX_PITCH, roll and yaw +-MNT_RANGE_ROLL/2 and +-MNT_RANGE_YAW/2, the log's own
-  parameters), body-frame angles: with MNT_DO_STAB the vehicle's attitude is taken out of the
-  earth-frame ones (output.cpp, _calculate_angle_output). Without MNT_DO_STAB an earth-frame
-  (locked) angle is not passed to the outputs at all, which the angle source says."""
+vehicle_attitude (roll and pitch too: a stabilised gimbal's body-frame angles are composed with them).
+The camera from gimbal_device_attitude_status (flags as in MAVLink: roll and pitch to the horizon, yaw
+in the earth frame or from the vehicle's heading) where it is logged, which it is not among PX4's
+default topics (src/modules/logger/logged_topics.cpp); else from gimbal_controls, what PX4 commanded
+an AUX gimbal (see MNT_DEFAULTS), logged by default at 5 Hz."""
 
 from __future__ import annotations
 
@@ -21,6 +15,7 @@ from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.recordings.angles import (
     BODY,
+    HEADING,
     Attitude,
     Gimbal,
     body_attitude,
@@ -38,10 +33,13 @@ TOPICS = [
     "gimbal_device_attitude_status",
     "gimbal_controls",
 ]
-# PX4's gimbal module's defaults (src/modules/gimbal/gimbal_params.yaml), for a log without them.
-MOUNT_DEFAULTS = {"MNT_RANGE_ROLL": 90.0, "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
-                  "MNT_MODE_OUT": 0, "MNT_DO_STAB": 0}
-MNT_DO_STAB = {0: "not stabilised", 1: "stabilised on all axes", 2: "yaw stabilised", 3: "pitch stabilised"}
+# PX4's gimbal with an AUX output (MNT_MODE_OUT 0) logs no attitude, only gimbal_controls: the angles
+# it commanded after its filter, each scaled to [-1, 1] by its range (OutputRC::anglesMappedToOutput).
+# PX4 stabilises them itself (subtracting the vehicle's attitude: body-frame angles) where MNT_DO_STAB
+# says so for the pitch, else they are a self-levelling gimbal's: pitch to the horizon, yaw from the nose.
+MNT_DEFAULTS = {"MNT_RANGE_ROLL": 90.0, "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
+                "MNT_DO_STAB": 0}
+PITCH_STABILISED = (1, 3)  # MNT_DO_STAB: all axes, pitch
 MAGIC = b"ULog\x01\x12\x35"
 
 
@@ -86,18 +84,25 @@ def _ekf_frame(local: dict, enu: np.ndarray, notes: list[str]) -> tuple[np.ndarr
     return enu, origin
 
 
-def _aux_gimbal(aux: dict, params: dict) -> Gimbal:
-    """The angles PX4's gimbal module commanded its AUX outputs, from gimbal_controls' [-1, 1]."""
-    p = {**MOUNT_DEFAULTS, **{k: v for k, v in params.items() if k in MOUNT_DEFAULTS}}
-    roll, pitch, yaw = (np.asarray(aux[f"control[{i}]"], float) for i in range(3))
-    pitch_span = np.where(pitch >= 0, p["MNT_MAX_PITCH"], -p["MNT_MIN_PITCH"])
-    angles = np.radians([roll * p["MNT_RANGE_ROLL"] / 2, pitch * pitch_span, yaw * p["MNT_RANGE_YAW"] / 2])
-    stab = int(p["MNT_DO_STAB"])
-    what = (f"PX4's commanded gimbal outputs (gimbal_controls, MNT_MODE_OUT {int(p['MNT_MODE_OUT'])}, MNT_DO_STAB "
-            f"{stab}: {MNT_DO_STAB.get(stab, 'unknown')}"
-            + ("; an earth-frame angle reaches the outputs only with MNT_DO_STAB" if stab == 0 else "") + ")")
-    t = aux["timestamp"] * 1e-6
-    return Gimbal(t, euler_quaternion(angles[2], angles[1], angles[0]), np.full(len(t), BODY), what)
+def _params_at(log, when_us: float) -> dict:
+    """The log's parameters as they stood at `when_us` (the changes logged before it applied)."""
+    params = dict(log.initial_parameters)
+    for t, name, value in log.changed_parameters:
+        if t <= when_us:
+            params[name] = value
+    return params
+
+
+def _commanded_gimbal(controls: dict, params: dict) -> Gimbal:
+    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame."""
+    p = {k: float(params.get(k, v)) for k, v in MNT_DEFAULTS.items()}
+    c = [np.asarray(controls[f"control[{i}]"], float) for i in range(3)]
+    roll = c[0] * np.radians(p["MNT_RANGE_ROLL"] / 2)
+    pitch = np.where(c[1] >= 0, c[1] * np.radians(p["MNT_MAX_PITCH"]), -c[1] * np.radians(p["MNT_MIN_PITCH"]))
+    yaw = c[2] * np.radians(p["MNT_RANGE_YAW"] / 2)
+    frame = BODY if int(p["MNT_DO_STAB"]) in PITCH_STABILISED else HEADING
+    return Gimbal(controls["timestamp"] * 1e-6, euler_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
+                  what=f"what PX4 commanded its gimbal (gimbal_controls, MNT_DO_STAB {int(p['MNT_DO_STAB'])})")
 
 
 def read(path: str, default_pitch: float) -> Track:
@@ -133,12 +138,12 @@ def read(path: str, default_pitch: float) -> Track:
     elif local is not None and "heading" in local:
         body = Attitude(local["timestamp"] * 1e-6, local["heading"].astype(float))
     gimbal = None
-    gim, aux = data.get("gimbal_device_attitude_status"), data.get("gimbal_controls")
+    gim = data.get("gimbal_device_attitude_status")
     if gim is not None and len(gim["timestamp"]):
-        gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]),
-                        "the gimbal (PX4's gimbal_device_attitude_status)")
-    elif aux is not None and len(aux["timestamp"]):
-        gimbal = _aux_gimbal(aux, log.initial_parameters)
+        gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]))
+    if gimbal is None and data.get("gimbal_controls") is not None and len(data["gimbal_controls"]["timestamp"]):
+        gimbal = _commanded_gimbal(data["gimbal_controls"], _params_at(log, float(np.median(
+            data["gimbal_controls"]["timestamp"]))))
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,
