@@ -1,7 +1,8 @@
 """compare and import-flight on logs PX4's own firmware wrote (PX4 SITL with SIH, PX4 main 254f4515e6,
-MNT_MODE_IN 4, MNT_MODE_OUT 0, MNT_DO_STAB 1): trimmed copies in tests/data/px4 of flights of
-shots/dolly_facade.yaml by `tests/sitl/px4.py` (PX4's ULog and fly's tlog), and of the gimbal probe,
-re-created by `tests/data/px4/trim.py --px4-dir PATH`; its README says what each is."""
+MNT_MODE_IN 4, MNT_MODE_OUT 0, MNT_DO_STAB 1): trimmed copies in tests/data/px4 of a flight of
+shots/dolly_facade.yaml planned for px4-sih, streamed by `tests/sitl/px4.py` (PX4's ULog and fly's
+tlog), and of the gimbal probe, re-created by `tests/data/px4/trim.py --px4-dir PATH`; its README says
+what each is."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ PLAN = DATA / "dolly_facade.plan.json"
 STREAM = {kind: DATA / f"dolly_facade-stream.trimmed.{kind}" for kind in ("ulg", "tlog")}
 MISSION = {kind: DATA / f"dolly_facade-mission.trimmed.{kind}" for kind in ("ulg", "tlog")}
 PROBE = DATA / "gimbal-probe.trimmed.ulg"
-# With the code of 2026-12-24 no PX4 mission flew (5 of 5 tries: fly's MISSION_START came before PX4's
+# With the code of 2026-12-24 no PX4 mission flew (6 of 6 tries: fly's MISSION_START came before PX4's
 # check had marked the uploaded mission valid, "Switching to Mission is currently not available"), so
 # there is no mission log yet; trim.py writes one once a mission flies, and these tests then read it.
 NOT_FLOWN = pytest.mark.skipif(not MISSION["ulg"].exists(), reason="no PX4 mission has flown yet (tests/data/px4)")
@@ -54,7 +55,7 @@ def test_import_flight_of_a_real_px4_log(tmp_path, log):
     where = np.array([k.position for k in shot.keyframes])
     assert len(shot.keyframes) >= 10
     # dolly_facade: from the take-off point to 15 m in front of the facade (north -15), 45 m either
-    # side of it, 12 to 12.5 m up. Measured: east -46.5 to 47.0 (overshooting both ends), up 12.6.
+    # side of it, 12 to 12.5 m up. Measured: east -44.9 to 45.0, north -15.5, up 12.6.
     assert where[0, 2] < 1.0
     assert where[:, 0].min() == pytest.approx(-45.0, abs=3.0) and where[:, 0].max() == pytest.approx(45.0, abs=3.0)
     assert where[:, 1].min() == pytest.approx(-15.0, abs=1.0)
@@ -63,20 +64,26 @@ def test_import_flight_of_a_real_px4_log(tmp_path, log):
 
 @pytest.mark.parametrize("log", STREAM.values(), ids=lambda p: p.suffix)
 def test_compare_the_streamed_dolly_on_px4(log):
-    """Measured (ULog, tlog): position 1.08 and 1.15 m rms (peaks 1.99), path 0.42 and 0.47 m rms,
-    26.2 s flown of 26.8 s planned. Flown again the same day: 1.03 and 1.08 m, but the vehicle,
-    overshooting the dolly's end, never settled within 1 m of it, so no flown duration."""
+    """Measured (ULog, tlog): position 0.42 and 0.48 m rms (peaks 0.76 and 0.89), path 0.24 and 0.25 m
+    rms, 26.3 and 26.2 s flown of 26.4 s planned. Before the stream fed PX4's controller forward it was
+    1.1 m rms, and a flight that overshot the dolly's end never settled within 1 m of it (no flown
+    duration)."""
     s = _compare(log)
     assert s["coverage"] > 0.95
-    assert s["position_error_m"]["rms"] < 1.5 and s["position_error_m"]["max"] < 2.5
-    assert s["path_distance_m"]["rms"] < 0.7
+    assert s["position_error_m"]["rms"] < 0.7 and s["position_error_m"]["max"] < 1.2
+    assert s["path_distance_m"]["rms"] < 0.4
     ratio = s["duration_s"]["ratio"]
     assert ratio is None or ratio == pytest.approx(1.0, abs=0.05)
 
 
 def test_the_ulog_camera_is_what_px4_commanded_its_gimbal():
+    """PX4 levelled the camera itself (MNT_DO_STAB 1): its outputs are the vehicle's lean taken out of
+    the angles fly asked, which read as a yaw-roll-pitch gimbal's joints give the plan's camera back.
+    Measured: heading 0.18, pitch 0.30 deg rms; read as ZYX Euler angles the heading was 2.0 deg rms,
+    composed with the vehicle's heading only the pitch 2.4."""
     s = _compare(STREAM["ulg"])
     assert "gimbal_controls" in s["angle_source"] and "MNT_DO_STAB 1" in s["angle_source"]
+    assert s["heading_error_deg"]["rms"] < 0.6 and s["pitch_error_deg"]["rms"] < 0.6
 
 
 def _on_common_times(a, b):
@@ -87,19 +94,20 @@ def _on_common_times(a, b):
 def test_the_ulog_and_the_tlog_see_the_same_camera():
     """Both logs are timed by PX4's boot clock: the camera read from the ULog's commanded outputs
     (body-frame, composed with the vehicle's attitude) and from the tlog's GIMBAL_DEVICE_ATTITUDE_STATUS
-    (to the horizon) agree. Measured: pitch within 0.77 deg, heading 0.95 deg rms, 2.2 max."""
+    (to the horizon, the setpoint) agree. Measured: pitch within 0.84 deg (0.30 rms), heading 0.17 deg
+    rms, 0.50 max."""
     ulog, tlog = read_track(str(STREAM["ulg"])), read_track(str(STREAM["tlog"]))
     uh, up, th, tp = _on_common_times(ulog, tlog)
     assert len(uh) > 400
     assert np.degrees(np.abs(up - tp)).max() < 1.5
-    assert np.degrees(np.sqrt(np.mean((uh - th) ** 2))) < 1.5
+    assert np.degrees(np.sqrt(np.mean((uh - th) ** 2))) < 0.6
+    assert np.degrees(np.abs(up).max()) > 5.0  # the camera pitched down, as asked
 
 
 def test_the_gimbal_probe_reads_back_the_angles_asked():
     """On the ground, PX4's gimbal asked pitch -30 / yaw 20 deg, then -60 / -40 (yaw from the nose):
     read from gimbal_controls, the camera holds -30 deg and the vehicle's heading + 20, then stops at
-    MNT_MIN_PITCH -45 and heading - 40. Measured: -30.0 and 22.2 (the vehicle at 2.2), -44.9 and
-    -37.8."""
+    MNT_MIN_PITCH -45 and heading - 40."""
     track = read_track(str(PROBE))
     heading, pitch = np.degrees(np.unwrap(track.heading_rad)), np.degrees(track.pitch_rad)
     # The last second before any angle was asked (the gimbal level): the vehicle's heading, which

@@ -128,6 +128,18 @@ def euler_quaternion(yaw, pitch, roll) -> np.ndarray:
     return xyzw[:, [3, 0, 1, 2]]
 
 
+def joint_quaternion(yaw, pitch, roll) -> np.ndarray:
+    """(M, 4) [w, x, y, z] of a three-axis gimbal's joint angles (rad): the yaw motor outermost, then
+    the roll motor, the camera on the pitch motor (rotations Z, X, Y in turn). PX4 stabilises such a
+    gimbal by subtracting the vehicle's Euler roll and pitch from the earth-frame angles asked, which
+    in this order cancels the vehicle's lean exactly (with the yaw joint at 0); read as ZYX Euler
+    angles the same outputs put a SITL dolly's camera 2.0 deg rms off its asked heading (0.2 so)."""
+    from scipy.spatial.transform import Rotation
+
+    xyzw = Rotation.from_euler("ZXY", np.column_stack([yaw, roll, pitch])).as_quat()
+    return xyzw[:, [3, 0, 1, 2]]
+
+
 def _known(ts: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The finite samples in time order (logs interleave links and components out of order)."""
     ts, v = np.asarray(ts, float), np.asarray(v, float)

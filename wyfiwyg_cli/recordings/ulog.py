@@ -20,8 +20,8 @@ from wyfiwyg_cli.recordings.angles import (
     Gimbal,
     body_attitude,
     camera_angles,
-    euler_quaternion,
     flag_frames,
+    joint_quaternion,
 )
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
@@ -94,14 +94,15 @@ def _params_at(log, when_us: float) -> dict:
 
 
 def _commanded_gimbal(controls: dict, params: dict) -> Gimbal:
-    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame."""
+    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame: the joint
+    angles of a yaw-roll-pitch gimbal (angles.joint_quaternion)."""
     p = {k: float(params.get(k, v)) for k, v in MNT_DEFAULTS.items()}
     c = [np.asarray(controls[f"control[{i}]"], float) for i in range(3)]
     roll = c[0] * np.radians(p["MNT_RANGE_ROLL"] / 2)
     pitch = np.where(c[1] >= 0, c[1] * np.radians(p["MNT_MAX_PITCH"]), -c[1] * np.radians(p["MNT_MIN_PITCH"]))
     yaw = c[2] * np.radians(p["MNT_RANGE_YAW"] / 2)
     frame = BODY if int(p["MNT_DO_STAB"]) in PITCH_STABILISED else HEADING
-    return Gimbal(controls["timestamp"] * 1e-6, euler_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
+    return Gimbal(controls["timestamp"] * 1e-6, joint_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
                   what=f"what PX4 commanded its gimbal (gimbal_controls, MNT_DO_STAB {int(p['MNT_DO_STAB'])})")
 
 
