@@ -35,7 +35,6 @@ from wyfiwyg_cli.mission import legs, mount
 
 TYPE_MASK_POS_VEL_ACC_YAW_RATE = 0
 FRAME_LOCAL_NED = 1
-CMD_ARM = 400
 CMD_TAKEOFF = 22
 SETTLE_S = 1.5  # PX4 engages OFFBOARD only after more than 1 s of setpoints
 END_SETTLE_S = 1.5
@@ -259,23 +258,19 @@ def _take_off(link, altitude: float, climb_speed: float) -> None:
 
 
 def _command_streaming(link, command: int, params, what: str, hold_here, frame, options, feed: VehicleFeed,
-                       retries: int = 3) -> None:
-    """COMMAND_LONG while the setpoints keep flowing: PX4 leaves OFFBOARD as soon as they pause."""
+                       retries: int = 3) -> int:
+    """COMMAND_LONG while the setpoints keep flowing (PX4 leaves OFFBOARD as soon as they pause);
+    returns its MAV_RESULT (Link.answer), raises LinkError when unanswered."""
     for attempt in range(retries + 1):
+        link.drain()  # an earlier command's late ACK (PX4 sends two for a DO_SET_MODE) is not this one's
         sent_at = clock.monotonic()
         link.mav.command_long_send(link.target_system, link.target_component, command, attempt,
                                    *params, *([0.0] * (7 - len(params))))
-
-        def acked(sent_at=sent_at):
-            ack = link.latest.get("COMMAND_ACK")
-            return ack is not None and ack.command == command and link.received["COMMAND_ACK"] >= sent_at
-
-        stream(link, hold_here(1.0), frame, options, until=acked, vehicle=feed)
-        if acked():
-            result = link.latest["COMMAND_ACK"].result
-            if result != 0:
-                raise LinkError(f"the vehicle refused {what}: {result_words(result)}")
-            return
+        stream(link, hold_here(1.0), frame, options, vehicle=feed,
+               until=lambda sent_at=sent_at: link.answer(command, sent_at) is not None)
+        result = link.answer(command, sent_at, final=True)
+        if result is not None:
+            return result
     raise LinkError(f"no answer to {what} after {retries + 1} attempts")
 
 
@@ -304,10 +299,12 @@ def takeoff_altitude(traj, limits) -> float:
 
 
 def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOptions, progress=None,
-               on_tick=None, objects: list = (), ground=None) -> StreamReport:
+               on_tick=None, objects: list = (), ground=None, on_note=None) -> StreamReport:
     """The whole streamed flight after preflight: mode, optional arm and take-off, approach (over the
-    keep-out `objects` and the `ground`), plan, end action. The caller wraps it in
-    `abort.holds_on_failure`."""
+    keep-out `objects` and the `ground`), plan, end action; `on_note(text)` hears what it waits for.
+    The caller wraps it in `abort.holds_on_failure`."""
+    from wyfiwyg_cli.mavlink import retry
+
     frame = info.frame
     if frame is None or info.position_enu is None:
         raise LinkError("the vehicle reports neither its EKF origin nor its home and position: cannot place "
@@ -325,17 +322,21 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
 
         stream(link, hold_here(SETTLE_S), frame, options, vehicle=feed)
         name = STREAM_MODE["px4"]
-        _command_streaming(link, CMD_DO_SET_MODE, mode_params("px4", name), f"the {name} mode", hold_here, frame,
-                           options, feed)
+        result = _command_streaming(link, CMD_DO_SET_MODE, mode_params("px4", name), f"the {name} mode", hold_here,
+                                    frame, options, feed)
+        if result != 0:
+            raise LinkError(f"the vehicle refused the {name} mode: {result_words(result)}")
         if options.arm and not link.armed:
-            _command_streaming(link, CMD_ARM, (1,), "arming", hold_here, frame, options, feed)
+            retry.accepted(link, lambda: _command_streaming(link, retry.CMD_ARM, (1,), "arming", hold_here, frame,
+                                                            options, feed),
+                           lambda s: stream(link, hold_here(s), frame, options, vehicle=feed), "arming", on_note)
             stream(link, hold_here(5.0), frame, options, until=lambda: link.armed, vehicle=feed)
             if not link.armed:
                 raise LinkError("the vehicle did not report armed within 5 s")
     else:
         set_mode(link, STREAM_MODE["ardupilot"])
         if options.arm and not link.armed:
-            link.require(CMD_ARM, (1,), what="arming")
+            retry.arm(link, on_note)
             _wait_armed(link, 5.0)
             altitude = takeoff_altitude(traj, limits)
             _take_off(link, altitude, vehicle.max_ascent_speed)
