@@ -161,3 +161,16 @@ def test_no_ridge_brings_the_routes_level_legs_below_the_clearance(top, east, no
     route = route_to(np.zeros(3), np.array([east, north, up]), [], ground=g)
     assert route.blocked is None and route.cruise >= up
     assert height_above(g, _level(route)).min() >= CLEARANCE - 1e-6
+
+
+def test_a_vehicle_reporting_itself_a_little_below_the_ground_at_an_objects_foot_is_not_under_it():
+    """PX4 SIH reported -0.1 m at its home, which the orbit puts inside the lighthouse it circles."""
+    from wyfiwyg_cli.mission import route
+    from wyfiwyg_cli.shotfile.scene import SceneObject
+
+    tower = SceneObject("cylinder", "lighthouse", np.array([0.0, 0.0, 11.0]), np.array([6.0, 6.0, 22.0]),
+                        radius=3.0, clearance=2.0, keep_out=True)
+    on_ground = route.route_to(np.array([0.0, 0.0, -0.1]), np.array([40.0, 0.0, 25.0]), [tower], ceiling=120)
+    assert on_ground.blocked is None and on_ground.inside == (tower,)
+    under = route.route_to(np.array([0.0, 0.0, -0.5]), np.array([40.0, 0.0, 25.0]), [tower], ceiling=120)
+    assert under.blocked is not None and "0.5 m below scene cylinder 'lighthouse'" in under.blocked

@@ -32,6 +32,9 @@ from wyfiwyg_cli.shotfile import scene
 
 SAME_POINT_M = 0.05  # m: two route points closer than this are one (no leg between them)
 CLEAR_M = 1e-6  # a leg that touches a grown volume (the route's own crossing altitude) is clear
+# A vehicle on the ground reports its height only to about this: PX4 SIH said -0.1 m at its home, and
+# one standing at the foot of an object drawn from the ground then seemed under it, its climb refused.
+STANDING_M = 0.25
 AROUND_MARGIN_M = 0.1  # a way around keeps this much more than the clearance (its legs run along it)
 RTL_CONE_SLOPE = 3.0  # ArduCopter's default (RTL_CONE_SLOPE_DEFAULT)
 RTL_MIN_CONE_SLOPE = 0.5  # ArduCopter flies no cone below this (config.h)
@@ -73,8 +76,11 @@ def holding(objects: list, point) -> tuple:
     """The objects (not grown) that hold or touch `point` ((3,)): where the vehicle is, or its home, an
     object can only be a drawing that is wrong there (the tower the take-off is drawn in, the roof it
     took off from), not kept out of."""
-    d = scene.signed_distance(np.asarray(point, float)[None], objects, grown=False)[0] if objects else ()
-    return tuple(o for o, dist in zip(objects, d, strict=True) if dist <= CLEAR_M)  # on the ground: its bottom
+    if not objects:
+        return ()
+    p = np.asarray(point, float)
+    d = scene.signed_distance(np.array([p, p + [0.0, 0.0, STANDING_M]]), objects, grown=False)
+    return tuple(o for o, dist in zip(objects, np.min(d, axis=0), strict=True) if dist <= CLEAR_M)
 
 
 def over_start(objects: list, point) -> tuple:
@@ -85,7 +91,7 @@ def over_start(objects: list, point) -> tuple:
     out = []
     for o in objects:
         bottom = scene.vertical_range(o)[0]
-        if bottom > p[2] + CLEAR_M and scene.signed_distance(np.array([[p[0], p[1], bottom + 1e-3]]), [o],
+        if bottom > p[2] + STANDING_M and scene.signed_distance(np.array([[p[0], p[1], bottom + 1e-3]]), [o],
                                                              grown=False)[0, 0] <= CLEAR_M:
             out.append(o)
     return tuple(out)

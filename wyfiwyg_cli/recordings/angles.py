@@ -128,6 +128,18 @@ def euler_quaternion(yaw, pitch, roll) -> np.ndarray:
     return xyzw[:, [3, 0, 1, 2]]
 
 
+def joint_quaternion(yaw, pitch, roll) -> np.ndarray:
+    """(M, 4) [w, x, y, z] of a three-axis gimbal's joint angles (rad): the yaw motor outermost, then
+    the roll motor, the camera on the pitch motor (rotations Z, X, Y in turn). PX4 stabilises such a
+    gimbal by subtracting the vehicle's Euler roll and pitch from the earth-frame angles asked, which
+    in this order cancels the vehicle's lean exactly (with the yaw joint at 0); read as ZYX Euler
+    angles the same outputs put a SITL dolly's camera 2.0 deg rms off its asked heading (0.2 so)."""
+    from scipy.spatial.transform import Rotation
+
+    xyzw = Rotation.from_euler("ZXY", np.column_stack([yaw, roll, pitch])).as_quat()
+    return xyzw[:, [3, 0, 1, 2]]
+
+
 def _known(ts: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The finite samples in time order (logs interleave links and components out of order)."""
     ts, v = np.asarray(ts, float), np.asarray(v, float)
@@ -151,11 +163,14 @@ def interp_finite(t: np.ndarray, ts: np.ndarray, v: np.ndarray) -> np.ndarray:
     return np.interp(t, ts, v)
 
 
-def body_yaw(q: np.ndarray) -> np.ndarray:
-    """(M, 4) [w, x, y, z] FRD -> NED quaternions of a vehicle to its heading: the ZYX yaw, rad
-    clockwise from north (roll and pitch do not turn it)."""
+def body_attitude(t: np.ndarray, q: np.ndarray) -> Attitude:
+    """The vehicle's attitude from (M, 4) [w, x, y, z] FRD -> NED quaternions: ZYX Euler angles, the
+    yaw clockwise from north (roll and pitch do not turn it)."""
     w, x, y, z = (q[:, i] for i in range(4))
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    return Attitude(t, yaw, roll, pitch)
 
 
 def camera_heading(fwd_n, fwd_e, up_n, up_e, pitch) -> np.ndarray:

@@ -1,7 +1,10 @@
 """PX4 ULog (.ulg) through pyulog. Positions from vehicle_local_position (NED metres from the EKF
 origin ref_lat/ref_lon/ref_alt, the take-off point) or else vehicle_global_position; the body from
-vehicle_attitude, the camera from gimbal_device_attitude_status (flags as in MAVLink: roll and pitch
-to the horizon, yaw in the earth frame or from the vehicle's heading)."""
+vehicle_attitude (roll and pitch too: a stabilised gimbal's body-frame angles are composed with them).
+The camera from gimbal_device_attitude_status (flags as in MAVLink: roll and pitch to the horizon, yaw
+in the earth frame or from the vehicle's heading) where it is logged, which it is not among PX4's
+default topics (src/modules/logger/logged_topics.cpp); else from gimbal_controls, what PX4 commanded
+an AUX gimbal (see MNT_DEFAULTS), logged by default at 5 Hz."""
 
 from __future__ import annotations
 
@@ -15,10 +18,10 @@ from wyfiwyg_cli.recordings.angles import (
     HEADING,
     Attitude,
     Gimbal,
-    body_yaw,
+    body_attitude,
     camera_angles,
-    euler_quaternion,
     flag_frames,
+    joint_quaternion,
 )
 from wyfiwyg_cli.recordings.textfile import library_chatter
 from wyfiwyg_cli.recordings.track import Track
@@ -91,14 +94,15 @@ def _params_at(log, when_us: float) -> dict:
 
 
 def _commanded_gimbal(controls: dict, params: dict) -> Gimbal:
-    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame."""
+    """The angles PX4 commanded an AUX gimbal (see MNT_DEFAULTS), as a Gimbal in their frame: the joint
+    angles of a yaw-roll-pitch gimbal (angles.joint_quaternion)."""
     p = {k: float(params.get(k, v)) for k, v in MNT_DEFAULTS.items()}
     c = [np.asarray(controls[f"control[{i}]"], float) for i in range(3)]
     roll = c[0] * np.radians(p["MNT_RANGE_ROLL"] / 2)
     pitch = np.where(c[1] >= 0, c[1] * np.radians(p["MNT_MAX_PITCH"]), -c[1] * np.radians(p["MNT_MIN_PITCH"]))
     yaw = c[2] * np.radians(p["MNT_RANGE_YAW"] / 2)
     frame = BODY if int(p["MNT_DO_STAB"]) in PITCH_STABILISED else HEADING
-    return Gimbal(controls["timestamp"] * 1e-6, euler_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
+    return Gimbal(controls["timestamp"] * 1e-6, joint_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
                   what=f"what PX4 commanded its gimbal (gimbal_controls, MNT_DO_STAB {int(p['MNT_DO_STAB'])})")
 
 
@@ -131,7 +135,7 @@ def read(path: str, default_pitch: float) -> Track:
     body = None
     att = data.get("vehicle_attitude")
     if att is not None and len(att["timestamp"]):
-        body = Attitude(att["timestamp"] * 1e-6, body_yaw(_quat(att)))
+        body = body_attitude(att["timestamp"] * 1e-6, _quat(att))
     elif local is not None and "heading" in local:
         body = Attitude(local["timestamp"] * 1e-6, local["heading"].astype(float))
     gimbal = None
