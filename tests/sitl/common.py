@@ -4,6 +4,7 @@ PX4): planning the shots, running `fly` and `compare`, where home is, and the ta
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -14,6 +15,18 @@ ROOT = HERE.parents[1]
 WYFIWYG = [sys.executable, "-m", "wyfiwyg_cli"]
 # The logs a row may have been measured on, in the table's order: the autopilot's own, then fly's.
 LOG_SOURCES = ("dataflash", "ulog", "tlog")
+
+
+def stop(proc: subprocess.Popen, log) -> None:
+    """A simulator stopped as it stops itself (SIGTERM), or killed after 10 s; its console log closed."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    log.close()
 
 
 def run(cmd: list, timeout: float, **kwargs) -> subprocess.CompletedProcess:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import subprocess
 import sys
 import threading
@@ -38,6 +37,7 @@ from tests.sitl.common import (
     plan_shots,
     run,
     shot_home,
+    stop,
     table,
     why_failed,
 )
@@ -80,13 +80,7 @@ class Sitl:
         self.proc = subprocess.Popen(cmd, cwd=workdir, stdout=self.log, stderr=subprocess.STDOUT)
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        self.log.close()
+        stop(self.proc, self.log)
 
     def dataflash(self) -> Path | None:
         logs = sorted((self.workdir / "logs").glob("*.BIN"), key=lambda p: p.stat().st_mtime)

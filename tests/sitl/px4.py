@@ -3,7 +3,8 @@ measure the flights with `wyfiwyg compare` on PX4's ULog and on the .tlog that f
 
 Each flight gets a fresh PX4 (the sihsim_quadx airframe 10040, parameters wiped, its gimbal module
 run as a MAVLink gimbal manager with AUX outputs: MNT_MODE_IN 4, MNT_MODE_OUT 0, MNT_DO_STAB as
-the SITL has it (0: a gimbal that levels itself), so that its ULog holds what PX4 commanded the gimbal; home at the shot's origin, PX4_HOME_LAT/LON/ALT),
+the SITL has it (0: a gimbal that levels itself), so that its ULog holds what PX4 commanded the
+gimbal; home at the shot's origin, PX4_HOME_LAT/LON/ALT),
 flown by `fly --arm --yes` on PX4's GCS link (udpin:127.0.0.1:14550), one flight at a time. PX4 binds
 its UDP ports to every interface: this script moves itself into a network namespace of its own with
 only loopback before it starts one (root, or CAP_SYS_ADMIN), so PX4 and fly see each other and no one
@@ -24,7 +25,6 @@ import fcntl
 import json
 import os
 import shutil
-import signal
 import socket
 import struct
 import subprocess
@@ -35,7 +35,7 @@ from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: the repository's root, for tests.sitl.common
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from tests.sitl.common import ROOT, fly, measure, origin_args, plan_shots, shot_home, table
+from tests.sitl.common import ROOT, fly, measure, origin_args, plan_shots, shot_home, stop, table
 
 DEFAULT_HOME = (47.39774, 8.54559, 489.4)  # PX4's own SITL default (Zurich), for shots without origin
 BUILDS = ("px4_sitl_offline", "px4_sitl_default")  # the docs' offline overlay, or PX4's own SITL target
@@ -122,14 +122,7 @@ class Px4:
         return False
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(10)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self.log.close()
+        stop(self.proc, self.log)
 
     def ulog(self) -> Path | None:
         logs = sorted(self.rundir.glob("log/*/*.ulg"), key=lambda p: p.stat().st_mtime)
