@@ -400,6 +400,15 @@ def _ulog_msg(kind: str, payload: bytes) -> bytes:
     return struct.pack("<HB", len(payload), ord(kind)) + payload
 
 
+def px4_local_ned(enu: np.ndarray, origin: Origin) -> np.ndarray:
+    """(N, 3) PX4's local x, y, z of ENU positions about `origin`: its own projection of their latitude
+    and longitude (base/projection.py), z as the AMSL difference."""
+    from wyfiwyg_cli.base.projection import to_north_east
+
+    lat, lon, alt = geo.enu_to_geodetic(np.asarray(enu, float), origin)
+    return np.column_stack([to_north_east(lat, lon, origin.lat, origin.lon, "px4"), origin.alt - alt])
+
+
 def write_ulog(path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | None = "earth") -> Path:
     topics = dict(ULOG_TOPICS)
     if gimbal is None:
@@ -412,7 +421,7 @@ def write_ulog(path: Path, poses: Poses, origin: Origin = ORIGIN, gimbal: str | 
     for i, name in enumerate(topics):
         ids[name] = i
         out += _ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
-    ned = geo.enu_to_ned(poses.position)
+    ned = px4_local_ned(poses.position, origin)
     roll, pitch = poses.lean
     q_body = _quat_wxyz(poses.body_heading_rad, pitch, roll)
     q_gim = _quat_wxyz(poses.heading_rad if gimbal == "earth" else poses.gimbal_yaw_rad, poses.pitch_rad)

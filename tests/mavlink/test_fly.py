@@ -15,10 +15,10 @@ from tests.mav_peer import PX4, Faults, Peer
 from wyfiwyg_cli.base import clock
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin
+from wyfiwyg_cli.base.projection import to_north_east
 from wyfiwyg_cli.cli import app
 from wyfiwyg_cli.mavlink.abort import CorridorExit, LinkLost, PilotTookOver, holds_on_failure
 from wyfiwyg_cli.mavlink.link import connect, mavutil
-from wyfiwyg_cli.mavlink.projection import to_north_east
 from wyfiwyg_cli.mavlink.state import survey
 from wyfiwyg_cli.mavlink.stream import StreamOptions, fly_stream, stream
 from wyfiwyg_cli.mission import legs

@@ -10,8 +10,8 @@ import pytest
 
 from tests.conftest import planned
 from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic
+from wyfiwyg_cli.base.projection import to_north_east
 from wyfiwyg_cli.export.ardupilot_script import DATA_NAME, check_s, checksum, data_text, script_text, tag_words
-from wyfiwyg_cli.mavlink.projection import to_north_east
 from wyfiwyg_cli.mavlink.state import VehicleFrame
 from wyfiwyg_cli.mission import legs
 

@@ -447,14 +447,15 @@ def test_ulog_ekf_origin_reset_is_converted_into_the_first_frame(tmp_path):
     poses = rf.orbit_flight(duration=20.0)
     moved = Origin(rf.ORIGIN.lat + 0.001, rf.ORIGIN.lon - 0.002, rf.ORIGIN.alt + 3.0)
     half = len(poses.t) // 2
-    enu = poses.position.copy()
-    enu[half:] = geo.geodetic_to_enu(*geo.enu_to_geodetic(poses.position[half:], rf.ORIGIN), moved)
+    local = rf.px4_local_ned(poses.position, rf.ORIGIN)
+    local[half:] = rf.px4_local_ned(geo.geodetic_to_enu(*geo.enu_to_geodetic(poses.position[half:], rf.ORIGIN), moved),
+                                    moved)
     fields = rf.ULOG_TOPICS["vehicle_local_position"]
     out = bytearray(b"ULog\x01\x12\x35\x01" + struct.pack("<Q", rf.BOOT_US)) + rf._ulog_msg("B", bytes(40))
     out += rf._ulog_msg("F", f"vehicle_local_position:{''.join(f'{t} {n};' for t, n in fields)}".encode())
     out += rf._ulog_msg("A", struct.pack("<BH", 0, 0) + b"vehicle_local_position")
     code = struct.Struct("<H" + "".join(rf._ULOG_CODES[t] for t, _ in fields))
-    for i, (t, ned) in enumerate(zip(poses.t, geo.enu_to_ned(enu), strict=True)):
+    for i, (t, ned) in enumerate(zip(poses.t, local, strict=True)):
         ref = rf.ORIGIN if i < half else moved
         us = rf.BOOT_US + int(round(t * 1e6))
         row = code.pack(0, us, *ned, float(poses.body_heading_rad[i]), ref.lat, ref.lon, ref.alt)

@@ -72,7 +72,7 @@ def write_ulog_refs(path: Path, poses: rf.Poses, ref: np.ndarray) -> Path:
         out += rf._ulog_msg("F", f"{name}:{''.join(f'{t} {n};' for t, n in fields)}".encode())
     for i, name in enumerate(topics):
         out += rf._ulog_msg("A", struct.pack("<BH", 0, i) + name.encode())
-    ned = geo.enu_to_ned(poses.position)
+    ned = rf.px4_local_ned(poses.position, rf.ORIGIN)
     q = rf._quat_wxyz(poses.body_heading_rad, np.zeros(len(poses.t)))
     codes = {n: struct.Struct("<H" + "".join(rf._ULOG_CODES[t] for t, _ in f)) for n, f in topics.items()}
     for i, t in enumerate(poses.t):

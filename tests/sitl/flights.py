@@ -67,6 +67,7 @@ class Sitl:
     """One ArduCopter SITL process in its own folder and instance."""
 
     def __init__(self, sitl_dir: Path, workdir: Path, instance: int, home, params: dict[str, float]):
+        workdir = workdir.resolve()  # the SITL runs in it: its --defaults must not be relative to here
         workdir.mkdir(parents=True, exist_ok=True)
         extra = workdir / "flight.parm"
         extra.write_text("".join(f"{k} {v:g}\n" for k, v in params.items()))

@@ -3,7 +3,7 @@
 The vehicle's local NED frame starts at its EKF origin, not at the shot's origin, so positions are
 placed through the origin it reports (GPS_GLOBAL_ORIGIN), or through HOME_POSITION, which carries
 both the home's geodetic position and its place in the local frame, with the firmware's own
-projection (mavlink/projection.py). Nothing is assumed.
+projection (base/projection.py). Nothing is assumed.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import numpy as np
 from wyfiwyg_cli.base import clock, mavparam
 from wyfiwyg_cli.base.errors import LinkError
 from wyfiwyg_cli.base.geo import Origin, enu_to_geodetic, geodetic_to_enu
-from wyfiwyg_cli.mavlink.projection import from_north_east, to_north_east
+from wyfiwyg_cli.base.projection import from_north_east, to_north_east
 from wyfiwyg_cli.mission import mount
 
 MSG_GPS_GLOBAL_ORIGIN = 49

@@ -13,6 +13,7 @@ import numpy as np
 from wyfiwyg_cli.base import geo
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
+from wyfiwyg_cli.base.projection import from_north_east
 from wyfiwyg_cli.recordings.angles import (
     BODY,
     HEADING,
@@ -65,23 +66,26 @@ def _quat(data: dict) -> np.ndarray:
     return np.column_stack([data[f"q[{i}]"] for i in range(4)]).astype(float)
 
 
-def _ekf_frame(local: dict, enu: np.ndarray, notes: list[str]) -> tuple[np.ndarray, Origin | None]:
-    """Positions from the first EKF global origin that is set, and that origin: PX4 writes NaN (or,
-    in older versions, 0, 0) as ref_lat/ref_lon until it has one; an indoor flight never does."""
+def _ekf_frame(local: dict, notes: list[str]) -> tuple[np.ndarray, Origin | None]:
+    """ENU positions in the frame of the first EKF global origin that is set, and that origin. PX4
+    writes NaN (or, in older versions, 0, 0) as ref_lat/ref_lon until it has one; an indoor flight
+    never does. Its x, y are its own projection of the position about the origin (an azimuthal
+    equidistant one on a 6371 km sphere: base/projection.py), not metres on WGS84: read as such they
+    put the hillside flight 1.75 m east of its global position 750 m out (0.23 % at 35 deg south)."""
+    ned = np.column_stack([local["x"], local["y"], local["z"]]).astype(float)
     ref = np.column_stack([local["ref_lat"], local["ref_lon"], local["ref_alt"]]).astype(float)
     valid = np.all(np.isfinite(ref), axis=1) & ((ref[:, 0] != 0) | (ref[:, 1] != 0))
     if not valid.any():
         notes.append("no EKF global origin in the log (an indoor flight?): local positions without an origin")
-        return enu, None
+        return geo.ned_to_enu(ned), None
     origin = Origin(*(float(x) for x in ref[int(np.argmax(valid))]))
-    moved = [r for r in np.unique(ref[valid], axis=0) if Origin(*map(float, r)) != origin]
+    moved = {tuple(r) for r in ref[valid].tolist()} - {(origin.lat, origin.lon, origin.alt)}
     if moved:
-        enu = enu.copy()
         notes.append(f"the EKF origin was reset {len(moved)} time(s): positions moved into the first one's frame")
-    for r in moved:  # one conversion per reset, not per sample
-        rows = np.all(ref == r, axis=1)
-        enu[rows] = geo.geodetic_to_enu(*geo.enu_to_geodetic(enu[rows], Origin(*map(float, r))), origin)
-    return enu, origin
+    # Samples before the origin was set are taken in the first one's frame, as the vehicle was there.
+    ref = np.where(valid[:, None], ref, [origin.lat, origin.lon, origin.alt])
+    lat, lon = from_north_east(ned[:, :2], ref[:, 0], ref[:, 1], "px4")
+    return np.asarray(geo.geodetic_to_enu(lat, lon, ref[:, 2] - ned[:, 2], origin), float), origin
 
 
 def _params_at(log, when_us: float) -> dict:
@@ -119,8 +123,7 @@ def read(path: str, default_pitch: float) -> Track:
     local, glob = data.get("vehicle_local_position"), data.get("vehicle_global_position")
     if local is not None and len(local["timestamp"]) and "ref_lat" in local:
         t = local["timestamp"] * 1e-6
-        enu = geo.ned_to_enu(np.column_stack([local["x"], local["y"], local["z"]]))
-        enu, origin = _ekf_frame(local, enu, notes)
+        enu, origin = _ekf_frame(local, notes)
         where = {"enu": enu}
     elif glob is not None and len(glob["timestamp"]):
         t = glob["timestamp"] * 1e-6
