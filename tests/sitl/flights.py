@@ -316,6 +316,7 @@ def main(argv=None) -> int:
         rows.append(flat_refused(sitl_dir, ROOT / "shots" / "terrain" / "S36E149.hgt.zip", args.out, args.instance))
     print(table(rows) + _terrain_table(rows))
     if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2))
     return 0 if all(r.get("fly_exit") == r.get("expected_exit", 0) for r in rows) else 1
 
