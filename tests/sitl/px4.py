@@ -44,7 +44,11 @@ AIRFRAME, MODEL = "10040", "sihsim_quadx"
 # levels itself (MNT_DO_STAB 0, PX4's default: with 1 PX4 subtracts the vehicle's attitude through
 # MNT_TAU's filter, 5.9 deg rms of pitch in the orbit): SIH simulates no gimbal, so the camera is judged
 # by what PX4 commanded, the gimbal_controls it logs.
-PARAMS = {"MNT_MODE_IN": 4, "MNT_MODE_OUT": 0, "MNT_DO_STAB": 0}
+# The position gains stiffer than PX4's defaults (0.95 and 1.0 /s; its limit is 2): SIH's estimate strays
+# from the true velocity by 0.3-0.4 m/s, and a vehicle that follows its estimate loosely strays from the
+# plan with it (the dolly 0.34 m rms at the defaults, 0.18 m with these; docs/autopilots.md). fly itself
+# changes no gain.
+PARAMS = {"MNT_MODE_IN": 4, "MNT_MODE_OUT": 0, "MNT_DO_STAB": 0, "MPC_XY_P": 1.8, "MPC_Z_P": 1.5}
 # Shots that a vehicle with the SITL's defaults must not fly: silos' failsafe RTL at RTL_RETURN_ALT
 # 30 m would cross a silo (fly's preflight says so and names the 33 m it needs).
 SHOT_PARAMS = {"silos": {"RTL_RETURN_ALT": 35.0}}
