@@ -122,7 +122,9 @@ def test_gimbal_none_flies_no_camera_angles_whatever_the_gimbal_module(shot_file
     with Peer(PX4, params={"MNT_MODE_IN": -1}, position=(0.0, 0.0, -10.0)) as peer:
         r = fly(shot_file, "--connect", peer.url, "--mode", "stream", "--arm", "--yes", "--json", "--gimbal", "none")
         gimbal, setpoints = list(peer.gimbal), list(peer.setpoints)
+        configured = [c for c in peer.commands if c.msg.command == 1001]
     assert r.exit_code == 0, r.stderr
+    assert not configured  # the gimbal manager is left to whoever has it
     assert "the camera's angles are not flown (--gimbal none)" in checks_of(r)["vehicle limits"]["detail"]
     assert setpoints and not gimbal and "MNT_TAU" not in json.loads(r.stdout).get("params_set", {})
 

@@ -32,12 +32,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from wyfiwyg_cli.mission.legs import ahead
+from wyfiwyg_cli.mission.mount import px4_levels
 
 ROLL_LOCK, PITCH_LOCK, YAW_LOCK = 4, 8, 16  # GIMBAL_MANAGER_FLAGS
 CMD_DO_GIMBAL_MANAGER_CONFIGURE = 1001
 LEAVE_SECONDARY = -1.0
-# MNT_DO_STAB -> the axes (roll, pitch, yaw) PX4 stabilises (gimbal.cpp); unknown values stabilise none.
-PX4_STABILISED = {0: (False, False, False), 1: (True, True, True), 2: (False, False, True), 3: (False, True, False)}
 PX4_DEFAULT_TAU_S = 0.3  # MNT_TAU's default
 
 
@@ -81,7 +80,7 @@ def ardupilot(sp) -> GimbalStream:
 def px4(sp, stabilise: float | None, tau_s: float | None) -> GimbalStream:
     """The stream's angles for PX4's gimbal with MNT_DO_STAB `stabilise` and MNT_TAU `tau_s` (None:
     the firmware's defaults)."""
-    roll_s, pitch_s, _ = PX4_STABILISED.get(int(stabilise or 0), PX4_STABILISED[0])
+    roll_s, pitch_s = px4_levels(stabilise)
     flags = (ROLL_LOCK if roll_s else 0) | (PITCH_LOCK if pitch_s else 0)
     t = np.asarray(sp.t, float)
     period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0

@@ -584,14 +584,11 @@ def _px4_gimbal(sp, cap, mode: str, moves: bool, check) -> None:
     if mode == "stream":
         # The stream locks exactly the axes PX4 stabilises and sends the angles MNT_TAU ahead (mavlink/gimbal.py).
         stab, tau = cap.get("MNT_DO_STAB"), cap.get("MNT_TAU")
-        said = [f"MNT_DO_STAB {stab:g}: the angles go " + ("locked to the horizon where PX4 stabilises them"
-                                                         if stab else "as a self-levelling gimbal's")
-                + ", the yaw from the nose"] \
-            if stab is not None else []
+        if stab is not None:
+            how = "locked to the horizon where PX4 stabilises them" if stab else "as a self-levelling gimbal's"
+            check(True, f"MNT_DO_STAB {stab:g}: the angles go {how}, the yaw from the nose")
         if tau is not None:
-            said.append(f"MNT_TAU {tau:g} s: sent that much ahead")
-        if said:
-            check(True, "; ".join(said))
+            check(True, f"MNT_TAU {tau:g} s: sent that much ahead")
 
 
 def _timing(prediction, tolerance_m: float, accept: bool) -> Check:

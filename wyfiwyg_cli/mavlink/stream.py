@@ -166,7 +166,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
     ned = frame.to_local_ned(where)
     vel, acc = enu_to_ned(velocity), enu_to_ned(acceleration)
     yaw, yaw_rate = wrap_pi(sp.yaw), sp.yaw_rate
-    send_gimbal = gimbal.for_stream(link, sp, vehicle.capabilities).sender(link)
+    send_gimbal = gimbal.for_stream(link, sp, vehicle.capabilities).sender(link) if options.gimbal else None
     period = float(np.median(np.diff(sp.t))) if len(sp.t) > 1 else 1.0 / options.rate_hz
     window = max(1, int(round(1.0 / period)))  # the vehicle may lag the plan by up to a second
     mav, ts, tc = link.mav, link.target_system, link.target_component
@@ -190,7 +190,7 @@ def stream(link, sp: legs.Setpoints, frame: VehicleFrame, options: StreamOptions
         mav.set_position_target_local_ned_send(
             boot_ms, ts, tc, FRAME_LOCAL_NED, TYPE_MASK_POS_VEL_ACC_YAW_RATE, *ned[k], *vel[k], *acc[k],
             float(yaw[k]), float(yaw_rate[k]))
-        if options.gimbal:
+        if send_gimbal is not None:
             send_gimbal(k)
         sent += 1
         link.send_gcs_heartbeat()
@@ -313,9 +313,9 @@ def fly_stream(link, traj, vehicle, limits, info: VehicleInfo, options: StreamOp
     start = np.asarray(info.position_enu, float)
     px4 = link.firmware == "px4"
     feed = VehicleFeed.px4(vehicle.drag, info.capabilities) if px4 else VehicleFeed(capabilities=info.capabilities)
-    report_gimbal = None
+    # --gimbal none: the gimbal manager is left to whoever has it.
+    report_gimbal = gimbal.take_control(link) if px4 and options.gimbal else None
     if px4:
-        report_gimbal = gimbal.take_control(link)
 
         def hold_here(duration: float) -> legs.Setpoints:
             return _still(start, yaw_now, (traj.gimbal_pitch_rad[0], 0.0), duration, options.rate_hz)

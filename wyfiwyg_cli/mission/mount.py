@@ -65,6 +65,14 @@ def servo_targets(acceleration_enu, yaw, camera_pitch, gimbal_yaw) -> tuple[np.n
     return cp + weight * (target - cp), gimbal_yaw + weight * turn
 
 
+def px4_levels(mnt_do_stab: float | None) -> tuple[bool, bool]:
+    """Whether PX4's gimbal module levels the roll and the pitch itself, subtracting the vehicle's Euler
+    angles, for its MNT_DO_STAB (0 none, 1 all axes, 2 yaw only, 3 pitch only; gimbal.cpp); unknown
+    values level none. Where it does not, its outputs are a gimbal's that levels itself."""
+    stab = int(mnt_do_stab or 0)
+    return stab == 1, stab in (1, 3)
+
+
 def has_roll_servo(read_param) -> bool:
     """Whether any servo output drives the mount's roll (`read_param(name)` -> value or None)."""
     return any(read_param(f"SERVO{i}_FUNCTION") == ROLL_SERVO for i in range(1, SERVO_OUTPUTS + 1))

@@ -14,6 +14,7 @@ from wyfiwyg_cli.base import geo
 from wyfiwyg_cli.base.errors import InputError
 from wyfiwyg_cli.base.geo import Origin
 from wyfiwyg_cli.base.projection import from_north_east
+from wyfiwyg_cli.mission.mount import px4_levels
 from wyfiwyg_cli.recordings.angles import (
     BODY,
     HEADING,
@@ -40,7 +41,6 @@ TOPICS = [
 # says so for the pitch, else they are a self-levelling gimbal's: pitch to the horizon, yaw from the nose.
 MNT_DEFAULTS = {"MNT_RANGE_ROLL": 90.0, "MNT_MIN_PITCH": -45.0, "MNT_MAX_PITCH": 45.0, "MNT_RANGE_YAW": 360.0,
                 "MNT_DO_STAB": 0}
-PITCH_STABILISED = (1, 3)  # MNT_DO_STAB: all axes, pitch
 MAGIC = b"ULog\x01\x12\x35"
 
 
@@ -105,7 +105,7 @@ def _commanded_gimbal(controls: dict, params: dict) -> Gimbal:
     roll = c[0] * np.radians(p["MNT_RANGE_ROLL"] / 2)
     pitch = np.where(c[1] >= 0, c[1] * np.radians(p["MNT_MAX_PITCH"]), -c[1] * np.radians(p["MNT_MIN_PITCH"]))
     yaw = c[2] * np.radians(p["MNT_RANGE_YAW"] / 2)
-    frame = BODY if int(p["MNT_DO_STAB"]) in PITCH_STABILISED else HEADING
+    frame = BODY if px4_levels(p["MNT_DO_STAB"])[1] else HEADING
     return Gimbal(controls["timestamp"] * 1e-6, joint_quaternion(yaw, pitch, roll), np.full(len(yaw), frame),
                   what=f"what PX4 commanded its gimbal (gimbal_controls, MNT_DO_STAB {int(p['MNT_DO_STAB'])})")
 
@@ -145,9 +145,9 @@ def read(path: str, default_pitch: float) -> Track:
     gim = data.get("gimbal_device_attitude_status")
     if gim is not None and len(gim["timestamp"]):
         gimbal = Gimbal(gim["timestamp"] * 1e-6, _quat(gim), flag_frames(gim["device_flags"]))
-    if gimbal is None and data.get("gimbal_controls") is not None and len(data["gimbal_controls"]["timestamp"]):
-        gimbal = _commanded_gimbal(data["gimbal_controls"], _params_at(log, float(np.median(
-            data["gimbal_controls"]["timestamp"]))))
+    controls = data.get("gimbal_controls")
+    if gimbal is None and controls is not None and len(controls["timestamp"]):
+        gimbal = _commanded_gimbal(controls, _params_at(log, float(np.median(controls["timestamp"]))))
     heading, pitch, source = camera_angles(t, default_pitch, body, gimbal)
     return Track(
         file=path,
